@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+project(rescan_engine VERSION 0.1.0 LANGUAGES CXX C)
+
+# Rescan engine: inductive instance segmentation of indoor rescans (Halber et al., ICCV 2019).
+# Modules (one library each, dependencies flow one way):
+#   core <- points <- io <- store <- {eval, synth, spatial} <- cli
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(RESCAN_WERROR "Treat warnings in our code as errors" OFF)
+option(RESCAN_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(RESCAN_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(RESCAN_BUILD_BENCH "Build the Google Benchmark executables in bench/" ON)
+option(RESCAN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(RescanWarnings)
+
+find_package(Threads REQUIRED)
+find_package(TBB CONFIG REQUIRED)                 # TBB::tbb (CONFIG: OpenVDB ships its own FindTBB)
+find_package(Eigen3 3.4 CONFIG REQUIRED)          # Eigen3::Eigen
+find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(embree 3 CONFIG REQUIRED)            # target: embree
+
+if(RESCAN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+enable_testing()
+
+add_subdirectory(engine)
+add_subdirectory(shaders)
+add_subdirectory(kernels)
+add_subdirectory(vdb)
+add_subdirectory(render)
+if(RESCAN_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(RESCAN_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+  add_subdirectory(bench)
+endif()
+if(RESCAN_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,15 @@
+# Google Benchmark executables, one per hot path; not registered with ctest.
+# Each bench_<name>.cpp becomes the executable bench_<name>, linked against every engine library.
+file(GLOB RESCAN_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+set(RESCAN_BENCH_LIBS rescan_core)
+foreach(lib rescan_points rescan_io rescan_store rescan_spatial rescan_eval rescan_synth)
+  if(TARGET ${lib})
+    list(APPEND RESCAN_BENCH_LIBS ${lib})
+  endif()
+endforeach()
+foreach(src ${RESCAN_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE ${RESCAN_BENCH_LIBS} benchmark::benchmark benchmark::benchmark_main)
+  rescan_warnings(${name})
+endforeach()

@@ -1,0 +1,30 @@
+# rescan_warnings(<target>): our warning set, applied to our own targets only (never to third-party code).
+function(rescan_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wshadow -Wpedantic)
+  if(RESCAN_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+# rescan_library(<name> SOURCES ... DEPS ... PRIVATE_DEPS ...): one library per module.
+function(rescan_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(${name} STATIC ${ARG_SOURCES})
+  target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  rescan_warnings(${name})
+endfunction()
+
+# rescan_test(<name> SOURCES ... DEPS ...): one GoogleTest binary, tests discovered by ctest.
+function(rescan_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} rescan_test_support GTest::gtest GTest::gtest_main)
+  rescan_warnings(${name})
+  include(GoogleTest)
+  set(props ENVIRONMENT "RESCAN_TEST_TMP=${CMAKE_BINARY_DIR}/test_tmp")
+  if(ARG_LABELS)
+    list(APPEND props LABELS "${ARG_LABELS}")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
+endfunction()

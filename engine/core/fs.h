@@ -1,0 +1,33 @@
+#pragma once
+// File helpers with the engine's error policy: every failure is an IoError naming the path.
+// Writes are atomic: data goes to a temporary file beside the target, is flushed, then renamed over it,
+// so a reader (or a crash) sees either the old file or the complete new one, never a half-written one.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <ostream>
+#include <string>
+#include <string_view>
+
+namespace rescan::fs {
+
+namespace stdfs = std::filesystem;
+
+// Whole file into memory. Throws IoError when it cannot be opened or read, or exceeds `max_bytes`.
+std::string readFile(const stdfs::path& path, std::uint64_t max_bytes = (1ull << 36));
+
+// Calls `write` with a binary stream on a temporary file in the target's folder, then flushes, fsyncs
+// and renames it to `path`. If `write` throws or the stream fails, the temporary is removed, `path` is
+// untouched and the error propagates (stream failures as IoError naming `path`). Parent folders are created.
+void writeFileAtomic(const stdfs::path& path, const std::function<void(std::ostream&)>& write);
+void writeFileAtomic(const stdfs::path& path, std::string_view bytes);
+
+// A unique, not yet existing path beside `target` ("<target>.tmp-<pid>-<n>"), for staging.
+stdfs::path stagingPath(const stdfs::path& target);
+
+// Makes the fully written folder `staged` appear at `target` in one step: atomic exchange of the two
+// folders where the file system supports it (renameat2 RENAME_EXCHANGE), else rename the old one aside
+// first. The old contents are removed afterwards. `staged` must be on the same file system as `target`.
+void replaceDirectory(const stdfs::path& staged, const stdfs::path& target);
+
+}  // namespace rescan::fs

@@ -1,0 +1,80 @@
+#pragma once
+// PLY reading and writing (BRIEF section 3).
+// Reads ascii, binary_little_endian and binary_big_endian files, every PLY numeric type (cast on read),
+// any extra elements and properties (skipped), and face lists (triangulated as fans).
+// Recognised vertex properties: x y z; nx ny nz; red green blue (also r g b / diffuse_*); alpha ignored;
+// radius; class: class_idx | label | NYU40; instance: instance_idx | objectId | instance.
+// Instance conventions: instance_idx 1024 or negative -> kNoInstance; objectId / instance 0 -> kNoInstance
+// (3RScan numbers objects from 1), other values kept.
+// Every malformed file throws IoError whose message starts with the path and says what is wrong.
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/core/mesh.h"
+#include "engine/core/point_cloud.h"
+
+namespace rescan::io {
+
+enum class PlyFormat { kAscii, kBinaryLittleEndian, kBinaryBigEndian };
+
+struct PlyProperty {
+  std::string name;
+  std::string type;        // PLY type name as written in the file (e.g. "float", "uchar", "int32")
+  bool is_list = false;
+  std::string count_type;  // list count type, when is_list
+};
+
+struct PlyElement {
+  std::string name;
+  std::uint64_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+struct PlyHeader {
+  PlyFormat format = PlyFormat::kBinaryLittleEndian;
+  std::vector<PlyElement> elements;
+  std::vector<std::string> comments;
+  std::uint64_t data_offset = 0;  // bytes from file start to the first data byte
+  const PlyElement* find(std::string_view element) const;
+};
+
+struct PlyReadParams {
+  bool z_up = false;                 // input is Z-up (ScanNet, 3RScan): rotate into Y-up on load
+  bool require_labels = false;       // throw when class or instance properties are missing
+  std::uint64_t max_bytes = 1ull << 36;  // refuse larger files (64 GiB)
+};
+
+struct PlyData {
+  PlyHeader header;
+  TriangleMesh mesh;   // vertices always; faces when the file has a face element
+  bool has_faces() const { return !mesh.faces.empty(); }
+};
+
+// Parses only the header of `bytes` (a whole file). `path` is used in error messages.
+PlyHeader parsePlyHeader(std::string_view bytes, const std::string& path);
+// Parses a whole PLY file held in memory.
+PlyData parsePly(std::string_view bytes, const std::string& path, const PlyReadParams& params = {});
+PlyData readPly(const std::string& path, const PlyReadParams& params = {});
+// Convenience: the vertices of a point-cloud file. A file with faces is an error here (use readPly and
+// points::sampleMesh to sample it).
+PointCloud readPointCloud(const std::string& path, const PlyReadParams& params = {});
+
+struct PlyWriteParams {
+  PlyFormat format = PlyFormat::kBinaryLittleEndian;
+  bool z_up = false;   // rotate back to Z-up on write (inverse of the read option)
+  // Reference layout (BRIEF section 3): float x,y,z,nx,ny,nz; uchar red,green,blue; float radius;
+  // int class_idx; int instance_idx -- every field written, absent attributes as zeros
+  // (class 0, instance 1024, radius 0, grey colour, zero normal). When false, only present attributes.
+  bool reference_layout = true;
+};
+
+// Serialises in memory. Throws InvalidArgument on an inconsistent cloud or non-finite coordinates.
+std::string serializePly(const TriangleMesh& mesh, const PlyWriteParams& params = {});
+std::string serializePly(const PointCloud& cloud, const PlyWriteParams& params = {});
+// Writes atomically (temporary file, then rename). Throws IoError naming `path`.
+void writePly(const std::string& path, const PointCloud& cloud, const PlyWriteParams& params = {});
+void writePly(const std::string& path, const TriangleMesh& mesh, const PlyWriteParams& params = {});
+
+}  // namespace rescan::io

@@ -1,0 +1,1 @@
+# Offscreen Vulkan renderer to PNG (issue 8). Empty so far.

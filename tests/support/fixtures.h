@@ -1,0 +1,32 @@
+#pragma once
+// Analytic fixtures for tests, built in code with seeded randomness.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include "engine/core/mesh.h"
+#include "engine/core/point_cloud.h"
+
+namespace rescan::fixtures {
+
+// A fresh, empty folder for one test (under $RESCAN_TEST_TMP or the system temp folder), named after
+// the running test. Removed at the start of the next run with the same name, kept after for inspection.
+std::filesystem::path freshDir(const std::string& tag = "");
+
+// Points on the surface of an axis-aligned box [min, max], on a regular grid of `spacing` metres per
+// face, with outward normals. Labels set when class_id >= 0 / instance >= kNoInstance given.
+PointCloud boxSurface(const Vec3f& min, const Vec3f& max, float spacing, std::int32_t class_id = -1,
+                      std::int32_t instance = kNoInstance);
+
+// A closed box mesh (12 triangles, outward winding).
+TriangleMesh boxMesh(const Vec3f& min, const Vec3f& max);
+
+// `n` points uniformly in [lo, hi]^3 with every attribute set (normals unit, colours, radius,
+// classes in 0..40, instances in {kNoInstance, 0..49}). Deterministic for the seed.
+PointCloud randomCloud(std::size_t n, std::uint64_t seed, float lo = -2.f, float hi = 2.f);
+
+// A small segmented room: floor (class 2), four walls (class 1), and two chairs (class 5, boxes) and a
+// table (class 7), each with its own instance id (walls 0..3, floor 4, table 5, chairs 6, 7).
+PointCloud segmentedRoom(float spacing = 0.05f);
+
+}  // namespace rescan::fixtures
