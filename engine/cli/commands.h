@@ -1,0 +1,23 @@
+#pragma once
+// Each `rescan` subcommand lives in its own cmd_<name>.cpp and registers itself on the app here.
+// Commands run inside main's try/catch: throw rescan::IoError / InvalidArgument for bad input (exit 2),
+// anything else is an internal failure (exit 1). Commands print results to stdout, progress to stderr.
+#include <CLI/CLI.hpp>
+
+namespace rescan::cli {
+
+// Options shared by every command, set before a command's callback runs.
+struct GlobalOptions {
+  int verbosity = 0;   // -v: info, -vv: debug
+  bool quiet = false;  // errors only
+  int threads = 0;     // 0 = all cores
+};
+GlobalOptions& globalOptions();
+
+void addInfoCommand(CLI::App& app);
+void addInitCommand(CLI::App& app);
+
+// Parses "y" / "z" for --up; throws InvalidArgument otherwise.
+bool parseZUp(const std::string& up);
+
+}  // namespace rescan::cli
