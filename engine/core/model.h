@@ -39,7 +39,11 @@ struct TemporalModel {
 
   const ObjectModel* find(std::int32_t uid) const;
   bool isStatic(const ObjectModel& o) const { return static_classes.count(o.class_id) > 0; }
-  std::int32_t nextUid() const { return objects.empty() ? 0 : objects.back().uid + 1; }
+  // The smallest uid above every existing one, never kPlyNoInstance (1024 means "no instance" in files).
+  std::int32_t nextUid() const {
+    const std::int32_t u = objects.empty() ? 0 : objects.back().uid + 1;
+    return u == kPlyNoInstance ? u + 1 : u;
+  }
   // Throws InvalidArgument naming the problem: unsorted or duplicate uids, an arrangement placing an
   // unknown uid or the same uid twice, steps out of order, inconsistent geometry attributes.
   void validate() const;

@@ -22,6 +22,8 @@ struct PointCloud {
   std::vector<std::int32_t> class_id;      // NYU40 id (0 = unlabelled), or empty
   std::vector<std::int32_t> instance_id;   // instance / object uid (kNoInstance = none), or empty
 
+  bool operator==(const PointCloud&) const = default;  // exact, attribute by attribute
+
   std::size_t size() const { return positions.size(); }
   bool empty() const { return positions.empty(); }
   bool hasNormals() const { return !normals.empty(); }

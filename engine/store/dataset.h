@@ -50,8 +50,9 @@ struct Dataset {
 
 // Reads the layout (not the PLY files). Throws IoError naming the file or folder for: no
 // scene_list.txt, an empty list, a listed scene folder or gt_segmentation folder that is missing,
-// a scene without step files, a gap in k (e.g. steps 0, 1, 3), a duplicate scene name, a file name
-// whose k is not a non-negative integer, or a malformed nyu40_classes.txt.
+// a scene without step files, a gap in k (e.g. steps 0, 1, 3), the same k twice (`_01` and `_1`), a k
+// too large for an int, a duplicate scene name, or a malformed nyu40_classes.txt. Files that do not
+// match `<scene>_<digits>.ply` (e.g. `<scene>_0_vh_clean.ply`) are ignored.
 Dataset openDataset(const std::filesystem::path& root);
 
 }  // namespace rescan::store

@@ -41,3 +41,10 @@ TEST(TemporalModel, ValidateRejectsBrokenModels) {
   order.arrangements.push_back({0, "again", {}});
   EXPECT_THROW(order.validate(), InvalidArgument);
 }
+
+TEST(TemporalModel, NextUidSkipsTheFileNoInstanceValue) {
+  TemporalModel m;
+  EXPECT_EQ(m.nextUid(), 0);
+  m.objects.push_back({1023, 5, {}});
+  EXPECT_EQ(m.nextUid(), 1025);
+}
