@@ -7,6 +7,10 @@
 // Instance conventions: instance_idx 1024 or negative -> kNoInstance; objectId / instance 0 -> kNoInstance
 // (3RScan numbers objects from 1), other values kept.
 // Every malformed file throws IoError whose message starts with the path and says what is wrong.
+// Casts are range-checked, never undefined: colours must lie in 0..255 whatever their type (floats are
+// truncated), class and instance values must fit int32, double coordinates must fit a float; positions,
+// normals and radii must be finite. Ascii data holds one element row per line (blank lines allowed).
+// Face indices must be integers in [0, vertex count); faces need at least 3 vertices.
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -70,7 +74,9 @@ struct PlyWriteParams {
   bool reference_layout = true;
 };
 
-// Serialises in memory. Throws InvalidArgument on an inconsistent cloud or non-finite coordinates.
+// Serialises in memory. Throws InvalidArgument on an inconsistent cloud, non-finite coordinates, normals or
+// radii, or an instance id the reader would not give back (negative other than kNoInstance, or 1024).
+// Ascii floats are written in their shortest exact form, so every format round-trips bit for bit.
 std::string serializePly(const TriangleMesh& mesh, const PlyWriteParams& params = {});
 std::string serializePly(const PointCloud& cloud, const PlyWriteParams& params = {});
 // Writes atomically (temporary file, then rename). Throws IoError naming `path`.
