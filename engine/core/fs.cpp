@@ -1,6 +1,8 @@
 #include "engine/core/fs.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <stdio.h>
 #include <unistd.h>
 
@@ -40,6 +42,55 @@ std::string readFile(const stdfs::path& path, std::uint64_t max_bytes) {
   std::string data(static_cast<std::size_t>(size), '\0');
   if (size > 0 && !f.read(data.data(), size)) throw IoError(path.string() + ": read failed");
   return data;
+}
+
+MappedFile::MappedFile(const stdfs::path& path, std::uint64_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw IoError(path.string() + ": cannot open (" + why() + ")");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) {
+    const std::string reason = why();
+    ::close(fd);
+    throw IoError(path.string() + ": cannot stat (" + reason + ")");
+  }
+  if (S_ISDIR(st.st_mode)) {
+    ::close(fd);
+    throw IoError(path.string() + ": is a folder, expected a file");
+  }
+  if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+    ::close(fd);
+    throw IoError(path.string() + ": file of " + std::to_string(st.st_size) + " bytes exceeds the limit of " +
+                  std::to_string(max_bytes));
+  }
+  size_ = static_cast<std::size_t>(st.st_size);
+  if (size_ > 0) {
+    void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    if (p == MAP_FAILED) {
+      const std::string reason = why();
+      ::close(fd);
+      throw IoError(path.string() + ": cannot map (" + reason + ")");
+    }
+    data_ = static_cast<const char*>(p);
+  }
+  ::close(fd);
+}
+
+MappedFile::~MappedFile() {
+  if (data_) ::munmap(const_cast<char*>(data_), size_);
+}
+MappedFile::MappedFile(MappedFile&& o) noexcept : data_(o.data_), size_(o.size_) {
+  o.data_ = nullptr;
+  o.size_ = 0;
+}
+MappedFile& MappedFile::operator=(MappedFile&& o) noexcept {
+  if (this != &o) {
+    if (data_) ::munmap(const_cast<char*>(data_), size_);
+    data_ = o.data_;
+    size_ = o.size_;
+    o.data_ = nullptr;
+    o.size_ = 0;
+  }
+  return *this;
 }
 
 stdfs::path stagingPath(const stdfs::path& target) {

@@ -16,6 +16,23 @@ namespace stdfs = std::filesystem;
 // Whole file into memory. Throws IoError when it cannot be opened or read, or exceeds `max_bytes`.
 std::string readFile(const stdfs::path& path, std::uint64_t max_bytes = (1ull << 36));
 
+// A read-only view of a whole file, memory-mapped (no copy, no zero fill): the fast path for large
+// binary inputs. Move-only; the view is valid while the object lives. Same errors as readFile.
+class MappedFile {
+ public:
+  explicit MappedFile(const stdfs::path& path, std::uint64_t max_bytes = (1ull << 36));
+  ~MappedFile();
+  MappedFile(MappedFile&& o) noexcept;
+  MappedFile& operator=(MappedFile&& o) noexcept;
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  std::string_view view() const { return {data_, size_}; }
+
+ private:
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
 // Calls `write` with a binary stream on a temporary file in the target's folder, then flushes, fsyncs
 // and renames it to `path`. If `write` throws or the stream fails, the temporary is removed, `path` is
 // untouched and the error propagates (stream failures as IoError naming `path`). Parent folders are created.

@@ -867,8 +867,8 @@ PlyData parsePly(std::string_view bytes, const std::string& path, const PlyReadP
 }
 
 PlyData readPly(const std::string& path, const PlyReadParams& params) {
-  const std::string bytes = fs::readFile(path, params.max_bytes);
-  return parsePly(bytes, path, params);
+  const fs::MappedFile file(path, params.max_bytes);
+  return parsePly(file.view(), path, params);
 }
 
 PointCloud readPointCloud(const std::string& path, const PlyReadParams& params) {

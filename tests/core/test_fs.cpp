@@ -65,3 +65,18 @@ TEST(Fs, ReplaceDirectorySwapsWholeFolder) {
   fs::replaceDirectory(staged2, dir / "fresh");
   EXPECT_TRUE(stdfs::is_directory(dir / "fresh"));
 }
+
+TEST(Fs, MappedFileViewsWholeFile) {
+  const auto dir = fixtures::freshDir();
+  fs::writeFileAtomic(dir / "a.bin", std::string("abc\0def", 7));
+  fs::MappedFile m(dir / "a.bin");
+  EXPECT_EQ(m.view(), std::string_view("abc\0def", 7));
+  fs::MappedFile moved = std::move(m);
+  EXPECT_EQ(moved.view().size(), 7u);
+  EXPECT_TRUE(m.view().empty());
+  fs::writeFileAtomic(dir / "empty", "");
+  EXPECT_TRUE(fs::MappedFile(dir / "empty").view().empty());
+  EXPECT_THROW(fs::MappedFile(dir / "missing"), IoError);
+  EXPECT_THROW(fs::MappedFile{dir}, IoError);
+  EXPECT_THROW(fs::MappedFile(dir / "a.bin", 3), IoError);
+}
