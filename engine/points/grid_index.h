@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/core/math.h"
+#include "engine/points/cell_grid.h"
 
 namespace rescan::points {
 
@@ -19,26 +20,45 @@ struct Neighbor {
 class GridIndex {
  public:
   // `cell` in metres, > 0; queries are fastest for radii up to about one cell.
-  // Throws InvalidArgument for a non-positive cell or more than 2^32-1 points.
+  // Throws InvalidArgument for a non-positive cell or more than 2^32-1 points, and for a non-finite
+  // coordinate or an extent wider than 2^21 cells on an axis (rather than overflow the cell keys).
+  // Duplicate points are kept (each is its own neighbour). An empty point set answers every query empty.
   GridIndex(std::span<const Vec3f> points, float cell);
 
   std::size_t size() const;
   float cell() const;
+  // Number of non-empty cells (size() / cellCount() is the mean occupancy).
+  std::size_t cellCount() const;
+  // Every point index once, grouped by cell: a spatially coherent order in which to run one query per
+  // point (consecutive queries then hit the same cells, which is several times faster than input order).
+  std::span<const std::uint32_t> cellOrder() const { return order_; }
   // Points within `radius` of q (inclusive), sorted by (dist2, index). Clears `out` first.
   void radius(const Vec3f& q, float radius, std::vector<Neighbor>& out) const;
   // Up to k nearest points within `max_dist`, sorted by (dist2, index). Clears `out` first.
   void knn(const Vec3f& q, std::size_t k, float max_dist, std::vector<Neighbor>& out) const;
-  // The nearest point within max_dist, or false.
+  // The nearest point within max_dist, or false (ties: the lowest index).
+  // All queries: max_dist / radius may be +infinity; a negative or NaN one, or a non-finite q, throws
+  // InvalidArgument.
   bool nearest(const Vec3f& q, float max_dist, Neighbor& out) const;
 
  private:
-  // Implementation detail; see grid_index.cpp.
-  std::vector<Vec3f> points_;
+  // The cells [lo, hi] (inclusive, per axis) that meet the box [q - r, q + r]; false when none do.
+  bool cellBox(const Vec3f& q, double r, std::int64_t lo[3], std::int64_t hi[3]) const;
+  // Calls visit(cell number) for every non-empty cell in [lo, hi].
+  template <typename Visit>
+  void forEachCell(const std::int64_t lo[3], const std::int64_t hi[3], Visit&& visit) const;
+  // Appends the points within `radius` of q to `out`, unsorted.
+  void gather(const Vec3f& q, float radius, std::vector<Neighbor>& out) const;
+
+  std::vector<Vec3f> points_;               // the indexed points in cell order: points_[j] is input point order_[j]
   float cell_ = 0.f;
   float inv_cell_ = 0.f;
+  detail::CellLayout layout_;
+  Aabb box_;                                // bounds of the points
   std::vector<std::uint64_t> keys_;         // sorted cell keys, one per non-empty cell
   std::vector<std::uint32_t> cell_begin_;   // start of each cell's range in order_ (size keys_+1)
-  std::vector<std::uint32_t> order_;        // point indices grouped by cell
+  std::vector<std::uint32_t> order_;        // point indices grouped by cell, ascending within a cell
+  detail::CellHash hash_;                   // cell key -> cell number
 };
 
 }  // namespace rescan::points

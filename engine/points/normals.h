@@ -18,11 +18,12 @@ struct NormalParams {
 
 struct NormalResult {
   std::size_t estimated = 0;   // points that got a PCA normal
-  std::size_t fallback = 0;    // points with fewer than 3 neighbours: given +Y
+  std::size_t fallback = 0;    // points with fewer than 3 neighbours (or all at one spot): given +Y
 };
 
 // Sets cloud.normals (unit length, finite) for every point; existing normals are replaced.
-// Deterministic on any thread count.
+// Deterministic on any thread count. Throws InvalidArgument for k < 3, a non-positive max_radius,
+// up_cos outside [0, 1], a non-finite viewpoint or coordinate, or inconsistent attribute sizes.
 NormalResult estimateNormals(PointCloud& cloud, const NormalParams& params = {});
 
 }  // namespace rescan::points

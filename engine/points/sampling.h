@@ -15,6 +15,8 @@ struct PoissonDiskParams {
 
 // Blue-noise subset of `cloud`: a maximal set of its points with pairwise distance >= radius.
 // Returns indices into `cloud`, ascending. Deterministic for (cloud, params) on any thread count.
+// Duplicate points: one of them is kept. Throws InvalidArgument for a non-positive radius, a non-finite
+// coordinate, or an extent wider than 2^21 radii on an axis. poissonDisk keeps every attribute.
 std::vector<std::uint32_t> poissonDiskIndices(const PointCloud& cloud, const PoissonDiskParams& params);
 PointCloud poissonDisk(const PointCloud& cloud, const PoissonDiskParams& params);
 
@@ -26,6 +28,7 @@ struct PointLevels {
   PointCloud level[4];  // level[i] is a Poisson-disk subset of the cloud at radius[i]; radius attribute set
 };
 // All four levels (each coarser level is sampled from the finer one, so level[i+1] is a subset of level[i]).
+// Level i uses the priority seed hashIndex(seed, i). Deterministic on any thread count.
 PointLevels buildLevels(const PointCloud& cloud, std::uint64_t seed = 0);
 
 struct MeshSampleParams {
@@ -36,7 +39,10 @@ struct MeshSampleParams {
 
 // Area-weighted random points on the triangles. Each point takes the normal of its face (or the
 // interpolated vertex normal when the mesh has normals), and colour, class and instance from the
-// nearest of its triangle's three vertices. Deterministic for (mesh, params).
+// nearest of its triangle's three vertices. Deterministic for (mesh, params) on any thread count.
+// round(area * density) points over the faces of non-zero area (zero-area faces get none); an empty mesh
+// gives an empty cloud. Throws InvalidArgument for a bad face index, a non-finite vertex, a non-positive
+// density, or more than max_points points.
 PointCloud sampleMesh(const TriangleMesh& mesh, const MeshSampleParams& params = {});
 
 }  // namespace rescan::points

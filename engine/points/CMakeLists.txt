@@ -1,0 +1,4 @@
+rescan_library(rescan_points
+  SOURCES cell_grid.cpp grid_index.cpp sampling.cpp normals.cpp
+  DEPS rescan_core
+  PRIVATE_DEPS TBB::tbb)

@@ -1,0 +1,163 @@
+// GridIndex: points bucketed into cubic cells; a query visits the cells its bounding box meets and tests
+// every point in them, so answers are exact. Cell lookup is an open-addressing hash for small boxes and a
+// binary search per x-row (rows are contiguous key runs) or a linear sweep over the cells for large ones,
+// so a query never costs more than a pass over the non-empty cells, however far apart the points are.
+#include "engine/points/grid_index.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "engine/core/error.h"
+
+namespace rescan::points {
+namespace {
+
+bool lessNeighbor(const Neighbor& a, const Neighbor& b) {
+  return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+}
+
+void checkQuery(const char* fn, const Vec3f& q, float r) {
+  if (!(r >= 0.f)) throw InvalidArgument(std::string("GridIndex::") + fn + ": distance must be >= 0, got " + std::to_string(r));
+  if (!q.allFinite()) throw InvalidArgument(std::string("GridIndex::") + fn + ": query point is not finite");
+}
+
+}  // namespace
+
+GridIndex::GridIndex(std::span<const Vec3f> points, float cell) {
+  if (!(cell > 0.f) || !std::isfinite(cell))
+    throw InvalidArgument("GridIndex: cell must be positive and finite, got " + std::to_string(cell));
+  if (points.size() > std::numeric_limits<std::uint32_t>::max() - 1u)
+    throw InvalidArgument("GridIndex: " + std::to_string(points.size()) + " points exceed 2^32-1");
+  cell_ = cell;
+  inv_cell_ = 1.f / cell;
+  cell_begin_.push_back(0);
+  if (points.empty()) return;
+  layout_ = detail::makeLayout(points, cell, "GridIndex");
+  detail::SortedCells sorted = detail::sortByCell(points, layout_);
+  keys_ = std::move(sorted.keys);
+  cell_begin_ = std::move(sorted.begin);
+  order_ = std::move(sorted.order);
+  points_.resize(points.size());
+  for (std::size_t j = 0; j < order_.size(); ++j) points_[j] = points[order_[j]];
+  box_ = boundsOf(points);
+  hash_.build(keys_);
+}
+
+std::size_t GridIndex::size() const { return points_.size(); }
+float GridIndex::cell() const { return cell_; }
+std::size_t GridIndex::cellCount() const { return keys_.size(); }
+
+bool GridIndex::cellBox(const Vec3f& q, double r, std::int64_t lo[3], std::int64_t hi[3]) const {
+  if (keys_.empty()) return false;
+  for (int a = 0; a < 3; ++a) {
+    const double l = (static_cast<double>(q[a]) - r - layout_.origin[a]) * layout_.inv_cell;
+    const double h = (static_cast<double>(q[a]) + r - layout_.origin[a]) * layout_.inv_cell;
+    const double top = static_cast<double>(layout_.dims[a] - 1);
+    if (h < 0.0 || l >= top + 1.0) return false;
+    lo[a] = static_cast<std::int64_t>(std::floor(std::max(l, 0.0)));
+    hi[a] = static_cast<std::int64_t>(std::floor(std::min(h, top)));
+  }
+  return true;
+}
+
+template <typename Visit>
+void GridIndex::forEachCell(const std::int64_t lo[3], const std::int64_t hi[3], Visit&& visit) const {
+  const double nx = static_cast<double>(hi[0] - lo[0] + 1);
+  const double rows = static_cast<double>(hi[1] - lo[1] + 1) * static_cast<double>(hi[2] - lo[2] + 1);
+  const double cells = static_cast<double>(keys_.size());
+  if (nx * rows <= 256.0) {
+    for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+        for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
+          if (const std::int64_t c = hash_.find(layout_.key(x, y, z)); c >= 0) visit(static_cast<std::size_t>(c));
+  } else if (rows * (std::log2(cells) + 1.0) < cells) {
+    for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+        const std::uint64_t last = layout_.key(hi[0], y, z);
+        auto it = std::lower_bound(keys_.begin(), keys_.end(), layout_.key(lo[0], y, z));
+        for (; it != keys_.end() && *it <= last; ++it) visit(static_cast<std::size_t>(it - keys_.begin()));
+      }
+    }
+  } else {
+    for (std::size_t c = 0; c < keys_.size(); ++c) {
+      const auto xyz = layout_.decode(keys_[c]);
+      if (xyz[0] >= lo[0] && xyz[0] <= hi[0] && xyz[1] >= lo[1] && xyz[1] <= hi[1] && xyz[2] >= lo[2] && xyz[2] <= hi[2])
+        visit(c);
+    }
+  }
+}
+
+void GridIndex::gather(const Vec3f& q, float r, std::vector<Neighbor>& out) const {
+  const float r2 = r * r;
+  // Pad the cell box so float rounding in the distance test can never admit a point outside it.
+  const double pad = static_cast<double>(r) * (1.0 + 1e-5) + 1e-9;
+  std::int64_t lo[3], hi[3];
+  if (!cellBox(q, pad, lo, hi)) return;
+  forEachCell(lo, hi, [&](std::size_t c) {
+    for (std::uint32_t j = cell_begin_[c], e = cell_begin_[c + 1]; j < e; ++j) {
+      const float d2 = (points_[j] - q).squaredNorm();
+      if (d2 <= r2) out.push_back({order_[j], d2});
+    }
+  });
+}
+
+void GridIndex::radius(const Vec3f& q, float r, std::vector<Neighbor>& out) const {
+  checkQuery("radius", q, r);
+  out.clear();
+  gather(q, r, out);
+  std::sort(out.begin(), out.end(), lessNeighbor);
+}
+
+void GridIndex::knn(const Vec3f& q, std::size_t k, float max_dist, std::vector<Neighbor>& out) const {
+  checkQuery("knn", q, max_dist);
+  out.clear();
+  if (k == 0 || points_.empty()) return;
+  // The cells meeting the box [q - r, q + r] hold every point closer than g, the distance from q to their
+  // boundary (g >= r; infinite on a side where they reach the end of the grid). Gather the points within
+  // min(g, max_dist): when there are at least k of them, the k nearest are among them; otherwise grow r.
+  const auto kth = static_cast<std::ptrdiff_t>(k - 1);
+  double r = std::min(static_cast<double>(cell_), static_cast<double>(max_dist));
+  for (;;) {
+    out.clear();
+    std::int64_t lo[3], hi[3];
+    if (!cellBox(q, r * (1.0 + 1e-5) + 1e-9, lo, hi)) {  // padded so that g >= r despite rounding
+      if (r >= static_cast<double>(max_dist)) return;
+      r *= 2.0;  // the query is off the grid: grow until the box reaches it (or max_dist stops us)
+      continue;
+    }
+    double g = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      const double qa = static_cast<double>(q[a]) - layout_.origin[a];
+      if (lo[a] > 0) g = std::min(g, qa - static_cast<double>(lo[a]) * layout_.cell);
+      if (hi[a] < layout_.dims[a] - 1) g = std::min(g, static_cast<double>(hi[a] + 1) * layout_.cell - qa);
+    }
+    // Shrink g a little so float rounding in d2 can never admit a point from an unvisited cell.
+    const bool complete = g >= static_cast<double>(max_dist);
+    const float limit2 = complete ? max_dist * max_dist : static_cast<float>(g * g * (1.0 - 1e-5));
+    forEachCell(lo, hi, [&](std::size_t c) {
+      for (std::uint32_t j = cell_begin_[c], e = cell_begin_[c + 1]; j < e; ++j) {
+        const float d2 = (points_[j] - q).squaredNorm();
+        if (d2 <= limit2) out.push_back({order_[j], d2});
+      }
+    });
+    if (complete || out.size() >= k || r >= static_cast<double>(max_dist)) break;
+    r = std::min(2.0 * r, static_cast<double>(max_dist));
+  }
+  if (out.size() > k) {
+    std::nth_element(out.begin(), out.begin() + kth, out.end(), lessNeighbor);
+    out.resize(k);
+  }
+  std::sort(out.begin(), out.end(), lessNeighbor);
+}
+
+bool GridIndex::nearest(const Vec3f& q, float max_dist, Neighbor& out) const {
+  thread_local std::vector<Neighbor> scratch;
+  knn(q, 1, max_dist, scratch);
+  if (scratch.empty()) return false;
+  out = scratch.front();
+  return true;
+}
+
+}  // namespace rescan::points

@@ -1,0 +1,3 @@
+rescan_test(test_points
+  SOURCES test_grid_index.cpp test_sampling.cpp test_normals.cpp
+  DEPS rescan_points TBB::tbb)

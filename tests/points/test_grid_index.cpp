@@ -1,0 +1,183 @@
+#include "engine/points/grid_index.h"
+
+#include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <limits>
+#include <vector>
+
+#include "engine/core/error.h"
+#include "engine/core/random.h"
+#include "tests/points/thread_helpers.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::points {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+std::vector<Neighbor> bruteRadius(const std::vector<Vec3f>& pts, const Vec3f& q, float r) {
+  std::vector<Neighbor> out;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const float d2 = (pts[i] - q).squaredNorm();
+    if (d2 <= r * r) out.push_back({static_cast<std::uint32_t>(i), d2});
+  }
+  std::sort(out.begin(), out.end(), [](const Neighbor& a, const Neighbor& b) {
+    return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+  });
+  return out;
+}
+
+std::vector<Neighbor> bruteKnn(const std::vector<Vec3f>& pts, const Vec3f& q, std::size_t k, float max_dist) {
+  auto all = bruteRadius(pts, q, max_dist);
+  if (all.size() > k) all.resize(k);
+  return all;
+}
+
+void expectSame(const std::vector<Neighbor>& got, const std::vector<Neighbor>& want, const char* what) {
+  ASSERT_EQ(got.size(), want.size()) << what << (want.empty() ? "" : " first wanted d2 " + std::to_string(want[0].dist2));
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].index, want[i].index) << what << " at " << i;
+    EXPECT_EQ(got[i].dist2, want[i].dist2) << what << " at " << i;
+  }
+}
+
+std::vector<Vec3f> queries(std::size_t n, std::uint64_t seed, float lo, float hi) {
+  Rng rng(seed);
+  std::vector<Vec3f> q;
+  for (std::size_t i = 0; i < n; ++i) q.emplace_back(rng.uniform(lo, hi), rng.uniform(lo, hi), rng.uniform(lo, hi));
+  return q;
+}
+
+TEST(GridIndex, RadiusMatchesBruteForce) {
+  const auto cloud = fixtures::randomCloud(3000, 7, -1.f, 1.f);
+  const GridIndex grid(cloud.positions, 0.1f);
+  EXPECT_EQ(grid.size(), cloud.size());
+  EXPECT_GT(grid.cellCount(), 100u);
+  std::vector<Neighbor> got;
+  for (const auto& q : queries(150, 11, -1.3f, 1.3f)) {
+    for (float r : {0.f, 0.03f, 0.1f, 0.25f, 0.7f, kInf}) {
+      grid.radius(q, r, got);
+      expectSame(got, bruteRadius(cloud.positions, q, r), "radius");
+    }
+  }
+}
+
+TEST(GridIndex, KnnAndNearestMatchBruteForce) {
+  const auto cloud = fixtures::randomCloud(3000, 8, -1.f, 1.f);
+  const GridIndex grid(cloud.positions, 0.05f);
+  std::vector<Neighbor> got;
+  for (const auto& q : queries(150, 12, -1.5f, 1.5f)) {
+    for (std::size_t k : {1u, 4u, 16u, 100u, 5000u}) {
+      for (float d : {0.02f, 0.1f, 0.5f, kInf}) {
+        grid.knn(q, k, d, got);
+        expectSame(got, bruteKnn(cloud.positions, q, k, d), "knn");
+      }
+    }
+    Neighbor nn;
+    const auto want = bruteKnn(cloud.positions, q, 1, 0.2f);
+    ASSERT_EQ(grid.nearest(q, 0.2f, nn), !want.empty());
+    if (!want.empty()) {
+      EXPECT_EQ(nn.index, want[0].index);
+      EXPECT_EQ(nn.dist2, want[0].dist2);
+    }
+  }
+  // From far outside the grid with no distance limit, knn still finds the k nearest.
+  grid.knn(Vec3f(50.f, -30.f, 10.f), 7, kInf, got);
+  expectSame(got, bruteKnn(cloud.positions, Vec3f(50.f, -30.f, 10.f), 7, kInf), "far knn");
+}
+
+TEST(GridIndex, TiesAndDuplicatesBreakByIndex) {
+  // Six points at distance 1 from the origin on the axes, each duplicated, plus the origin twice.
+  std::vector<Vec3f> pts;
+  const Vec3f dirs[6] = {Vec3f::UnitX(), -Vec3f::UnitX(), Vec3f::UnitY(), -Vec3f::UnitY(), Vec3f::UnitZ(), -Vec3f::UnitZ()};
+  for (int rep = 0; rep < 2; ++rep)
+    for (const auto& d : dirs) pts.push_back(d);
+  pts.push_back(Vec3f::Zero());
+  pts.push_back(Vec3f::Zero());
+  const GridIndex grid(pts, 0.3f);
+  std::vector<Neighbor> got;
+  grid.knn(Vec3f::Zero(), 5, 2.f, got);
+  ASSERT_EQ(got.size(), 5u);
+  EXPECT_EQ(got[0].index, 12u);
+  EXPECT_EQ(got[1].index, 13u);
+  EXPECT_EQ(got[2].index, 0u);
+  EXPECT_EQ(got[3].index, 1u);
+  EXPECT_EQ(got[4].index, 2u);
+  grid.radius(Vec3f::Zero(), 1.f, got);  // inclusive: every point
+  ASSERT_EQ(got.size(), 14u);
+  for (std::size_t i = 2; i < got.size(); ++i) EXPECT_EQ(got[i].index, i - 2);
+  Neighbor nn;
+  // Equidistant (d2 = 0.5 exactly) from +X, +Y and the origin, each twice: the lowest index wins.
+  ASSERT_TRUE(grid.nearest(Vec3f(0.5f, 0.5f, 0.f), kInf, nn));
+  EXPECT_EQ(nn.index, 0u);
+  EXPECT_EQ(nn.dist2, 0.5f);
+  ASSERT_TRUE(grid.nearest(Vec3f(0.f, 0.5f, 0.5f), kInf, nn));
+  EXPECT_EQ(nn.index, 2u);
+  ASSERT_TRUE(grid.nearest(Vec3f(2.f, 0.f, 0.f), kInf, nn));
+  EXPECT_EQ(nn.index, 0u);
+}
+
+TEST(GridIndex, EmptyInput) {
+  const GridIndex grid(std::span<const Vec3f>{}, 0.1f);
+  EXPECT_EQ(grid.size(), 0u);
+  std::vector<Neighbor> got{{1, 1.f}};
+  grid.radius(Vec3f::Zero(), 1.f, got);
+  EXPECT_TRUE(got.empty());
+  grid.knn(Vec3f::Zero(), 3, kInf, got);
+  EXPECT_TRUE(got.empty());
+  Neighbor nn;
+  EXPECT_FALSE(grid.nearest(Vec3f::Zero(), kInf, nn));
+}
+
+TEST(GridIndex, FarApartPoints) {
+  // 10 km apart at 1 cm cells: 10^6 cells per axis, within the 2^21 limit; queries stay cheap.
+  const std::vector<Vec3f> pts = {Vec3f(0, 0, 0), Vec3f(10000.f, 0, 0), Vec3f(0, 0, 10000.f), Vec3f(0.005f, 0, 0)};
+  const GridIndex grid(pts, 0.01f);
+  std::vector<Neighbor> got;
+  grid.knn(Vec3f(5000.f, 0, 0), 2, kInf, got);  // 4999.995 m to point 3, then a tie at 5000 m: index 0
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[0].index, 3u);
+  EXPECT_EQ(got[1].index, 0u);
+  grid.knn(Vec3f(1000.f, 0, 9500.f), 1, kInf, got);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].index, 2u);
+  grid.radius(Vec3f(0, 0, 0), 0.01f, got);
+  ASSERT_EQ(got.size(), 2u);
+  EXPECT_EQ(got[1].index, 3u);
+  grid.radius(Vec3f(0, 0, 0), kInf, got);
+  EXPECT_EQ(got.size(), 4u);
+}
+
+TEST(GridIndex, RejectsBadInput) {
+  const std::vector<Vec3f> pts = {Vec3f(0, 0, 0), Vec3f(1, 1, 1)};
+  EXPECT_THROW(GridIndex(pts, 0.f), InvalidArgument);
+  EXPECT_THROW(GridIndex(pts, -1.f), InvalidArgument);
+  EXPECT_THROW(GridIndex(pts, std::numeric_limits<float>::quiet_NaN()), InvalidArgument);
+  EXPECT_THROW(GridIndex(pts, kInf), InvalidArgument);
+  // An absurd extent for the cell size is rejected, not overflowed.
+  const std::vector<Vec3f> huge = {Vec3f(0, 0, 0), Vec3f(1e8f, 0, 0)};
+  EXPECT_THROW(GridIndex(huge, 0.01f), InvalidArgument);
+  const std::vector<Vec3f> nan = {Vec3f(0, 0, 0), Vec3f(std::numeric_limits<float>::quiet_NaN(), 0, 0)};
+  EXPECT_THROW(GridIndex(nan, 0.1f), InvalidArgument);
+  const GridIndex grid(pts, 0.5f);
+  std::vector<Neighbor> got;
+  EXPECT_THROW(grid.radius(Vec3f::Zero(), -1.f, got), InvalidArgument);
+  EXPECT_THROW(grid.knn(Vec3f(kInf, 0, 0), 1, 1.f, got), InvalidArgument);
+}
+
+TEST(GridIndex, ConcurrentQueriesMatchSequential) {
+  const auto cloud = fixtures::randomCloud(20000, 9, 0.f, 2.f);
+  const GridIndex grid(cloud.positions, 0.05f);
+  const auto qs = queries(4000, 13, 0.f, 2.f);
+  std::vector<std::vector<Neighbor>> seq(qs.size()), par(qs.size());
+  for (std::size_t i = 0; i < qs.size(); ++i) grid.knn(qs[i], 10, 0.2f, seq[i]);
+  testing::withThreads(4, [&] {
+    tbb::parallel_for(std::size_t{0}, qs.size(), [&](std::size_t i) { grid.knn(qs[i], 10, 0.2f, par[i]); });
+  });
+  for (std::size_t i = 0; i < qs.size(); ++i) expectSame(par[i], seq[i], "parallel knn");
+}
+
+}  // namespace
+}  // namespace rescan::points
