@@ -1,0 +1,160 @@
+// Dataset-level evaluation: reads each step's GT scan and prediction, reduces it with countStep, and
+// pools the counts into the report (BRIEF section 5). One step is in memory at a time.
+#include "engine/eval/evaluate.h"
+
+#include <nlohmann/json.hpp>
+#include <set>
+#include <system_error>
+
+#include "engine/core/error.h"
+#include "engine/core/fs.h"
+#include "engine/core/log.h"
+#include "engine/io/ply.h"
+
+namespace rescan::eval {
+namespace stdfs = std::filesystem;
+namespace {
+
+bool isFile(const stdfs::path& p) {
+  std::error_code ec;
+  return stdfs::is_regular_file(p, ec);
+}
+
+PointCloud readLabelled(const stdfs::path& path, const char* what) {
+  io::PlyReadParams rp;
+  rp.require_labels = true;
+  PointCloud c = io::readPointCloud(path.string(), rp);
+  if (!c.hasClasses() || !c.hasInstances())
+    throw IoError(path.string() + ": " + what + " has no class_idx / instance_idx labels");
+  return c;
+}
+
+}  // namespace
+
+stdfs::path predictionPath(const stdfs::path& predictions, const std::string& scene, int k) {
+  const std::string name = scene + "_" + std::to_string(k) + ".ply";
+  const stdfs::path flat = predictions / name;
+  if (isFile(flat)) return flat;
+  const stdfs::path nested = predictions / scene / name;
+  if (isFile(nested)) return nested;
+  throw IoError(flat.string() + ": missing prediction for scene " + scene + " step " + std::to_string(k) +
+                " (also looked for " + nested.string() + ")");
+}
+
+std::map<int, std::vector<std::int32_t>> loadChangedSince0(const stdfs::path& truth_json) {
+  const std::string path = truth_json.string();
+  const std::string text = fs::readFile(truth_json);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(path + ": not valid JSON (" + e.what() + ")");
+  }
+  std::map<int, std::vector<std::int32_t>> out;
+  try {
+    if (!j.is_object() || !j.contains("steps") || !j["steps"].is_array()) throw IoError(path + ": no \"steps\" array");
+    for (const auto& step : j["steps"]) {
+      if (!step.contains("k") || !step["k"].is_number_integer())
+        throw IoError(path + ": a step without an integer \"k\"");
+      const int k = step["k"].get<int>();
+      if (!step.contains("changed_since_0") || !step["changed_since_0"].is_array())
+        throw IoError(path + ": step " + std::to_string(k) + " has no \"changed_since_0\" array");
+      std::vector<std::int32_t> ids;
+      for (const auto& v : step["changed_since_0"]) {
+        if (!v.is_number_integer() || v.get<std::int64_t>() < 0)
+          throw IoError(path + ": step " + std::to_string(k) + ": changed_since_0 holds " + v.dump() +
+                        ", not an instance id");
+        ids.push_back(v.get<std::int32_t>());
+      }
+      if (!out.emplace(k, std::move(ids)).second) throw IoError(path + ": step " + std::to_string(k) + " listed twice");
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(path + ": " + e.what());
+  }
+  return out;
+}
+
+std::vector<const store::Scene*> selectScenes(const store::Dataset& dataset, const std::vector<std::string>& names) {
+  std::vector<const store::Scene*> out;
+  if (names.empty()) {
+    for (const auto& s : dataset.scenes) out.push_back(&s);
+    return out;
+  }
+  std::set<std::string> seen;
+  for (const auto& n : names) {
+    const store::Scene* s = dataset.find(n);
+    if (!s) throw InvalidArgument("scene '" + n + "' is not in " + (dataset.root / "scene_list.txt").string());
+    if (seen.insert(n).second) out.push_back(s);
+  }
+  return out;
+}
+
+LoadedStep loadStep(const store::Scene& scene, const store::Step& step, const stdfs::path& predictions,
+                    const std::map<int, std::vector<std::int32_t>>* changed, float position_tolerance) {
+  LoadedStep s;
+  s.gt_path = step.ply;
+  s.pred_path = predictionPath(predictions, scene.name, step.k);
+  s.gt = readLabelled(s.gt_path, "ground truth");
+  s.pred = readLabelled(s.pred_path, "prediction");
+  if (s.pred.size() != s.gt.size())
+    throw IoError(s.pred_path.string() + ": " + std::to_string(s.pred.size()) + " points, but its ground truth " +
+                  s.gt_path.string() + " has " + std::to_string(s.gt.size()) +
+                  " (predictions are per GT point, in GT order)");
+  if (step.equivalences) s.equivalences = store::loadEquivalences(*step.equivalences);
+  if (changed) {
+    auto it = changed->find(step.k);
+    if (it == changed->end())
+      throw IoError((scene.truth ? scene.truth->string() : scene.name + "/truth.json") + ": no entry for step " +
+                    std::to_string(step.k));
+    s.changed = it->second;
+  }
+  if (position_tolerance > 0.f) {
+    const float tol2 = position_tolerance * position_tolerance;
+    std::size_t off = 0;
+    for (std::size_t i = 0; i < s.gt.size(); ++i)
+      if (!((s.gt.positions[i] - s.pred.positions[i]).squaredNorm() <= tol2)) ++off;
+    if (off > 0)
+      log::warn(s.pred_path.string(), ": ", off, " of ", s.gt.size(), " points lie more than ", position_tolerance,
+                " m from the GT point of the same index; is the prediction in GT point order?");
+  }
+  return s;
+}
+
+EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& predictions,
+                           const DatasetEvalParams& params) {
+  const store::Dataset dataset = store::openDataset(dataset_root);
+  const auto scenes = selectScenes(dataset, params.scenes);
+  std::size_t total = 0;
+  for (const auto* s : scenes) total += s->steps.empty() ? 0 : s->steps.size() - 1;
+
+  std::vector<StepCounts> counts;
+  counts.reserve(total);
+  std::size_t done = 0;
+  for (const store::Scene* scene : scenes) {
+    std::optional<std::map<int, std::vector<std::int32_t>>> changed;
+    if (params.use_truth && scene->truth) changed = loadChangedSince0(*scene->truth);
+    for (const store::Step& step : scene->steps) {
+      if (step.k == 0) continue;  // t0 is given, not predicted
+      ++done;
+      if (params.progress)
+        params.progress("eval: " + scene->name + " step " + std::to_string(step.k) + " (" + std::to_string(done) + "/" +
+                        std::to_string(total) + ")");
+      const LoadedStep s =
+          loadStep(*scene, step, predictions, changed ? &*changed : nullptr, params.position_tolerance);
+      StepLabels labels{s.gt.class_id,
+                        s.gt.instance_id,
+                        s.pred.class_id,
+                        s.pred.instance_id,
+                        s.equivalences ? &*s.equivalences : nullptr,
+                        s.changed};
+      counts.push_back(countStep(labels, scene->name, step.k));
+    }
+  }
+  if (counts.empty())
+    throw IoError(dataset_root.string() + ": no step k >= 1 to evaluate (every scene has only step 0)");
+  MetricParams mp = params.metrics;
+  mp.classes = dataset.classes;
+  return computeReport(counts, mp);
+}
+
+}  // namespace rescan::eval
