@@ -16,6 +16,10 @@ GlobalOptions& globalOptions();
 
 void addInfoCommand(CLI::App& app);
 void addInitCommand(CLI::App& app);
+void addEvalCommand(CLI::App& app);        // cmd_eval.cpp: rescan eval
+void addExportEvalCommand(CLI::App& app);  // cmd_eval.cpp: rescan export-eval
+void addBaselineCommand(CLI::App& app);    // cmd_baseline.cpp: rescan baseline static
+void addSynthCommand(CLI::App& app);
 
 // Parses "y" / "z" for --up; throws InvalidArgument otherwise.
 bool parseZUp(const std::string& up);

@@ -49,6 +49,10 @@ int main(int argc, char** argv) {
 
   cli::addInfoCommand(app);
   cli::addInitCommand(app);
+  cli::addEvalCommand(app);
+  cli::addExportEvalCommand(app);
+  cli::addBaselineCommand(app);
+  cli::addSynthCommand(app);
 
   try {
     app.parse(argc, argv);

@@ -18,16 +18,16 @@
 using namespace rescan;
 
 namespace {
-struct Run {
+struct CmdResult {
   int code = -1;
   std::string out, err;
 };
 
-Run rescanCmd(const std::string& args, const std::filesystem::path& dir) {
+CmdResult rescanCmd(const std::string& args, const std::filesystem::path& dir) {
   const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
   const std::string cmd = std::string(RESCAN_BINARY) + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
   const int status = std::system(cmd.c_str());
-  Run r;
+  CmdResult r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   auto slurp = [](const std::filesystem::path& p) {
     std::ifstream f(p);
@@ -43,7 +43,7 @@ int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), 
 
 TEST(Cli, HelpListsCommands) {
   const auto dir = fixtures::freshDir();
-  const Run r = rescanCmd("--help", dir);
+  const CmdResult r = rescanCmd("--help", dir);
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("info"), std::string::npos);
   EXPECT_NE(r.out.find("init"), std::string::npos);
@@ -51,7 +51,7 @@ TEST(Cli, HelpListsCommands) {
 
 TEST(Cli, UnknownCommandIsUsageError) {
   const auto dir = fixtures::freshDir();
-  const Run r = rescanCmd("frobnicate", dir);
+  const CmdResult r = rescanCmd("frobnicate", dir);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(lines(r.err), 1) << r.err;
 }
@@ -60,12 +60,12 @@ TEST(Cli, InfoTableAndJson) {
   const auto dir = fixtures::freshDir();
   const auto ply = dir / "room.ply";
   io::writePly(ply.string(), fixtures::segmentedRoom(0.1f));
-  const Run table = rescanCmd("info " + ply.string(), dir);
+  const CmdResult table = rescanCmd("info " + ply.string(), dir);
   ASSERT_EQ(table.code, 0) << table.err;
   EXPECT_NE(table.out.find("chair"), std::string::npos);
   EXPECT_NE(table.out.find("instances (8"), std::string::npos) << table.out;
 
-  const Run json = rescanCmd("info --json " + ply.string(), dir);
+  const CmdResult json = rescanCmd("info --json " + ply.string(), dir);
   ASSERT_EQ(json.code, 0) << json.err;
   const auto j = nlohmann::json::parse(json.out);
   EXPECT_EQ(j["points"].get<std::size_t>(), fixtures::segmentedRoom(0.1f).size());
@@ -79,12 +79,12 @@ TEST(Cli, BadInputIsOneLineNamingTheFile) {
   std::string bytes = io::serializePly(fixtures::randomCloud(100, 1));
   bytes.resize(bytes.size() - 17);
   std::ofstream(bad, std::ios::binary) << bytes;
-  const Run r = rescanCmd("info " + bad.string(), dir);
+  const CmdResult r = rescanCmd("info " + bad.string(), dir);
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("truncated.ply"), std::string::npos) << r.err;
 
-  const Run missing = rescanCmd("info " + (dir / "nope.ply").string(), dir);
+  const CmdResult missing = rescanCmd("info " + (dir / "nope.ply").string(), dir);
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("nope.ply"), std::string::npos);
 }
@@ -93,7 +93,7 @@ TEST(Cli, InitWritesALoadableModel) {
   const auto dir = fixtures::freshDir();
   const auto ply = dir / "scan_0.ply";
   io::writePly(ply.string(), fixtures::segmentedRoom(0.1f));
-  const Run r = rescanCmd("init " + ply.string() + " --out " + (dir / "model").string(), dir);
+  const CmdResult r = rescanCmd("init " + ply.string() + " --out " + (dir / "model").string(), dir);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("objects     8 (3 dynamic, 5 static)"), std::string::npos) << r.out;
   const TemporalModel m = store::loadModel(dir / "model");
@@ -111,7 +111,7 @@ TEST(Cli, InitRejectsUnlabelledScan) {
   io::PlyWriteParams wp;
   wp.reference_layout = false;
   io::writePly(ply.string(), c, wp);
-  const Run r = rescanCmd("init " + ply.string() + " --out " + (dir / "model").string(), dir);
+  const CmdResult r = rescanCmd("init " + ply.string() + " --out " + (dir / "model").string(), dir);
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("plain.ply"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "model"));

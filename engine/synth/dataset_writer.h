@@ -1,0 +1,67 @@
+#pragma once
+// Presets and the on-disk benchmark: the Rescan dataset layout (BRIEF section 3, engine/store/dataset.h)
+// plus <scene>/truth.json (docs/truth_format.md). Every file is written atomically.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/synth/scanner.h"
+
+namespace rescan::synth {
+
+enum class Preset {
+  kTiny,   // 1 scene, 3 steps, ~4 x 4 m room, 320x240 camera, 2 cm spacing: seconds (tests, demo)
+  kPaper,  // 13 scenes, 45 scans (3 to 5 steps), rooms and object counts like the paper's, 640x480, 1 cm
+  kLarge,  // 2 scenes of 8-10 m rooms with 40+ objects, 4 steps each, 640x480, 1 cm
+};
+Preset parsePreset(const std::string& name);  // "tiny" | "paper" | "large"; InvalidArgument otherwise
+const char* presetName(Preset preset);
+
+int presetSceneCount(Preset preset);
+// Steps of scene `index` (the paper preset cycles 3,4,3,5,3,3,4,3,5,3,3,3,3: 45 scans over 13 scenes).
+int presetSteps(Preset preset, int index);
+// Scene parameters of scene `index` (room kinds vary with the index: bedroom, living room, office, ...).
+SceneParams presetSceneParams(Preset preset, int index);
+ScanParams presetScanParams(Preset preset);
+
+struct DatasetParams {
+  std::filesystem::path out;   // dataset root (created; existing files of the same names are replaced)
+  Preset preset = Preset::kTiny;
+  std::uint64_t seed = 1;      // everything derives from it: same seed, same bytes, on any thread count
+  int scenes = 0;              // 0: the preset's count
+  // Called after each written scan with a one-line message (the CLI prints it to stderr). Optional.
+  std::function<void(const std::string&)> progress;
+};
+
+struct SceneSummary {
+  std::string name;
+  int steps = 0;
+  std::size_t objects = 0;            // distinct instances over all steps
+  std::size_t changes = 0;            // change records over all steps
+  std::vector<std::size_t> points;    // per step
+};
+
+struct DatasetSummary {
+  std::filesystem::path root;
+  std::vector<SceneSummary> scenes;
+  std::size_t scans = 0, points = 0, objects = 0, changes = 0;
+  double seconds = 0.0;               // wall time
+};
+
+// Generates, scans and writes every scene; scene_list.txt is written last, so a dataset interrupted
+// half-way is not listed as complete. Throws IoError naming the path on write failures.
+DatasetSummary writeDataset(const DatasetParams& params);
+
+// Scene name of scene `index`: "synth_<preset>_<index, 3 digits>".
+std::string sceneName(Preset preset, int index);
+// The equivalence file of step k: lines `base | eq1 eq2 ...` for instances with identical partners.
+std::string equivalenceText(const SyntheticScene& scene, int k);
+// truth.json (docs/truth_format.md); `points` per step (may be empty), `dataset_seed` and `preset` as given.
+std::string truthJson(const SyntheticScene& scene, const std::string& preset, std::uint64_t dataset_seed,
+                      const std::vector<std::size_t>& points);
+// nyu40_classes.txt: `class <name> <id>` for every NYU40 entry.
+std::string classListText();
+
+}  // namespace rescan::synth

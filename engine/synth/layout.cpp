@@ -1,0 +1,418 @@
+// Step-0 layout: room structure, then furniture groups placed by rejection sampling.
+#include "engine/synth/layout.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <string>
+
+namespace rescan::synth {
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+float wallYaw(int wall) {
+  constexpr float yaw[4] = {0.f, -kPi / 2, kPi, kPi / 2};  // turns +Z (the template's front) into the room
+  return yaw[wall & 3];
+}
+Vec3f wallOrigin(const Room& r, int wall) {
+  switch (wall & 3) {
+    case 0: return {0.f, 0.f, -0.5f * r.depth};
+    case 1: return {0.5f * r.width, 0.f, 0.f};
+    case 2: return {0.f, 0.f, 0.5f * r.depth};
+    default: return {-0.5f * r.width, 0.f, 0.f};
+  }
+}
+
+float f(Rng& rng, float lo, float hi) { return static_cast<float>(rng.uniform(lo, hi)); }
+
+// Places groups of templates: every member is tested against what is already placed (and the group's
+// earlier members) and the group is kept only when its required members all fit.
+class Placer {
+ public:
+  struct Member {
+    int tmpl = 0;
+    Pose pose;
+    int carrier = -1;       // index of the member it rests on, or -1
+    bool optional = false;  // skipped (with what rests on it) when it does not fit
+  };
+
+  Placer(Layout& layout, Rng& rng, const RoomParams& p) : l_(layout), rng_(rng), p_(p) {}
+
+  // The first template of `kind` when `reuse` and one exists, else a new one.
+  int templateFor(Kind kind, bool reuse) {
+    if (reuse)
+      for (std::size_t i = 0; i < l_.templates.size(); ++i)
+        if (l_.templates[i].kind == kind && !isRoomStructure(l_.templates[i])) return static_cast<int>(i);
+    const int n = counts_[kind]++;
+    l_.templates.push_back(makeTemplate(kind, rng_, std::string(kindName(kind)) + "." + std::to_string(n)));
+    return static_cast<int>(l_.templates.size()) - 1;
+  }
+  const Template& tmpl(int i) const { return l_.templates[static_cast<std::size_t>(i)]; }
+
+  bool tryAdd(const std::vector<Member>& group) {
+    const std::size_t start = l_.objects.size();
+    std::vector<std::int32_t> id(group.size(), kNoInstance);
+    std::int32_t next = l_.next_instance;
+    for (std::size_t i = 0; i < group.size(); ++i) {
+      const Member& m = group[i];
+      const std::int32_t carrier = m.carrier >= 0 ? id[static_cast<std::size_t>(m.carrier)] : kNoInstance;
+      const bool carrier_missing = m.carrier >= 0 && carrier == kNoInstance;
+      if (carrier_missing || !poseFits(l_.templates, l_.objects, l_.room, l_.keep_out, m.tmpl, m.pose, {}, carrier, p_.margin)) {
+        if (m.optional) continue;
+        l_.objects.resize(start);
+        return false;
+      }
+      id[i] = next++;
+      l_.objects.push_back({id[i], m.tmpl, m.pose, carrier});
+    }
+    l_.next_instance = next;
+    return true;
+  }
+
+  // Repeats `make` (which draws a new candidate group) until one fits or attempts run out.
+  template <typename Make>
+  bool place(Make make) {
+    for (int a = 0; a < p_.attempts; ++a)
+      if (tryAdd(make())) return true;
+    return false;
+  }
+
+  // A uniformly random position in the room (poseFits then checks the object's bounds).
+  Pose freePose(float yaw) {
+    const float x = f(rng_, -0.5f * l_.room.width + 0.2f, 0.5f * l_.room.width - 0.2f);
+    const float z = f(rng_, -0.5f * l_.room.depth + 0.2f, 0.5f * l_.room.depth - 0.2f);
+    return Pose::floor(x, z, yaw);
+  }
+  int randomWall() { return static_cast<int>(rng_.index(4)); }
+  float randomAlong(int wall, float half_width) {
+    const float lim = std::max(0.f, 0.5f * wallLength(l_.room, wall) - half_width - 0.02f);
+    return f(rng_, -lim, lim);
+  }
+  // Pose on top of `carrier_pose`'s support surface, at (x, z) in the carrier frame.
+  static Pose onTop(const Template& carrier, const Pose& carrier_pose, float x, float z, float yaw) {
+    return carrier_pose * Pose::floor(x, z, yaw, carrier.support_height);
+  }
+  // A random spot on the carrier's top for an object of half-size `half` (x, z) when it fits there.
+  Pose randomOnTop(int carrier, const Pose& carrier_pose, int item) {
+    const Template& c = tmpl(carrier);
+    const Template& t = tmpl(item);
+    const float yaw = f(rng_, -kPi, kPi);
+    const float rad = 0.5f * Eigen::Vector2f(t.bounds.size().x(), t.bounds.size().z()).norm();
+    const float hx = std::max(0.f, c.support_half.x() - rad), hz = std::max(0.f, c.support_half.y() - rad);
+    return onTop(c, carrier_pose, f(rng_, -hx, hx), f(rng_, -hz, hz), yaw);
+  }
+
+  Rng& rng() { return rng_; }
+  Layout& layout() { return l_; }
+
+ private:
+  Layout& l_;
+  Rng& rng_;
+  const RoomParams& p_;
+  std::map<Kind, int> counts_;
+};
+
+Rgb jittered(Rgb c, Rng& rng, int amount) {
+  const int s = static_cast<int>(rng.uniform(-amount, amount));
+  return {static_cast<std::uint8_t>(std::clamp(c[0] + s, 0, 255)), static_cast<std::uint8_t>(std::clamp(c[1] + s, 0, 255)),
+          static_cast<std::uint8_t>(std::clamp(c[2] + s, 0, 255))};
+}
+
+void addStructure(Placer& pl, const RoomParams& p) {
+  Layout& l = pl.layout();
+  Rng& rng = pl.rng();
+  const Room& r = l.room;
+  static constexpr std::array<Rgb, 5> kWalls{{{228, 225, 218}, {240, 238, 232}, {215, 220, 225}, {225, 215, 195}, {200, 210, 200}}};
+  static constexpr std::array<Rgb, 5> kFloors{{{176, 140, 100}, {150, 115, 80}, {160, 160, 158}, {120, 110, 100}, {200, 190, 170}}};
+  const Rgb wall_color = jittered(kWalls[rng.index(kWalls.size())], rng, 6);
+  const Rgb floor_color = jittered(kFloors[rng.index(kFloors.size())], rng, 6);
+  const float t = r.wall_thickness;
+  for (int w = 0; w < 4; ++w) {
+    // walls 0 and 2 run past the corners so the room is closed
+    const float len = wallLength(r, w) + ((w % 2 == 0) ? 2 * t : 0.f);
+    l.templates.push_back(makeWall(len, r.height, t, wall_color, "wall." + std::to_string(w)));
+    const int ti = static_cast<int>(l.templates.size()) - 1;
+    l.objects.push_back({l.next_instance++, ti, Pose::floor(wallOrigin(r, w).x(), wallOrigin(r, w).z(), wallYaw(w)), kNoInstance});
+  }
+  l.templates.push_back(makeFloor(0.5f * r.width + t, 0.5f * r.depth + t, 0.05f, floor_color, "floor.0"));
+  l.objects.push_back({l.next_instance++, static_cast<int>(l.templates.size()) - 1, Pose::identity(), kNoInstance});
+
+  // Doors, each with a swing area in front of it that stays free of furniture.
+  const int doors = p.doors.draw(rng);
+  for (int d = 0; d < doors; ++d) {
+    const int ti = pl.templateFor(Kind::kDoor, false);
+    const Template& dt = pl.tmpl(ti);
+    pl.place([&] {
+      const int w = pl.randomWall();
+      return std::vector<Placer::Member>{{ti, wallPose(r, w, dt, pl.randomAlong(w, 0.5f * dt.bounds.size().x()), 0.f), -1, false}};
+    });
+    const ObjectState& placed = l.objects.back();
+    if (placed.template_index != ti) continue;  // did not fit anywhere
+    ObjectBox swing = objectBox(dt, placed.pose);
+    const Vec3f in = placed.pose.rotate(Vec3f::UnitZ());
+    const float depth = 0.5f * (dt.bounds.size().x() + 0.2f);
+    swing.center += Eigen::Vector2f(in.x(), in.z()) * (depth - swing.half.y());
+    swing.half.y() = depth;
+    swing.half.x() += 0.1f;
+    swing.y0 = 0.f;
+    l.keep_out.push_back(swing);
+  }
+  const int windows = p.windows.draw(rng);
+  for (int i = 0; i < windows; ++i) {
+    const int ti = pl.templateFor(Kind::kWindow, rng.uniform() < 0.7);  // windows of a room often match
+    const Template& wt = pl.tmpl(ti);
+    const float sill = std::min(f(rng, 0.8f, 1.0f), r.height - 0.2f - wt.bounds.max.y());
+    if (sill < 0.6f) continue;  // too tall for this room
+    pl.place([&] {
+      const int w = pl.randomWall();
+      return std::vector<Placer::Member>{{ti, wallPose(r, w, wt, pl.randomAlong(w, 0.5f * wt.bounds.size().x()), 0.f, sill), -1, true}};
+    });
+  }
+}
+
+void addBedSet(Placer& pl) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  const int bed = pl.templateFor(Kind::kBed, false);
+  const int ns = pl.templateFor(Kind::kNightStand, false);
+  const int lamp = pl.templateFor(Kind::kTableLamp, false);
+  const int stands = rng.uniform() < 0.7 ? 2 : 1;
+  pl.place([&] {
+    const Template& bt = pl.tmpl(bed);
+    const Template& nt = pl.tmpl(ns);
+    const int w = pl.randomWall();
+    const float along = pl.randomAlong(w, 0.5f * bt.bounds.size().x() + (stands == 2 ? nt.bounds.size().x() + 0.1f : 0.f));
+    std::vector<Placer::Member> g{{bed, wallPose(r, w, bt, along, 0.01f), -1, false}};
+    const float off = 0.5f * bt.bounds.size().x() + 0.05f + 0.5f * nt.bounds.size().x();
+    const float side = rng.uniform() < 0.5 ? -1.f : 1.f;
+    for (int s = 0; s < stands; ++s) {
+      g.push_back({ns, wallPose(r, w, nt, along + (s == 0 ? side : -side) * off, 0.02f), -1, true});
+      const int carrier = static_cast<int>(g.size()) - 1;
+      if (rng.uniform() < 0.85) g.push_back({lamp, Placer::onTop(nt, g.back().pose, f(rng, -0.02f, 0.02f), f(rng, -0.02f, 0.02f), f(rng, -kPi, kPi)), carrier, true});
+    }
+    return g;
+  });
+}
+
+void addDiningSet(Placer& pl, const RoomParams& p) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  const int table = pl.templateFor(Kind::kTable, false);
+  const int chair = pl.templateFor(rng.uniform() < 0.5 ? Kind::kChairFourLeg : Kind::kChairSpindle, false);
+  const int n = p.dining_chairs.draw(rng);
+  const int extra = rng.uniform() < 0.5 ? pl.templateFor(rng.uniform() < 0.5 ? Kind::kBooks : Kind::kBox, false) : -1;
+  pl.place([&] {
+    const Template& tt = pl.tmpl(table);
+    const Template& ct = pl.tmpl(chair);
+    const float yaw = static_cast<float>(rng.index(4)) * kPi / 2 + static_cast<float>(rng.normal(0.0, 0.04));
+    const Pose tp = Pose::floor(f(rng, -0.5f * r.width + 0.8f, 0.5f * r.width - 0.8f), f(rng, -0.5f * r.depth + 0.8f, 0.5f * r.depth - 0.8f), yaw);
+    std::vector<Placer::Member> g{{table, tp, -1, false}};
+    const float thx = tt.bounds.max.x(), thz = tt.bounds.max.z(), cd = 0.5f * ct.bounds.size().z();
+    const int per_side = std::max(1, static_cast<int>(2 * thx / 0.6f));
+    // slots: long sides first (alternating), then the two ends; chairs face the table
+    std::vector<Pose> slots;
+    for (int i = 0; i < per_side; ++i) {
+      const float x = -thx + (2 * thx) * (i + 0.5f) / per_side;
+      slots.push_back(Pose::floor(x, thz + 0.06f + cd, kPi));
+      slots.push_back(Pose::floor(x, -thz - 0.06f - cd, 0.f));
+    }
+    slots.push_back(Pose::floor(thx + 0.06f + cd, 0.f, -kPi / 2));
+    slots.push_back(Pose::floor(-thx - 0.06f - cd, 0.f, kPi / 2));
+    for (int i = 0; i < n && i < static_cast<int>(slots.size()); ++i) {
+      // pulled out a little and turned a little, as people leave them
+      const Pose jitter = Pose::floor(0.f, -f(rng, 0.f, 0.15f), static_cast<float>(rng.normal(0.0, 0.12)));
+      g.push_back({chair, tp * slots[static_cast<std::size_t>(i)] * jitter, -1, true});
+    }
+    if (extra >= 0) g.push_back({extra, pl.randomOnTop(table, tp, extra), 0, true});
+    return g;
+  });
+}
+
+void addLounge(Placer& pl) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  const int sofa = pl.templateFor(Kind::kSofa, false);
+  const int table = pl.templateFor(Kind::kCoffeeTable, false);
+  const int books = rng.uniform() < 0.6 ? pl.templateFor(Kind::kBooks, false) : -1;
+  pl.place([&] {
+    const Template& st = pl.tmpl(sofa);
+    const Template& tt = pl.tmpl(table);
+    const int w = pl.randomWall();
+    const Pose sp = wallPose(r, w, st, pl.randomAlong(w, 0.5f * st.bounds.size().x()), f(rng, 0.02f, 0.1f));
+    const Pose tp = sp * Pose::floor(f(rng, -0.1f, 0.1f), st.bounds.max.z() + f(rng, 0.35f, 0.45f) + tt.bounds.max.z(), static_cast<float>(rng.normal(0.0, 0.05)));
+    std::vector<Placer::Member> g{{sofa, sp, -1, false}, {table, tp, -1, true}};
+    if (books >= 0) g.push_back({books, pl.randomOnTop(table, tp, books), 1, true});
+    return g;
+  });
+}
+
+void addDeskSet(Placer& pl) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  const int desk = pl.templateFor(Kind::kDesk, true);          // an office's desks match
+  const int chair = pl.templateFor(Kind::kChairOffice, true);
+  std::vector<int> items;
+  if (rng.uniform() < 0.7) items.push_back(pl.templateFor(Kind::kTableLamp, rng.uniform() < 0.5));
+  if (rng.uniform() < 0.8) items.push_back(pl.templateFor(Kind::kBooks, false));
+  if (rng.uniform() < 0.3) items.push_back(pl.templateFor(Kind::kBox, false));
+  pl.place([&] {
+    const Template& dt = pl.tmpl(desk);
+    const Template& ct = pl.tmpl(chair);
+    const int w = pl.randomWall();
+    const Pose dp = wallPose(r, w, dt, pl.randomAlong(w, 0.5f * dt.bounds.size().x()), f(rng, 0.01f, 0.05f));
+    const Pose cp = dp * Pose::floor(f(rng, -0.25f, 0.25f), dt.bounds.max.z() + f(rng, 0.06f, 0.3f) + 0.5f * ct.bounds.size().z(),
+                                     kPi + static_cast<float>(rng.normal(0.0, 0.3)));
+    std::vector<Placer::Member> g{{desk, dp, -1, false}, {chair, cp, -1, true}};
+    for (int it : items) g.push_back({it, pl.randomOnTop(desk, dp, it), 0, true});
+    return g;
+  });
+}
+
+void addAgainstWall(Placer& pl, Kind kind) {
+  const Room& r = pl.layout().room;
+  const int t = pl.templateFor(kind, pl.rng().uniform() < 0.4);
+  pl.place([&] {
+    const Template& tt = pl.tmpl(t);
+    const int w = pl.randomWall();
+    return std::vector<Placer::Member>{{t, wallPose(r, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), 0.01f), -1, false}};
+  });
+}
+
+void addLoose(Placer& pl, Kind kind, bool near_wall) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  const int t = pl.templateFor(kind, rng.uniform() < 0.5);  // boxes and stools often come in identical copies
+  pl.place([&] {
+    const Template& tt = pl.tmpl(t);
+    if (near_wall) {
+      const int w = pl.randomWall();
+      const Pose p = wallPose(r, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), f(rng, 0.02f, 0.2f));
+      return std::vector<Placer::Member>{{t, p * Pose::floor(0.f, 0.f, static_cast<float>(rng.normal(0.0, 0.2))), -1, false}};
+    }
+    return std::vector<Placer::Member>{{t, pl.freePose(f(rng, -kPi, kPi)), -1, false}};
+  });
+}
+
+void addPictures(Placer& pl, int n) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  for (int i = 0; i < n; ++i) {
+    const int t = pl.templateFor(Kind::kPicture, false);
+    const float y = f(rng, 1.2f, 1.6f);
+    if (y + pl.tmpl(t).bounds.max.y() > r.height - 0.1f) continue;
+    pl.place([&] {
+      const int w = pl.randomWall();
+      return std::vector<Placer::Member>{{t, wallPose(r, w, pl.tmpl(t), pl.randomAlong(w, pl.tmpl(t).bounds.max.x()), 0.f, y), -1, true}};
+    });
+  }
+}
+
+}  // namespace
+
+ObjectBox objectBox(const Template& t, const Pose& pose) {
+  ObjectBox b;
+  const Vec3f c = pose.apply(Vec3f(t.bounds.center().x(), 0.f, t.bounds.center().z()));
+  const Vec3f ax = pose.rotate(Vec3f::UnitX());
+  b.center = {c.x(), c.z()};
+  b.axis_x = Eigen::Vector2f(ax.x(), ax.z()).normalized();
+  b.half = {0.5f * t.bounds.size().x(), 0.5f * t.bounds.size().z()};
+  b.y0 = static_cast<float>(pose.t.y()) + t.bounds.min.y();
+  b.y1 = static_cast<float>(pose.t.y()) + t.bounds.max.y();
+  return b;
+}
+
+bool boxesOverlap(const ObjectBox& a, const ObjectBox& b, float margin) {
+  constexpr float kHeightSlack = 0.001f;
+  if (a.y0 >= b.y1 - kHeightSlack || b.y0 >= a.y1 - kHeightSlack) return false;
+  const Eigen::Vector2f az(-a.axis_x.y(), a.axis_x.x()), bz(-b.axis_x.y(), b.axis_x.x());
+  const Eigen::Vector2f d = b.center - a.center;
+  for (const Eigen::Vector2f& axis : {a.axis_x, az, b.axis_x, bz}) {
+    const float ra = a.half.x() * std::abs(a.axis_x.dot(axis)) + a.half.y() * std::abs(az.dot(axis));
+    const float rb = b.half.x() * std::abs(b.axis_x.dot(axis)) + b.half.y() * std::abs(bz.dot(axis));
+    if (std::abs(d.dot(axis)) >= ra + rb + margin) return false;
+  }
+  return true;
+}
+
+bool insideRoom(const ObjectBox& box, const Room& room, float margin) {
+  const Eigen::Vector2f az(-box.axis_x.y(), box.axis_x.x());
+  for (int i = 0; i < 4; ++i) {
+    const Eigen::Vector2f c = box.center + ((i & 1) ? 1.f : -1.f) * box.half.x() * box.axis_x + ((i & 2) ? 1.f : -1.f) * box.half.y() * az;
+    if (std::abs(c.x()) > 0.5f * room.width - margin || std::abs(c.y()) > 0.5f * room.depth - margin) return false;
+  }
+  return true;
+}
+
+bool isRoomStructure(const Template& t) {
+  return t.class_id == 1 || t.class_id == 2 || t.class_id == 8 || t.class_id == 9 || t.class_id == 11;
+}
+
+float wallLength(const Room& room, int wall) { return (wall % 2 == 0) ? room.width : room.depth; }
+
+Pose wallPose(const Room& room, int wall, const Template& t, float along, float gap, float y) {
+  const float yaw = wallYaw(wall);
+  const Pose w = Pose::floor(wallOrigin(room, wall).x(), wallOrigin(room, wall).z(), yaw);
+  const Vec3f p = w.apply(Vec3f(along - t.bounds.center().x(), 0.f, gap - t.bounds.min.z()));
+  return Pose::floor(p.x(), p.z(), yaw, y);
+}
+
+bool poseFits(const std::vector<Template>& templates, std::span<const ObjectState> objects, const Room& room,
+              std::span<const ObjectBox> keep_out, int template_index, const Pose& pose, std::span<const std::int32_t> ignore,
+              std::int32_t carrier, float margin) {
+  const Template& t = templates[static_cast<std::size_t>(template_index)];
+  const ObjectBox box = objectBox(t, pose);
+  const bool structure = isRoomStructure(t);
+  if (!structure) {
+    if (!insideRoom(box, room, 0.005f)) return false;
+    for (const auto& k : keep_out)
+      if (boxesOverlap(box, k, 0.f)) return false;
+  }
+  for (const auto& o : objects) {
+    if (o.instance == carrier || std::find(ignore.begin(), ignore.end(), o.instance) != ignore.end()) continue;
+    const Template& ot = templates[static_cast<std::size_t>(o.template_index)];
+    if (ot.class_id == 1 || ot.class_id == 2) continue;  // walls and floor: bounded by insideRoom
+    // carried objects of the tested object's carrier may sit close to it, but not inside it
+    if (boxesOverlap(box, objectBox(ot, o.pose), (structure && isRoomStructure(ot)) ? 0.1f : margin)) return false;
+  }
+  return true;
+}
+
+Layout generateLayout(const RoomParams& p, Rng& rng) {
+  Layout l;
+  l.room.width = f(rng, p.min_width, p.max_width);
+  l.room.depth = f(rng, p.min_depth, p.max_depth);
+  l.room.height = f(rng, p.min_height, p.max_height);
+  l.room.wall_thickness = p.wall_thickness;
+  Placer pl(l, rng, p);
+  addStructure(pl, p);
+  // big groups first, so they find room
+  for (int i = p.beds.draw(rng); i > 0; --i) addBedSet(pl);
+  for (int i = p.dining_sets.draw(rng); i > 0; --i) addDiningSet(pl, p);
+  for (int i = p.lounges.draw(rng); i > 0; --i) addLounge(pl);
+  for (int i = p.desks.draw(rng); i > 0; --i) addDeskSet(pl);
+  for (int i = p.counters.draw(rng); i > 0; --i) addAgainstWall(pl, Kind::kCounter);
+  for (int i = p.cabinets.draw(rng); i > 0; --i) addAgainstWall(pl, Kind::kCabinet);
+  for (int i = p.bookshelves.draw(rng); i > 0; --i) addAgainstWall(pl, Kind::kBookshelf);
+  for (int i = p.floor_lamps.draw(rng); i > 0; --i) addLoose(pl, Kind::kFloorLamp, true);
+  for (int i = p.boxes.draw(rng); i > 0; --i) addLoose(pl, Kind::kBox, rng.uniform() < 0.5);
+  for (int i = p.others.draw(rng); i > 0; --i) addLoose(pl, Kind::kOtherFurniture, false);
+  addPictures(pl, p.pictures.draw(rng));
+
+  // Templates that ended up unused (a group that never fitted) are dropped, indices remapped.
+  std::vector<int> used(l.templates.size(), -1);
+  std::vector<Template> kept;
+  for (auto& o : l.objects) {
+    auto& u = used[static_cast<std::size_t>(o.template_index)];
+    if (u < 0) {
+      u = static_cast<int>(kept.size());
+      kept.push_back(l.templates[static_cast<std::size_t>(o.template_index)]);
+    }
+    o.template_index = u;
+  }
+  l.templates = std::move(kept);
+  return l;
+}
+
+}  // namespace rescan::synth
