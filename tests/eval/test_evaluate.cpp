@@ -11,6 +11,9 @@ namespace rescan::eval {
 namespace {
 
 namespace stdfs = std::filesystem;
+using fixtures::contains;
+using fixtures::ioErrorOf;
+using fixtures::startsWith;
 using testing::Part;
 constexpr std::int32_t N = kNoInstance;
 
@@ -50,15 +53,6 @@ Fixture makeFixture() {
   return f;
 }
 
-template <typename Fn>
-std::string ioErrorOf(Fn&& fn) {
-  try {
-    fn();
-  } catch (const IoError& e) {
-    return e.what();
-  }
-  return "(no IoError)";
-}
 
 TEST(Evaluate, DatasetMatchesInMemoryMetrics) {
   const Fixture f = makeFixture();

@@ -11,6 +11,9 @@
 namespace rescan::store {
 namespace {
 namespace stdfs = std::filesystem;
+using fixtures::contains;
+using fixtures::ioErrorOf;
+using fixtures::startsWith;
 
 void writeText(const stdfs::path& p, const std::string& text) {
   stdfs::create_directories(p.parent_path());
@@ -27,23 +30,6 @@ void makeScene(const stdfs::path& root, const std::string& scene, int steps) {
   for (int k = 0; k < steps; ++k) touch(gtDir(root, scene) / (scene + "_" + std::to_string(k) + ".ply"));
 }
 
-// Runs `f`, expects an IoError, returns its message.
-template <typename F>
-std::string ioErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const IoError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected IoError, got another exception: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected IoError, nothing thrown";
-  return {};
-}
-
-bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 TEST(Dataset, OrdersTwelveStepsNumerically) {
   const auto root = fixtures::freshDir();

@@ -19,6 +19,9 @@
 namespace rescan::store {
 namespace {
 namespace stdfs = std::filesystem;
+using fixtures::contains;
+using fixtures::ioErrorOf;
+using fixtures::startsWith;
 using Json = nlohmann::ordered_json;
 
 bool sameCloud(const PointCloud& a, const PointCloud& b) {
@@ -105,22 +108,6 @@ std::vector<std::string> entriesOf(const stdfs::path& dir) {
   return names;
 }
 
-template <typename F>
-std::string ioErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const IoError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected IoError, got another exception: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected IoError, nothing thrown";
-  return {};
-}
-
-bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 TEST(ModelStore, RoundTripIsExact) {
   const auto base = fixtures::freshDir();

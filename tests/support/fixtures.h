@@ -1,9 +1,13 @@
 #pragma once
 // Analytic fixtures for tests, built in code with seeded randomness.
+#include <gtest/gtest.h>
+
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <string>
 
+#include "engine/core/error.h"
 #include "engine/core/mesh.h"
 #include "engine/core/point_cloud.h"
 
@@ -28,5 +32,23 @@ PointCloud randomCloud(std::size_t n, std::uint64_t seed, float lo = -2.f, float
 // A small segmented room: floor (class 2), four walls (class 1), and two chairs (class 5, boxes) and a
 // table (class 7), each with its own instance id (walls 0..3, floor 4, table 5, chairs 6, 7).
 PointCloud segmentedRoom(float spacing = 0.05f);
+
+// Runs `f`, expects it to throw rescan::IoError, and returns the message (a test failure otherwise).
+template <typename F>
+std::string ioErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const IoError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected IoError, got another exception: " << e.what();
+    return {};
+  }
+  ADD_FAILURE() << "expected IoError, nothing thrown";
+  return {};
+}
+
+inline bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+inline bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 }  // namespace rescan::fixtures
