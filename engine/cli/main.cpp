@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
       "rescan"};
   app.set_version_flag("--version", "rescan 0.1.0");
   app.require_subcommand(1);
+  app.fallthrough();  // global options (-v, -q, -j) work before or after the command name
   auto& g = cli::globalOptions();
   app.add_flag("-v,--verbose", g.verbosity, "More log output on stderr (-v info, -vv debug)");
   app.add_flag("-q,--quiet", g.quiet, "Only errors on stderr");
