@@ -171,16 +171,18 @@ ScanParams presetScanParams(Preset p) {
   if (p == Preset::kTiny) {
     s.camera.width = 320;
     s.camera.height = 240;
-    s.path.frames_per_metre = 3.f;
-    s.path.min_frames = 16;
-    s.path.max_frames = 40;
+    s.path.min_frames = 30;
+    s.path.max_frames = 60;
     s.spacing = 0.02f;
     s.fusion_voxel = 0.014f;
     return s;
   }
-  s.path.frames_per_metre = 3.f;
-  s.path.min_frames = 24;
-  s.path.max_frames = p == Preset::kLarge ? 120 : 80;
+  // a full-room walk takes 40-140 frames: 512 x 384 pixels keep it fast and still sample every surface
+  // within range finer than the fused 7 mm voxels
+  s.camera.width = 512;
+  s.camera.height = 384;
+  s.path.min_frames = 40;
+  s.path.max_frames = p == Preset::kLarge ? 240 : 140;
   return s;
 }
 

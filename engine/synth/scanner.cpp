@@ -124,28 +124,43 @@ std::vector<Pose> cameraPath(const Room& room, std::span<const ObjectBox> obstac
   std::vector<ObjectBox> boxes;
   for (const auto& b : obstacles)
     if (b.y1 > 0.05f && b.y0 < 2.0f) boxes.push_back(b);  // the floor slab and things high on walls do not block
-  const double cx = rng.uniform(-0.05, 0.05) * room.width, cz = rng.uniform(-0.05, 0.05) * room.depth;
+  // A closed walk along the walls (a rounded rectangle, superellipse of exponent 4, a varying distance
+  // from the walls) while the camera turns round and round: every stretch of the walk looks at the nearby
+  // walls, along the room and into its middle, so each step sees the whole room, like a real full-room scan.
+  const double cx = rng.uniform(-0.04, 0.04) * room.width, cz = rng.uniform(-0.04, 0.04) * room.depth;
   const double inset = rng.uniform(pp.inset_min, pp.inset_max);
-  const double a = std::max(0.3, 0.5 * room.width - inset), b = std::max(0.3, 0.5 * room.depth - inset);
-  const double perimeter = kPi * (3 * (a + b) - std::sqrt((3 * a + b) * (a + 3 * b)));
-  const int frames = std::clamp(static_cast<int>(std::lround(perimeter * pp.frames_per_metre)), pp.min_frames, pp.max_frames);
+  const double a = std::max(0.3, 0.5 * room.width - std::min(inset, 0.3 * room.width));
+  const double b = std::max(0.3, 0.5 * room.depth - std::min(inset, 0.3 * room.depth));
+  auto loopPoint = [&](double th) {
+    const double c = std::cos(th), s = std::sin(th);
+    return Eigen::Vector2d(cx + a * std::copysign(std::sqrt(std::abs(c)), c), cz + b * std::copysign(std::sqrt(std::abs(s)), s));
+  };
+  double perimeter = 0.0;
+  for (int i = 0; i < 256; ++i) perimeter += (loopPoint(2 * kPi * (i + 1) / 256) - loopPoint(2 * kPi * i / 256)).norm();
+  const double loops = rng.uniform(1.03, 1.12);  // a little more than once around: the walk closes
+  const double speed = rng.uniform(0.85, 1.15);   // frames per metre vary with the walker
+  const int frames = std::clamp(static_cast<int>(std::lround(perimeter * loops * pp.frames_per_metre * speed)), pp.min_frames, pp.max_frames);
   const double theta0 = rng.uniform(0.0, 2 * kPi), dir = rng.uniform() < 0.5 ? -1.0 : 1.0;
-  const double loops = rng.uniform(1.0, 1.15);
+  const double spin = rng.uniform() < 0.5 ? -1.0 : 1.0;  // the camera turns either way
+  const double turns = static_cast<double>(frames) / (pp.frames_per_turn * rng.uniform(0.9, 1.1));
+  const double psi0 = rng.uniform(0.0, 2 * kPi);
   const double h0 = rng.uniform(pp.min_height + 0.1, pp.max_height - 0.1);
+  const double tilt = rng.uniform(-4.0, 4.0) * kDeg;  // this walker holds the camera a little higher or lower
   double ph[6];
   for (double& p : ph) p = rng.uniform(0.0, 2 * kPi);
-  const double sweeps = pp.sweeps * rng.uniform(0.8, 1.25);
+  const double pace = rng.uniform(0.0, 0.6);  // walking speed varies along the loop
   std::vector<Pose> path;
   const float lim_x = 0.5f * room.width - pp.body_radius, lim_z = 0.5f * room.depth - pp.body_radius;
   for (int i = 0; i < frames; ++i) {
     const double u = static_cast<double>(i) / frames;
-    const double th = theta0 + dir * 2 * kPi * loops * u;
+    const double walked = u + pace * std::sin(2 * kPi * 2 * u + ph[5]) / (2 * kPi * 2);  // monotone: pace < 1
+    const double th = theta0 + dir * 2 * kPi * loops * walked;
     // a smooth wobble (two low frequencies) plus a little per-frame shake
     const double wx = pp.jitter * (std::sin(2 * kPi * 3 * u + ph[0]) + 0.3 * rng.normal());
     const double wz = pp.jitter * (std::sin(2 * kPi * 4 * u + ph[1]) + 0.3 * rng.normal());
-    Eigen::Vector2f p(static_cast<float>(cx + a * std::cos(th) + wx), static_cast<float>(cz + b * std::sin(th) + wz));
+    const Eigen::Vector2d lp = loopPoint(th);
+    Eigen::Vector2f p(static_cast<float>(lp.x() + wx), static_cast<float>(lp.y() + wz));
     // the nearest spot (rings of growing radius) where the person is clear of the furniture
-    const Eigen::Vector2f centre(static_cast<float>(cx), static_cast<float>(cz));
     bool found = false;
     for (int ring = 0; ring <= 15 && !found; ++ring) {
       const int dirs = ring == 0 ? 1 : 16;
@@ -158,13 +173,20 @@ std::vector<Pose> cameraPath(const Room& room, std::span<const ObjectBox> obstac
       }
     }
     if (!found) continue;
-    const double h = std::clamp(h0 + 0.12 * std::sin(2 * kPi * 2 * u + ph[2]) + 0.01 * rng.normal(), double(pp.min_height), double(pp.max_height));
-    const Eigen::Vector2f in = centre - p;
-    const double inward = in.norm() > 1e-3f ? std::atan2(in.y(), in.x()) : th + kPi;
-    const double heading = inward + pp.sweep_deg * kDeg * std::sin(2 * kPi * sweeps * u + ph[3]) + 0.05 * rng.normal();
-    const double mix = 0.5 + 0.5 * std::sin(2 * kPi * 1.7 * u + ph[4]);
-    const double pitch = (pp.pitch_min_deg + (pp.pitch_max_deg - pp.pitch_min_deg) * mix) * kDeg + 0.03 * rng.normal();
-    const Vec3d fwd(std::cos(pitch) * std::cos(heading), std::sin(pitch), std::cos(pitch) * std::sin(heading));
+    const double h = std::clamp(h0 + 0.08 * std::sin(2 * kPi * 2 * u + ph[2]) + 0.01 * rng.normal(), double(pp.min_height), double(pp.max_height));
+    // heading: full turns, a little uneven; pitch from the distance to the wall looked at (near wall: at
+    // it, far: down into the room), alternately higher and lower from one turn to the next
+    const double heading = psi0 + spin * (2 * kPi * turns * u + 0.25 * std::sin(2 * kPi * 1.3 * turns * u + ph[3])) + 0.04 * rng.normal();
+    const double hx = std::cos(heading), hz = std::sin(heading);
+    double wall = 1e9;
+    if (std::abs(hx) > 1e-9) wall = std::min(wall, (std::copysign(0.5 * room.width, hx) - p.x()) / hx);
+    if (std::abs(hz) > 1e-9) wall = std::min(wall, (std::copysign(0.5 * room.depth, hz) - p.y()) / hz);
+    const double far = std::clamp((wall - 1.0) / 2.5, 0.0, 1.0);
+    const double far_s = far * far * (3 - 2 * far);
+    double pitch = (pp.pitch_wall_deg + (pp.pitch_centre_deg - pp.pitch_wall_deg) * far_s) * kDeg + tilt;
+    pitch += pp.pitch_swing_deg * kDeg * std::sin(kPi * turns * u + ph[4]) + 0.03 * rng.normal();
+    pitch = std::clamp(pitch, -80.0 * kDeg, -3.0 * kDeg);
+    const Vec3d fwd(std::cos(pitch) * hx, std::sin(pitch), std::cos(pitch) * hz);
     path.push_back(lookPose(Vec3d(p.x(), h, p.y()), fwd, 2.0 * kDeg * rng.normal()));
   }
   return path;

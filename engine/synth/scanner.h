@@ -37,13 +37,14 @@ struct NoiseParams {
 };
 
 struct PathParams {
-  float frames_per_metre = 5.f;              // frames per metre of walked loop
-  int min_frames = 24, max_frames = 200;
+  float frames_per_metre = 6.f;              // frames per metre of walked loop (about, the pace varies)
+  float frames_per_turn = 10.f;              // frames per full turn of the camera (hfov 58: about 36 degrees apart)
+  int min_frames = 40, max_frames = 200;
   float min_height = 1.2f, max_height = 1.7f;// camera height, metres
-  float inset_min = 0.9f, inset_max = 1.4f;  // distance of the loop from the walls, metres
-  float pitch_min_deg = -50.f, pitch_max_deg = -10.f;  // looking down
-  float sweep_deg = 140.f;                   // heading swings this far either side of "towards the centre"
-  float sweeps = 3.f;                        // swings per loop
+  float inset_min = 0.9f, inset_max = 1.4f;  // distance of the loop from the walls, metres (at most 0.3 x the room)
+  float pitch_wall_deg = -10.f;              // pitch when looking at a wall about a metre away
+  float pitch_centre_deg = -38.f;            // pitch when looking across the room (the wall 3.5 m or more away)
+  float pitch_swing_deg = 8.f;               // the pitch alternates this much higher and lower between turns
   float jitter = 0.08f;                      // metres of wobble around the loop
   float body_radius = 0.25f;                 // metres kept free around the camera (the person)
 };
@@ -62,7 +63,8 @@ struct ScanParams {
 // Standard deviation of the axial depth noise at depth z (metres).
 float depthSigma(const NoiseParams& noise, float z);
 
-// A walking loop around the room at `path` heights, looking into the room, clear of `obstacles`
+// A closed walk around the room along its walls at `path` heights, the camera turning full circles as it
+// goes (the nearby walls, along the room and into its middle: the whole room every time), clear of `obstacles`
 // (boxes at floor level; the floor slab itself is ignored). Frames whose position cannot be freed are skipped.
 std::vector<Pose> cameraPath(const Room& room, std::span<const ObjectBox> obstacles, const PathParams& path, std::uint64_t seed);
 
