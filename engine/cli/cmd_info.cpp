@@ -13,15 +13,6 @@
 namespace rescan::cli {
 namespace {
 
-const char* formatName(io::PlyFormat f) {
-  switch (f) {
-    case io::PlyFormat::kAscii: return "ascii";
-    case io::PlyFormat::kBinaryLittleEndian: return "binary_little_endian";
-    case io::PlyFormat::kBinaryBigEndian: return "binary_big_endian";
-  }
-  return "?";
-}
-
 struct LabelStats {
   std::size_t points = 0;
   Aabb box;
@@ -68,7 +59,7 @@ void runInfo(const std::string& path, bool json, const std::string& up, const st
   if (json) {
     nlohmann::json j;
     j["file"] = path;
-    j["format"] = formatName(in.header.format);
+    j["format"] = io::formatName(in.header.format);
     for (const auto& e : in.header.elements) {
       nlohmann::json je{{"name", e.name}, {"count", e.count}};
       for (const auto& p : e.properties) je["properties"].push_back(p.is_list ? "list " + p.count_type + " " + p.type + " " + p.name : p.type + " " + p.name);
@@ -92,7 +83,7 @@ void runInfo(const std::string& path, bool json, const std::string& up, const st
   std::ostringstream os;
   char buf[256];
   os << "file        " << path << "\n";
-  os << "format      " << formatName(in.header.format) << (in.sampled_from_mesh ? " (mesh, sampled to points)" : "") << "\n";
+  os << "format      " << io::formatName(in.header.format) << (in.sampled_from_mesh ? " (mesh, sampled to points)" : "") << "\n";
   for (const auto& e : in.header.elements) {
     os << "element     " << e.name << " " << e.count << ":";
     for (const auto& p : e.properties) os << " " << p.name;

@@ -87,15 +87,6 @@ std::optional<std::uint64_t> parseCount(std::string_view s) {
   return v;
 }
 
-const char* formatName(PlyFormat f) {
-  switch (f) {
-    case PlyFormat::kAscii: return "ascii";
-    case PlyFormat::kBinaryLittleEndian: return "binary_little_endian";
-    case PlyFormat::kBinaryBigEndian: return "binary_big_endian";
-  }
-  return "?";
-}
-
 // ---- compiled element layout ------------------------------------------------------------------------
 
 struct Prop {
@@ -589,6 +580,15 @@ void readVerticesFixed(BinarySource& src, const Elem& e, const VertexPlan& plan,
   src.advance(static_cast<std::uint64_t>(n) * stride);
 }
 
+// Consumes one property of the current row (a scalar or a whole list) without storing it.
+template <class Src>
+void skipProperty(Src& src, const Prop& p, Ctx& c) {
+  if (p.is_list)
+    src.skipList(p, src.listCount(p, c), c);
+  else
+    src.scalar(p.type, c);
+}
+
 template <class Src>
 void readVerticesGeneric(Src& src, const Elem& e, const VertexPlan& plan, const VertexSink& sink,
                          const std::string& path) {
@@ -620,10 +620,7 @@ void skipElementGeneric(Src& src, const Elem& e) {
     src.beginRow(c);
     for (const Prop& p : e.props) {
       c.prop = p.name;
-      if (p.is_list)
-        src.skipList(p, src.listCount(p, c), c);
-      else
-        src.scalar(p.type, c);
+      skipProperty(src, p, c);
     }
     src.endRow(c);
   }
@@ -648,10 +645,7 @@ void readFaces(Src& src, const Elem& e, std::size_t index_prop, std::uint64_t ve
       const Prop& p = e.props[i];
       c.prop = p.name;
       if (i != index_prop) {
-        if (p.is_list)
-          src.skipList(p, src.listCount(p, c), c);
-        else
-          src.scalar(p.type, c);
+        skipProperty(src, p, c);
         continue;
       }
       const std::uint64_t n = src.listCount(p, c);
@@ -698,6 +692,15 @@ void finishVertices(PointCloud& c, const VertexPlan& plan, const PlyReadParams& 
 }
 
 }  // namespace
+
+const char* formatName(PlyFormat f) {
+  switch (f) {
+    case PlyFormat::kAscii: return "ascii";
+    case PlyFormat::kBinaryLittleEndian: return "binary_little_endian";
+    case PlyFormat::kBinaryBigEndian: return "binary_big_endian";
+  }
+  return "?";
+}
 
 PlyHeader parsePlyHeader(std::string_view bytes, const std::string& path) {
   if (bytes.empty()) fail(path, "empty file");

@@ -23,6 +23,9 @@ namespace rescan::io {
 
 enum class PlyFormat { kAscii, kBinaryLittleEndian, kBinaryBigEndian };
 
+// The format's name as written in a PLY header ("ascii", "binary_little_endian", "binary_big_endian").
+const char* formatName(PlyFormat format);
+
 struct PlyProperty {
   std::string name;
   std::string type;        // PLY type name as written in the file (e.g. "float", "uchar", "int32")

@@ -49,7 +49,7 @@ void checkCloud(const PointCloud& c) {
 
 std::string header(const PointCloud& c, const Layout& l, std::size_t faces, bool mesh, PlyFormat f) {
   std::string h = "ply\nformat ";
-  h += f == PlyFormat::kAscii ? "ascii" : f == PlyFormat::kBinaryBigEndian ? "binary_big_endian" : "binary_little_endian";
+  h += formatName(f);
   h += " 1.0\ncomment rescan engine\nelement vertex " + std::to_string(c.size()) + "\n";
   h += "property float x\nproperty float y\nproperty float z\n";
   if (l.normals) h += "property float nx\nproperty float ny\nproperty float nz\n";
