@@ -3,7 +3,9 @@ project(rescan_engine VERSION 0.1.0 LANGUAGES CXX C)
 
 # Rescan engine: inductive instance segmentation of indoor rescans (Halber et al., ICCV 2019).
 # Modules (one library each, dependencies flow one way):
-#   core <- points <- io <- store <- {eval, synth, spatial} <- cli
+#   core <- points <- io <- store <- {eval, synth, spatial}
+#   core <- gpu <- {kernels, render};  core <- vdb;  shaders (SPIR-V headers) -> {kernels, render}
+#   {kernels, vdb, spatial, store, points} <- pipeline <- cli
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,6 +24,7 @@ option(RESCAN_BUILD_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(RescanWarnings)
+include(RescanModules)
 
 find_package(Threads REQUIRED)
 find_package(TBB CONFIG REQUIRED)                 # TBB::tbb (CONFIG: OpenVDB ships its own FindTBB)
@@ -29,6 +32,12 @@ find_package(Eigen3 3.4 CONFIG REQUIRED)          # Eigen3::Eigen
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(embree 3 CONFIG REQUIRED)            # target: embree
+find_package(Vulkan REQUIRED COMPONENTS glslangValidator)  # Vulkan::Vulkan, Vulkan::glslangValidator
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED COMPONENTS openvdb)  # OpenVDB::openvdb (needs libboost-iostreams-dev)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)          # libstb ships the implementations
+pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)  # Boykov-Kolmogorov max-flow (graph cuts)
 
 if(RESCAN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -37,11 +46,15 @@ endif()
 
 enable_testing()
 
-add_subdirectory(engine)
 add_subdirectory(shaders)
+add_subdirectory(engine)
 add_subdirectory(kernels)
 add_subdirectory(vdb)
 add_subdirectory(render)
+add_subdirectory(engine/propose)
+add_subdirectory(engine/arrange)
+add_subdirectory(engine/transfer)
+add_subdirectory(engine/cli)
 if(RESCAN_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)
   add_subdirectory(tests)

@@ -1,0 +1,1 @@
+rescan_test_folder(DEPS rescan_gpu LABELS gpu)

@@ -1,0 +1,1 @@
+rescan_test_folder(DEPS rescan_kernels rescan_vdb_field rescan_points LABELS gpu)

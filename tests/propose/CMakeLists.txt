@@ -1,0 +1,1 @@
+rescan_test_folder(DEPS rescan_propose rescan_synth rescan_store rescan_io)

@@ -1,0 +1,1 @@
+rescan_test_folder(DEPS rescan_transfer rescan_synth rescan_store rescan_io)

@@ -1,0 +1,13 @@
+# One binary per file; each links only the vdb library it covers.
+file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src ${tests})
+  get_filename_component(stem ${src} NAME_WE)
+  if(stem MATCHES "^test_nearest_field")
+    set(lib rescan_vdb_field)
+  elseif(stem MATCHES "^test_surface")
+    set(lib rescan_vdb_surface)
+  else()
+    set(lib rescan_vdb)
+  endif()
+  rescan_test(${stem} SOURCES ${src} DEPS ${lib} rescan_points)
+endforeach()
