@@ -1,7 +1,14 @@
-add_library(rescan_cli_commands STATIC scan_input.cpp cmd_info.cpp cmd_init.cpp cmd_eval.cpp cmd_baseline.cpp cmd_synth.cpp)
+# Every cmd_<name>.cpp registers one subcommand (declared in commands.h, added in main.cpp).
+file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_library(rescan_cli_commands STATIC scan_input.cpp ${cli_sources})
 target_include_directories(rescan_cli_commands PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(rescan_cli_commands PUBLIC rescan_eval rescan_store rescan_io rescan_points rescan_synth CLI11::CLI11
                       PRIVATE nlohmann_json::nlohmann_json)
+foreach(lib rescan_gpu rescan_kernels rescan_render rescan_propose rescan_arrange rescan_transfer)
+  if(TARGET ${lib})
+    target_link_libraries(rescan_cli_commands PUBLIC ${lib})
+  endif()
+endforeach()
 rescan_warnings(rescan_cli_commands)
 
 add_executable(rescan main.cpp)

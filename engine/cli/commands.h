@@ -4,6 +4,8 @@
 // anything else is an internal failure (exit 1). Commands print results to stdout, progress to stderr.
 #include <CLI/CLI.hpp>
 
+#include <string>
+
 namespace rescan::cli {
 
 // Options shared by every command, set before a command's callback runs.
@@ -11,6 +13,7 @@ struct GlobalOptions {
   int verbosity = 0;   // -v: info, -vv: debug
   bool quiet = false;  // errors only
   int threads = 0;     // 0 = all cores
+  std::string device = "auto";  // --device auto|cpu|vulkan: which kernel implementation (gpu::parseDeviceKind)
 };
 GlobalOptions& globalOptions();
 
@@ -20,6 +23,8 @@ void addEvalCommand(CLI::App& app);        // cmd_eval.cpp: rescan eval
 void addExportEvalCommand(CLI::App& app);  // cmd_eval.cpp: rescan export-eval
 void addBaselineCommand(CLI::App& app);    // cmd_baseline.cpp: rescan baseline static
 void addSynthCommand(CLI::App& app);
+void addProposeCommand(CLI::App& app);     // cmd_propose.cpp: rescan propose (issue 5)
+void addRenderCommand(CLI::App& app);      // cmd_render.cpp: rescan render (issue 8)
 
 // Parses "y" / "z" for --up; throws InvalidArgument otherwise.
 bool parseZUp(const std::string& up);

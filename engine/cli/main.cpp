@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", g.quiet, "Only errors on stderr");
   app.add_option("-j,--threads", g.threads, "Worker threads (0 = all cores; results do not depend on it)")
       ->check(CLI::Range(0, 1024));
+  app.add_option("--device", g.device,
+                 "Kernel implementation: auto (Vulkan if a device works, else CPU, with a warning), cpu, vulkan")
+      ->check(CLI::IsMember({"auto", "cpu", "vulkan"}))
+      ->capture_default_str();
 
   std::unique_ptr<tbb::global_control> threads;
   app.parse_complete_callback([&] {

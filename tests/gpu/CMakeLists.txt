@@ -1,1 +1,1 @@
-rescan_test_folder(DEPS rescan_gpu LABELS gpu)
+rescan_test_folder(DEPS rescan_gpu rescan_shaders LABELS gpu)

@@ -1,0 +1,123 @@
+// The GPU layer on whatever Vulkan device exists (lavapipe here): context creation, device choice,
+// buffers in both memories, a compute dispatch checked element by element, and clear errors.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <numeric>
+#include <vector>
+
+#include "engine/core/error.h"
+#include "engine/gpu/buffer.h"
+#include "engine/gpu/compute_pipeline.h"
+#include "engine/gpu/context.h"
+#include "shaders/gpu_selftest.comp.spv.h"
+
+namespace rescan::gpu {
+namespace {
+
+std::unique_ptr<Context>& shared() {
+  static std::unique_ptr<Context> ctx = openContext(DeviceKind::kAuto);
+  return ctx;
+}
+
+#define REQUIRE_DEVICE()                                           \
+  if (!shared()) GTEST_SKIP() << "no Vulkan device on this machine"; \
+  Context& ctx = *shared()
+
+TEST(GpuContext, ParsesDeviceKinds) {
+  EXPECT_EQ(parseDeviceKind("auto"), DeviceKind::kAuto);
+  EXPECT_EQ(parseDeviceKind("cpu"), DeviceKind::kCpu);
+  EXPECT_EQ(parseDeviceKind("vulkan"), DeviceKind::kVulkan);
+  EXPECT_THROW(parseDeviceKind("cuda"), InvalidArgument);
+  EXPECT_EQ(openContext(DeviceKind::kCpu), nullptr);
+}
+
+TEST(GpuContext, UnknownDeviceNameIsAClearError) {
+  try {
+    Context c(ContextParams{.device = "no-such-device-xyz"});
+    FAIL() << "expected GpuError";
+  } catch (const GpuError& e) {
+    EXPECT_NE(std::string(e.what()).find("no-such-device-xyz"), std::string::npos) << e.what();
+  }
+  // kAuto turns the same failure into a fallback, never an exception.
+  EXPECT_EQ(openContext(DeviceKind::kAuto, ContextParams{.device = "no-such-device-xyz"}), nullptr);
+}
+
+TEST(GpuContext, HasNameQueueAndGraphics) {
+  REQUIRE_DEVICE();
+  EXPECT_FALSE(ctx.deviceName().empty());
+  EXPECT_NE(ctx.device(), VK_NULL_HANDLE);
+  EXPECT_NE(ctx.queue(), VK_NULL_HANDLE);
+  EXPECT_TRUE(ctx.supportsGraphics());  // lavapipe and every desktop GPU have a graphics+compute family
+}
+
+TEST(GpuBuffer, RoundTripsBothMemories) {
+  REQUIRE_DEVICE();
+  std::vector<std::uint32_t> data(1000);
+  std::iota(data.begin(), data.end(), 7u);
+  for (Memory m : {Memory::kHostVisible, Memory::kDeviceLocal}) {
+    Buffer b = Buffer::fromSpan<std::uint32_t>(ctx, data, m);
+    EXPECT_EQ(b.size(), data.size() * 4);
+    EXPECT_EQ(b.download<std::uint32_t>(data.size()), data);
+    EXPECT_EQ(b.download<std::uint32_t>(3, 10), (std::vector<std::uint32_t>{17, 18, 19}));
+    b.fill(0xdeadbeefu);
+    EXPECT_EQ(b.download<std::uint32_t>(1, 999)[0], 0xdeadbeefu);
+    Buffer moved = std::move(b);
+    EXPECT_FALSE(b.valid());  // NOLINT(bugprone-use-after-move): moved-from state is specified
+    EXPECT_TRUE(moved.valid());
+  }
+}
+
+TEST(GpuBuffer, OutOfRangeIsRejected) {
+  REQUIRE_DEVICE();
+  Buffer b(ctx, 16);
+  std::uint32_t x[8] = {};
+  EXPECT_THROW(b.upload(x, 32), InvalidArgument);
+  EXPECT_THROW(b.download(x, 4, 16), InvalidArgument);
+  EXPECT_THROW(Buffer(ctx, 0), InvalidArgument);
+}
+
+struct Push {
+  float scale, offset;
+  std::uint32_t count, pad;
+};
+
+TEST(GpuComputePipeline, DispatchComputesEveryElement) {
+  REQUIRE_DEVICE();
+  ComputePipeline p(ctx, kGpuSelftestCompSpv, 2, sizeof(Push), "gpu_selftest");
+  const std::uint32_t n = 1000;  // not a multiple of the workgroup size
+  std::vector<float> in(n);
+  for (std::uint32_t i = 0; i < n; ++i) in[i] = static_cast<float>(i) * 0.5f;
+  Buffer a = Buffer::fromSpan<float>(ctx, in);
+  Buffer out(ctx, n * 4 + 4);
+  out.fill(0);
+  const Push push{2.f, 1.f, n, 0};
+  const Buffer* bufs[] = {&a, &out};
+  p.run(bufs, &push, groupsFor(n, 64));
+  const auto got = out.download<float>(n + 1);
+  for (std::uint32_t i = 0; i < n; ++i) ASSERT_EQ(got[i], in[i] * 2.f + 1.f) << i;
+  EXPECT_EQ(got[n], 0.f);  // nothing written past count
+  // Reuse with the same buffers (cached descriptor set) and a second dispatch in one submission.
+  const Push push2{1.f, -1.f, n, 0};
+  ctx.submit([&](VkCommandBuffer cmd) {
+    p.record(cmd, bufs, &push2, groupsFor(n, 64));
+    computeBarrier(cmd);
+  });
+  EXPECT_EQ(out.download<float>(1, 10)[0], in[10] - 1.f);
+}
+
+TEST(GpuComputePipeline, WrongBindingsAndDispatchAreRejected) {
+  REQUIRE_DEVICE();
+  ComputePipeline p(ctx, kGpuSelftestCompSpv, 2, sizeof(Push), "gpu_selftest");
+  Buffer a(ctx, 64);
+  const Push push{1, 0, 1, 0};
+  const Buffer* one[] = {&a};
+  EXPECT_THROW(p.run(one, &push, 1), InvalidArgument);
+  const Buffer* two[] = {&a, &a};
+  EXPECT_THROW(p.run(two, &push, 0), InvalidArgument);
+  const std::uint32_t bad_spirv[] = {0x12345678u, 0u, 0u, 0u, 0u};
+  EXPECT_THROW(ComputePipeline(ctx, bad_spirv, 1, 0, "garbage"), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescan::gpu
