@@ -66,6 +66,7 @@ struct Pose {
   // Distance between translations in metres (3D, and on the floor plane x-z only).
   double distanceTo(const Pose& o) const { return (t - o.t).norm(); }
   double floorDistanceTo(const Pose& o) const { return Eigen::Vector2d(t.x() - o.t.x(), t.z() - o.t.z()).norm(); }
+  bool operator==(const Pose& o) const { return R == o.R && t == o.t; }  // exact
   bool isApprox(const Pose& o, double tol = 1e-9) const {
     return (R - o.R).cwiseAbs().maxCoeff() <= tol && (t - o.t).cwiseAbs().maxCoeff() <= tol;
   }

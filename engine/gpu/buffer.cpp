@@ -3,6 +3,7 @@
 // directly; otherwise transfers go through a temporary host-visible staging buffer.
 #include "engine/gpu/buffer.h"
 
+#include <atomic>
 #include <cstring>
 #include <utility>
 
@@ -12,12 +13,13 @@
 namespace rescan::gpu {
 
 namespace {
+std::atomic<std::uint64_t> next_id{1};
 constexpr VkBufferUsageFlags kUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                       VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
                                       VK_BUFFER_USAGE_INDEX_BUFFER_BIT;
 }
 
-Buffer::Buffer(Context& ctx, VkDeviceSize bytes, Memory memory) : ctx_(&ctx), size_(bytes) {
+Buffer::Buffer(Context& ctx, VkDeviceSize bytes, Memory memory) : ctx_(&ctx), id_(next_id++), size_(bytes) {
   if (bytes == 0) throw InvalidArgument("gpu::Buffer: size must be > 0");
   const VkDevice dev = ctx.device();
   try {
@@ -58,6 +60,7 @@ Buffer::~Buffer() { reset(); }
 
 Buffer::Buffer(Buffer&& o) noexcept
     : ctx_(std::exchange(o.ctx_, nullptr)),
+      id_(std::exchange(o.id_, 0)),
       buffer_(std::exchange(o.buffer_, VK_NULL_HANDLE)),
       memory_(std::exchange(o.memory_, VK_NULL_HANDLE)),
       size_(std::exchange(o.size_, 0)),
@@ -67,6 +70,7 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
   if (this != &o) {
     reset();
     ctx_ = std::exchange(o.ctx_, nullptr);
+    id_ = std::exchange(o.id_, 0);
     buffer_ = std::exchange(o.buffer_, VK_NULL_HANDLE);
     memory_ = std::exchange(o.memory_, VK_NULL_HANDLE);
     size_ = std::exchange(o.size_, 0);

@@ -5,6 +5,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -46,11 +47,14 @@ class Buffer {
   void fill(std::uint32_t value);
 
   VkBuffer handle() const { return buffer_; }
+  // Unique for the life of the process (never reused, unlike Vulkan handles); kept across moves.
+  std::uint64_t id() const { return id_; }
   VkDeviceSize size() const { return size_; }
   bool valid() const { return buffer_ != VK_NULL_HANDLE; }
 
  private:
   Context* ctx_ = nullptr;
+  std::uint64_t id_ = 0;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkDeviceSize size_ = 0;

@@ -3,6 +3,7 @@
 // kernel called repeatedly with the same buffers allocates nothing after the first call.
 #include "engine/gpu/compute_pipeline.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "engine/core/error.h"
@@ -10,9 +11,6 @@
 
 namespace rescan::gpu {
 
-namespace {
-constexpr std::uint32_t kSetsPerPool = 32;
-}
 
 ComputePipeline::ComputePipeline(Context& ctx, std::span<const std::uint32_t> spirv, std::uint32_t bindings,
                                  std::uint32_t push_bytes, std::string name)
@@ -80,7 +78,7 @@ ComputePipeline& ComputePipeline::operator=(ComputePipeline&& o) noexcept {
     o.pools_.clear();
     sets_ = std::move(o.sets_);
     o.sets_.clear();
-    left_in_pool_ = std::exchange(o.left_in_pool_, 0);
+    uses_ = std::exchange(o.uses_, 0);
   }
   return *this;
 }
@@ -99,39 +97,52 @@ void ComputePipeline::reset() noexcept {
   layout_ = VK_NULL_HANDLE;
   set_layout_ = VK_NULL_HANDLE;
   module_ = VK_NULL_HANDLE;
-  left_in_pool_ = 0;
+  uses_ = 0;
   ctx_ = nullptr;
 }
 
 VkDescriptorSet ComputePipeline::descriptorSet(std::span<const Buffer* const> buffers) {
-  std::vector<VkBuffer> key(buffers.size());
-  for (std::size_t i = 0; i < buffers.size(); ++i) key[i] = buffers[i]->handle();
-  for (const auto& c : sets_)
-    if (c.buffers == key) return c.set;
+  std::vector<std::uint64_t> key(buffers.size());
+  for (std::size_t i = 0; i < buffers.size(); ++i) key[i] = buffers[i]->id();
+  ++uses_;
+  for (auto& c : sets_)
+    if (c.buffers == key) {
+      c.last_use = uses_;
+      return c.set;
+    }
   const VkDevice dev = ctx_->device();
-  if (left_in_pool_ == 0) {
+  if (pools_.empty()) {
+    // One pool for the cache's sets; sets are freed individually when evicted.
     const VkDescriptorPoolSize size{.type = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                    .descriptorCount = kSetsPerPool * (bindings_ ? bindings_ : 1)};
+                                    .descriptorCount = static_cast<std::uint32_t>(kMaxCachedSets) *
+                                                       (bindings_ ? bindings_ : 1)};
     const VkDescriptorPoolCreateInfo dpci{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO,
-                                          .maxSets = kSetsPerPool,
+                                          .flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT,
+                                          .maxSets = static_cast<std::uint32_t>(kMaxCachedSets),
                                           .poolSizeCount = 1,
                                           .pPoolSizes = &size};
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VK_CHECK(vkCreateDescriptorPool(dev, &dpci, nullptr, &pool));
     pools_.push_back(pool);
-    left_in_pool_ = kSetsPerPool;
+  }
+  if (sets_.size() >= kMaxCachedSets) {
+    // Evict the least recently used set. Submissions are synchronous, so it is no longer executing; a
+    // single command buffer recording more than kMaxCachedSets buffer combinations is not supported.
+    auto lru = std::min_element(sets_.begin(), sets_.end(),
+                                [](const CachedSet& x, const CachedSet& y) { return x.last_use < y.last_use; });
+    VK_CHECK(vkFreeDescriptorSets(dev, pools_.front(), 1, &lru->set));
+    sets_.erase(lru);
   }
   const VkDescriptorSetAllocateInfo dsai{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO,
-                                         .descriptorPool = pools_.back(),
+                                         .descriptorPool = pools_.front(),
                                          .descriptorSetCount = 1,
                                          .pSetLayouts = &set_layout_};
   VkDescriptorSet set = VK_NULL_HANDLE;
   VK_CHECK(vkAllocateDescriptorSets(dev, &dsai, &set));
-  --left_in_pool_;
   std::vector<VkDescriptorBufferInfo> infos(buffers.size());
   std::vector<VkWriteDescriptorSet> writes(buffers.size());
   for (std::uint32_t i = 0; i < buffers.size(); ++i) {
-    infos[i] = {.buffer = key[i], .offset = 0, .range = VK_WHOLE_SIZE};
+    infos[i] = {.buffer = buffers[i]->handle(), .offset = 0, .range = VK_WHOLE_SIZE};
     writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET,
                  .dstSet = set,
                  .dstBinding = i,
@@ -140,7 +151,7 @@ VkDescriptorSet ComputePipeline::descriptorSet(std::span<const Buffer* const> bu
                  .pBufferInfo = &infos[i]};
   }
   vkUpdateDescriptorSets(dev, static_cast<std::uint32_t>(writes.size()), writes.data(), 0, nullptr);
-  sets_.push_back({std::move(key), set});
+  sets_.push_back({std::move(key), set, uses_});
   return set;
 }
 

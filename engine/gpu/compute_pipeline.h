@@ -27,7 +27,8 @@ class ComputePipeline {
 
   // Records bind, push constants and vkCmdDispatch(groups_x, groups_y, groups_z) into `cmd`.
   // `buffers` are bound in order to bindings 0..n-1 (exactly `bindings` of them). Descriptor sets are
-  // cached per buffer combination and live as long as the pipeline.
+  // cached per buffer combination (by Buffer::id, never reused, so a new buffer at a recycled VkBuffer
+  // handle never meets a stale set); at most kMaxCachedSets are kept, the least recently used freed first.
   void record(VkCommandBuffer cmd, std::span<const Buffer* const> buffers, const void* push,
               std::uint32_t groups_x, std::uint32_t groups_y = 1, std::uint32_t groups_z = 1);
   // One submission: record + submit + wait.
@@ -46,12 +47,14 @@ class ComputePipeline {
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
   std::vector<VkDescriptorPool> pools_;
+  static constexpr std::size_t kMaxCachedSets = 64;
   struct CachedSet {
-    std::vector<VkBuffer> buffers;
+    std::vector<std::uint64_t> buffers;  // Buffer::id of each binding
     VkDescriptorSet set;
+    std::uint64_t last_use;
   };
   std::vector<CachedSet> sets_;
-  std::uint32_t left_in_pool_ = 0;
+  std::uint64_t uses_ = 0;
   VkDescriptorSet descriptorSet(std::span<const Buffer* const> buffers);
   void reset() noexcept;
 };

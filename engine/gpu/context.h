@@ -3,6 +3,7 @@
 // compute (and graphics where the device has it, for render/), a command pool and a pipeline cache.
 // Not copyable or movable; Buffer and ComputePipeline borrow it and must be destroyed first.
 // Every Vulkan failure throws GpuError naming the call and the VkResult (VK_CHECK in vk_check.h).
+// Device features enabled where the device has them: largePoints (point splats in render/), shaderInt64.
 #include <vulkan/vulkan.h>
 
 #include <functional>

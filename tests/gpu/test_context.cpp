@@ -106,6 +106,25 @@ TEST(GpuComputePipeline, DispatchComputesEveryElement) {
   EXPECT_EQ(out.download<float>(1, 10)[0], in[10] - 1.f);
 }
 
+TEST(GpuComputePipeline, FreshBuffersNeverMeetStaleDescriptorSets) {
+  // Buffers destroyed and recreated with other sizes (drivers recycle VkBuffer handles), more buffer
+  // combinations than the descriptor-set cache holds: every dispatch must see its own buffers.
+  REQUIRE_DEVICE();
+  ComputePipeline p(ctx, kGpuSelftestCompSpv, 2, sizeof(Push), "gpu_selftest");
+  for (std::uint32_t round = 0; round < 150; ++round) {
+    const std::uint32_t n = 16 + (round * 37) % 500;
+    std::vector<float> in(n, static_cast<float>(round));
+    Buffer a = Buffer::fromSpan<float>(ctx, in);
+    Buffer out(ctx, n * 4);
+    const Push push{1.f, 0.5f, n, 0};
+    const Buffer* bufs[] = {&a, &out};
+    p.run(bufs, &push, groupsFor(n, 64));
+    const auto got = out.download<float>(n);
+    ASSERT_EQ(got.front(), static_cast<float>(round) + 0.5f) << round;
+    ASSERT_EQ(got.back(), static_cast<float>(round) + 0.5f) << round;
+  }
+}
+
 TEST(GpuComputePipeline, WrongBindingsAndDispatchAreRejected) {
   REQUIRE_DEVICE();
   ComputePipeline p(ctx, kGpuSelftestCompSpv, 2, sizeof(Push), "gpu_selftest");
