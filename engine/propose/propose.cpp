@@ -1,0 +1,285 @@
+// Pose proposal (Rescan section 3.3, BRIEF section 4); see propose.h. Differences from the authors' code:
+// rejected poses are really dropped (not marked -1 and kept), ICP never centres source and target on
+// their own centroids (engine/core/icp_system.h), every reduction is order-fixed.
+#include "engine/propose/propose.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "engine/core/error.h"
+#include "engine/core/log.h"
+#include "engine/core/random.h"
+#include "engine/points/normals.h"
+#include "engine/points/sampling.h"
+#include "kernels/device_field.h"
+
+namespace rescan::propose {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+void checkParams(const ProposeParams& p) {
+  const auto bad = [](const std::string& what) { throw InvalidArgument("proposePoses: " + what); };
+  if (!(p.grid_step > 0.0f) || !std::isfinite(p.grid_step)) bad("grid_step must be positive");
+  if (p.grid_margin < 0 || p.grid_margin > 1000) bad("grid_margin must be in 0..1000");
+  if (p.yaw_steps < 1 || p.yaw_steps > 3600) bad("yaw_steps must be in 1..3600");
+  if (!(p.nms_voxel > 0.0f)) bad("nms_voxel must be positive");
+  if (!(p.nms_distance >= 0.0) || !(p.nms_overlap >= 0.0)) bad("NMS distance and overlap must be >= 0");
+  if (p.max_candidates == 0) bad("max_candidates must be >= 1");
+  if (p.everywhere_iterations < 0) bad("everywhere_iterations must be >= 0");
+}
+
+Vec3d centroidOf(const PointCloud& c) {
+  Vec3d s = Vec3d::Zero();
+  for (const Vec3f& p : c.positions) s += p.cast<double>();
+  return c.empty() ? s : Vec3d(s / static_cast<double>(c.size()));
+}
+
+// Sorted voxel keys of the posed cloud.
+std::vector<std::uint64_t> voxelKeys(const PointCloud& c, const Pose& pose, float voxel) {
+  std::vector<std::uint64_t> keys;
+  keys.reserve(c.size());
+  const double inv = 1.0 / voxel;
+  for (const Vec3f& p : c.positions) {
+    const Vec3d q = pose.R * p.cast<double>() + pose.t;
+    const auto k = [&](double v) { return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * inv)) + (1 << 20)) & 0x1FFFFF; };
+    keys.push_back(k(q.x()) | (k(q.y()) << 21) | (k(q.z()) << 42));
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  return keys;
+}
+
+double overlapOf(const std::vector<std::uint64_t>& a, const std::vector<std::uint64_t>& b) {
+  if (a.empty() || b.empty()) return 0.0;
+  std::size_t i = 0, j = 0, common = 0;
+  while (i < a.size() && j < b.size()) {
+    if (a[i] < b[j]) ++i;
+    else if (b[j] < a[i]) ++j;
+    else { ++common; ++i; ++j; }
+  }
+  return static_cast<double>(common) / static_cast<double>(std::min(a.size(), b.size()));
+}
+
+constexpr std::size_t kMaxScorePoints = 65535;  // kernels/score_poses.h limit
+
+bool byScore(const PoseCandidate& a, const PoseCandidate& b) { return a.score > b.score; }
+
+// Keeps the indices i with score[i] > threshold, in order.
+void rejectBelow(std::vector<Pose>& poses, std::vector<double>& scores, double threshold) {
+  std::size_t w = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i)
+    if (scores[i] > threshold) {
+      poses[w] = poses[i];
+      scores[w] = scores[i];
+      ++w;
+    }
+  poses.resize(w);
+  scores.resize(w);
+}
+
+// The cloud with at most `max` points (the finest level that fits the kernel's limit).
+const PointCloud& levelAtMost(const points::PointLevels& lv, int want, std::size_t max) {
+  for (int i = want; i < 4; ++i)
+    if (lv.level[i].size() <= max) return lv.level[i];
+  return lv.level[3];
+}
+
+}  // namespace
+
+std::vector<PoseCandidate> suppressNonMaxima(const std::vector<PoseCandidate>& sorted, const PointCloud& object,
+                                             double distance, double overlap, float voxel, std::size_t max_keep) {
+  std::vector<PoseCandidate> kept;
+  std::vector<Vec3d> kept_c;
+  std::vector<std::vector<std::uint64_t>> kept_v;
+  const Vec3d c = centroidOf(object);
+  double radius = 0.0;
+  for (const Vec3f& p : object.positions) radius = std::max(radius, (p.cast<double>() - c).norm());
+  for (const PoseCandidate& cand : sorted) {
+    if (kept.size() >= max_keep && !cand.from_history) continue;
+    const Vec3d pc = cand.pose.R * c + cand.pose.t;
+    bool drop = false;
+    std::vector<std::uint64_t> vox;
+    bool have_vox = false;
+    for (std::size_t k = 0; k < kept.size() && !drop && !cand.from_history; ++k) {
+      const double d = (pc - kept_c[k]).norm();
+      if (d < distance) {
+        drop = true;
+        break;
+      }
+      if (overlap < 1.0 && d < 2.0 * radius + voxel) {
+        if (!have_vox) {
+          vox = voxelKeys(object, cand.pose, voxel);
+          have_vox = true;
+        }
+        if (kept_v[k].empty()) kept_v[k] = voxelKeys(object, kept[k].pose, voxel);
+        if (overlapOf(vox, kept_v[k]) > overlap) drop = true;
+      }
+    }
+    if (drop) continue;
+    kept.push_back(cand);
+    kept_c.push_back(pc);
+    kept_v.push_back(have_vox ? std::move(vox) : std::vector<std::uint64_t>{});
+  }
+  return kept;
+}
+
+ProposeResult proposePoses(const TemporalModel& model, const PointCloud& scan_in, gpu::Context* ctx,
+                           const ProposeParams& params) {
+  const auto t_all = Clock::now();
+  checkParams(params);
+  model.validate();
+  scan_in.validate("proposePoses: scan");
+  if (scan_in.empty()) throw InvalidArgument("proposePoses: the scan is empty");
+  if (firstNonFinite(scan_in) >= 0)
+    throw InvalidArgument("proposePoses: non-finite scan coordinate at point " + std::to_string(firstNonFinite(scan_in)));
+  ProposeResult res;
+  res.device = kernels::deviceName(ctx);
+
+  // The scan's lookup structure, once.
+  auto t = Clock::now();
+  PointCloud scan_normals;
+  const PointCloud* scan = &scan_in;
+  if (!scan_in.hasNormals()) {
+    scan_normals.positions = scan_in.positions;
+    points::estimateNormals(scan_normals);
+    scan = &scan_normals;
+  }
+  const NearestField field = vdb::buildNearestField(*scan, params.field);
+  const kernels::DeviceField dfield(ctx, field);
+  res.field_seconds = since(t);
+  const Aabb box = bounds(*scan);
+
+  for (const ObjectModel& obj : model.objects) {
+    if (model.isStatic(obj)) continue;
+    const auto t_obj = Clock::now();
+    ObjectProposals props;
+    props.uid = obj.uid;
+    props.class_id = obj.class_id;
+    ObjectStats ost;
+    ost.uid = obj.uid;
+    ost.class_id = obj.class_id;
+    if (obj.geometry.empty()) {
+      res.proposals.objects.push_back(std::move(props));
+      res.objects.push_back(std::move(ost));
+      continue;
+    }
+    PointCloud geom;
+    geom.positions = obj.geometry.positions;
+    geom.normals = obj.geometry.normals;
+    if (!geom.hasNormals()) points::estimateNormals(geom);
+    const points::PointLevels lv = points::buildLevels(geom, hashIndex(params.seed, static_cast<std::uint64_t>(obj.uid)));
+    const PointCloud& l8 = lv.level[3];
+    const PointCloud& l4 = levelAtMost(lv, 2, kMaxScorePoints);
+    const PointCloud& l2 = levelAtMost(lv, 1, kMaxScorePoints);
+    const PointCloud& l1 = levelAtMost(lv, 0, kMaxScorePoints);
+
+    // History: the latest placement of this uid gives y; every past placement is a candidate.
+    double y = 0.0;
+    std::vector<Pose> history;
+    for (const Arrangement& a : model.arrangements)
+      if (const Placement* pl = a.find(obj.uid)) {
+        y = pl->pose.t.y();
+        bool dup = false;
+        for (const Pose& h : history) dup = dup || h.isApprox(pl->pose, 1e-9);
+        if (!dup) history.push_back(pl->pose);
+      }
+
+    // Grid over the scan bounds (+ margin), x-z, yaw.
+    t = Clock::now();
+    const double step = params.grid_step;
+    const auto cells = [&](float lo, float hi) {
+      return static_cast<std::int64_t>(std::floor((static_cast<double>(hi) - lo) / step)) + 1 + 2 * params.grid_margin;
+    };
+    const std::int64_t nx = cells(box.min.x(), box.max.x()), nz = cells(box.min.z(), box.max.z());
+    if (nx * nz * params.yaw_steps > 50'000'000)
+      throw InvalidArgument("proposePoses: the grid would have " + std::to_string(nx * nz * params.yaw_steps) + " poses");
+    std::vector<Pose> poses;
+    poses.reserve(static_cast<std::size_t>(nx * nz * params.yaw_steps));
+    for (int k = 0; k < params.yaw_steps; ++k) {
+      const double yaw = 2.0 * std::numbers::pi * k / params.yaw_steps;
+      for (std::int64_t i = 0; i < nx; ++i)
+        for (std::int64_t j = 0; j < nz; ++j)
+          poses.push_back(Pose::floor(box.min.x() + static_cast<double>(i - params.grid_margin) * step,
+                                      box.min.z() + static_cast<double>(j - params.grid_margin) * step, yaw, y));
+    }
+    ost.stages.push_back({"grid", 0, poses.size(), 0, since(t)});
+
+    if (params.icp_everywhere && params.everywhere_iterations > 0) {
+      t = Clock::now();
+      kernels::IcpRefineParams ip = params.icp;
+      ip.iterations = params.everywhere_iterations;
+      const kernels::IcpRefineResult r = kernels::refinePoses(dfield, l8, poses, ip);
+      poses = r.poses;
+      res.point_pose_evaluations += r.point_evaluations;
+      ost.stages.push_back({"icp_everywhere", poses.size(), poses.size(), l8.size(), since(t)});
+    }
+
+    // Coarse to fine with real rejection.
+    std::vector<double> scores;
+    const struct { const char* name; const PointCloud* cloud; float keep; } levels[3] = {
+        {"score_8cm", &l8, params.keep_8cm}, {"score_4cm", &l4, params.keep_4cm}, {"score_2cm", &l2, params.keep_2cm}};
+    for (const auto& L : levels) {
+      t = Clock::now();
+      const std::size_t in = poses.size();
+      scores = kernels::scorePoses(dfield, *L.cloud, poses, params.score);
+      res.poses_scored += poses.size();
+      res.point_pose_evaluations += poses.size() * L.cloud->size();
+      rejectBelow(poses, scores, L.keep);
+      ost.stages.push_back({L.name, in, poses.size(), L.cloud->size(), since(t)});
+    }
+
+    // NMS, best first (stable: grid order breaks ties).
+    t = Clock::now();
+    std::vector<PoseCandidate> cands(poses.size());
+    for (std::size_t i = 0; i < poses.size(); ++i) cands[i] = {poses[i], scores[i], false};
+    std::stable_sort(cands.begin(), cands.end(), byScore);
+    cands = suppressNonMaxima(cands, l8, params.nms_distance, params.nms_overlap, params.nms_voxel, params.max_refine);
+    ost.stages.push_back({"nms", poses.size(), cands.size(), l8.size(), since(t)});
+
+    // ICP refinement of the survivors (history poses are kept as they were: an unmoved object's pose
+    // must survive exactly).
+    t = Clock::now();
+    std::vector<Pose> refine(cands.size());
+    for (std::size_t i = 0; i < cands.size(); ++i) refine[i] = cands[i].pose;
+    const kernels::IcpRefineResult rr = kernels::refinePoses(dfield, l2, refine, params.icp);
+    res.point_pose_evaluations += rr.point_evaluations;
+    ost.stages.push_back({"icp", refine.size(), refine.size(), l2.size(), since(t)});
+
+    // History, then the 1 cm re-score of everything.
+    std::vector<Pose> all = rr.poses;
+    std::vector<bool> hist(all.size(), false);
+    for (const Pose& h : history) {
+      all.push_back(h);
+      hist.push_back(true);
+    }
+    ost.stages.push_back({"history", rr.poses.size(), all.size(), 0, 0.0});
+    t = Clock::now();
+    const std::vector<double> fine = kernels::scorePoses(dfield, l1, all, params.score);
+    res.poses_scored += all.size();
+    res.point_pose_evaluations += all.size() * l1.size();
+    ost.stages.push_back({"rescore_1cm", all.size(), all.size(), l1.size(), since(t)});
+
+    t = Clock::now();
+    std::vector<PoseCandidate> fc(all.size());
+    for (std::size_t i = 0; i < all.size(); ++i) fc[i] = {all[i], fine[i], hist[i]};
+    std::stable_sort(fc.begin(), fc.end(), byScore);
+    const std::size_t room = params.max_candidates > history.size() ? params.max_candidates - history.size() : 0;
+    fc = suppressNonMaxima(fc, l8, params.nms_distance, params.nms_overlap, params.nms_voxel, room);
+    ost.stages.push_back({"final", all.size(), fc.size(), 0, since(t)});
+    props.candidates = std::move(fc);
+    ost.seconds = since(t_obj);
+    log::debug("proposePoses: object ", obj.uid, ": ", props.candidates.size(), " candidates, best ",
+               props.candidates.empty() ? 0.0 : props.candidates.front().score, " (", ost.seconds, " s)");
+    res.proposals.objects.push_back(std::move(props));
+    res.objects.push_back(std::move(ost));
+  }
+  res.seconds = since(t_all);
+  return res;
+}
+
+}  // namespace rescan::propose

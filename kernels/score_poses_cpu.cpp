@@ -1,0 +1,56 @@
+// CPU reference of score_poses.comp (same float arithmetic, same fixed-point sum). Parallel over poses;
+// each pose is summed serially in point order with integers, so results never depend on thread count.
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "kernels/kernel_inputs.h"
+#include "kernels/score_poses.h"
+#include "shaders/shared/score_poses_layout.h"
+
+namespace rescan::kernels {
+
+std::vector<double> scorePosesCpu(const DeviceField& dfield, const PointCloud& object, std::span<const Pose> poses,
+                                  const ScoreParams& params) {
+  detail::checkObject("scorePoses", object, SCORE_MAX_POINTS);
+  detail::checkPoses("scorePoses", poses);
+  std::vector<double> out(poses.size(), 0.0);
+  if (object.empty() || poses.empty()) return out;
+  const NearestField& f = dfield.field();
+  const float max_d2 = params.max_dist * params.max_dist;
+  const float cos_max = std::cos(params.max_normal_deg * std::numbers::pi_v<float> / 180.0f);
+  const float kd = 1.0f / (2.0f * params.sigma_dist * params.sigma_dist);
+  const float kt = 1.0f / (2.0f * params.sigma_normal * params.sigma_normal);
+  const bool plane = params.variant == ScoreVariant::kPointToPlane;
+  const std::size_t n = object.size();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, poses.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      const detail::PoseF P = detail::toPoseF(poses[k]);
+      std::uint64_t acc = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        const Vec3f p = P.apply(object.positions[i]);
+        const Vec3f nn = P.rotate(object.normals[i]);
+        const std::int32_t q = f.lookup(p);
+        if (q < 0) continue;
+        const auto& qp = f.points[static_cast<std::size_t>(q)];
+        const auto& qn = f.normals[static_cast<std::size_t>(q)];
+        const float dx = p.x() - qp[0], dy = p.y() - qp[1], dz = p.z() - qp[2];
+        const float d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 > max_d2) continue;
+        float c = nn.x() * qn[0] + nn.y() * qn[1] + nn.z() * qn[2];
+        if (params.unsigned_normals) c = std::abs(c);
+        if (c < cos_max) continue;
+        const float theta = std::acos(std::clamp(c, -1.0f, 1.0f));
+        const float dd = plane ? std::abs(qn[0] * dx + qn[1] * dy + qn[2] * dz) : std::sqrt(d2);
+        const float s = params.weight_normal * std::exp(-theta * theta * kt) + params.weight_dist * std::exp(-dd * dd * kd);
+        acc += static_cast<std::uint32_t>(std::clamp(s, 0.0f, 1.0f) * static_cast<float>(SCORE_FIXED_SCALE) + 0.5f);
+      }
+      out[k] = static_cast<double>(acc) / SCORE_FIXED_SCALE / static_cast<double>(n);
+    }
+  });
+  return out;
+}
+
+}  // namespace rescan::kernels
