@@ -1,0 +1,274 @@
+// Model update (Rescan section 3.6): fusion of every placed dynamic object, new objects for unexplained
+// connected pieces of the scan, the new arrangement appended. Removed objects keep their geometry and
+// their past placements (they are simply absent from the new arrangement), as in the paper's model.
+#include "engine/transfer/model_update.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <string>
+
+#include "engine/core/error.h"
+#include "engine/points/grid_index.h"
+#include "engine/transfer/transfer.h"
+
+namespace rescan::transfer {
+namespace {
+
+void setLabels(PointCloud& g, const ObjectModel& o) {
+  g.class_id.assign(g.size(), o.class_id);
+  g.instance_id.assign(g.size(), o.uid);
+}
+
+// Yaw-invariant extents: the footprint's sides along its principal axes (long, short) and the height,
+// metres. A rectangle's principal axes are its sides, so a turned copy of an object measures the same.
+Vec3f extentsOf(std::span<const Vec3f> pts) {
+  if (pts.empty()) return Vec3f::Zero();
+  double cx = 0, cz = 0;
+  for (const auto& q : pts) {
+    cx += q.x();
+    cz += q.z();
+  }
+  cx /= double(pts.size());
+  cz /= double(pts.size());
+  double sxx = 0, szz = 0, sxz = 0;
+  for (const auto& q : pts) {
+    const double dx = q.x() - cx, dz = q.z() - cz;
+    sxx += dx * dx;
+    szz += dz * dz;
+    sxz += dx * dz;
+  }
+  const double angle = 0.5 * std::atan2(2.0 * sxz, sxx - szz);
+  const double c = std::cos(angle), s = std::sin(angle);
+  double lo_u = 1e300, hi_u = -1e300, lo_v = 1e300, hi_v = -1e300, lo_y = 1e300, hi_y = -1e300;
+  for (const auto& q : pts) {
+    const double dx = q.x() - cx, dz = q.z() - cz;
+    const double u = c * dx + s * dz, v = -s * dx + c * dz;
+    lo_u = std::min(lo_u, u);
+    hi_u = std::max(hi_u, u);
+    lo_v = std::min(lo_v, v);
+    hi_v = std::max(hi_v, v);
+    lo_y = std::min(lo_y, double(q.y()));
+    hi_y = std::max(hi_y, double(q.y()));
+  }
+  const float a = float(hi_u - lo_u), b = float(hi_v - lo_v);
+  return Vec3f(std::max(a, b), std::min(a, b), float(hi_y - lo_y));
+}
+
+std::uint32_t findRoot(std::vector<std::uint32_t>& parent, std::uint32_t i) {
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+// Connected components of `points` (edges between points closer than radius), each a list of indices
+// into `points`, ascending; components ordered by their smallest index.
+std::vector<std::vector<std::uint32_t>> components(const std::vector<Vec3f>& points, float radius) {
+  std::vector<std::uint32_t> parent(points.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  if (!points.empty()) {
+    const points::GridIndex index(points, radius);
+    std::vector<points::Neighbor> nb;
+    for (std::uint32_t i = 0; i < points.size(); ++i) {
+      index.radius(points[i], radius, nb);
+      for (const auto& q : nb) {
+        const std::uint32_t a = findRoot(parent, i), b = findRoot(parent, q.index);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);  // the root is always the smallest index
+      }
+    }
+  }
+  std::map<std::uint32_t, std::vector<std::uint32_t>> groups;
+  for (std::uint32_t i = 0; i < points.size(); ++i) groups[findRoot(parent, i)].push_back(i);
+  std::vector<std::vector<std::uint32_t>> out;
+  out.reserve(groups.size());
+  for (auto& [root, members] : groups) out.push_back(std::move(members));
+  return out;
+}
+
+PointCloud orientedSubset(const PointCloud& scan, std::span<const std::uint32_t> idx) {
+  PointCloud c;
+  c.positions.reserve(idx.size());
+  for (const auto i : idx) c.positions.push_back(scan.positions[i]);
+  if (scan.hasNormals()) {
+    c.normals.reserve(idx.size());
+    for (const auto i : idx) c.normals.push_back(scan.normals[i]);
+  }
+  return c;
+}
+
+}  // namespace
+
+UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, const Arrangement& arrangement,
+                         const UpdateParams& p) {
+  previous.validate();
+  scan.validate("updateModel scan");
+  if (!scan.hasClasses() || !scan.hasInstances()) throw InvalidArgument("updateModel: the scan has no class_id / instance_id labels");
+  if (const auto bad = firstNonFinite(scan); bad >= 0) throw InvalidArgument("updateModel: scan point " + std::to_string(bad) + " is not finite");
+  if (!previous.arrangements.empty() && arrangement.step <= previous.arrangements.back().step)
+    throw InvalidArgument("updateModel: arrangement step " + std::to_string(arrangement.step) + " is not after the model's last step " +
+                          std::to_string(previous.arrangements.back().step));
+  if (!(p.component_radius > 0.f) || !std::isfinite(p.component_radius))
+    throw InvalidArgument("updateModel: component_radius must be finite and > 0, got " + std::to_string(p.component_radius));
+
+  // Scan points per uid.
+  std::map<std::int32_t, std::vector<std::uint32_t>> segments;
+  for (std::uint32_t i = 0; i < scan.size(); ++i) {
+    const std::int32_t uid = scan.instance_id[i];
+    if (uid == kNoInstance) continue;
+    if (!previous.find(uid)) throw InvalidArgument("updateModel: scan point " + std::to_string(i) + " has instance " + std::to_string(uid) + " which the model lacks");
+    segments[uid].push_back(i);
+  }
+
+  UpdateResult res;
+  res.model = previous;
+  res.class_id = scan.class_id;
+  res.instance_id = scan.instance_id;
+  std::vector<Placement> placements = effectivePlacements(previous, arrangement, p.carry_static);
+
+  for (Placement& pl : placements) {
+    ObjectModel& o = *std::find_if(res.model.objects.begin(), res.model.objects.end(), [&](const ObjectModel& m) { return m.uid == pl.uid; });
+    if (res.model.isStatic(o) || !p.fuse) continue;
+    ObjectFusionStats st;
+    st.uid = o.uid;
+    st.points_before = st.points_after = o.geometry.size();
+    const auto seg_it = segments.find(o.uid);
+    if (seg_it == segments.end()) {
+      st.note = "no scan points";
+      res.objects.push_back(st);
+      continue;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const PointCloud seg = orientedSubset(scan, seg_it->second);
+    const FusionResult fr = fuseObject(o.geometry, seg, pl.pose, p.fusion);
+    o.geometry = fr.geometry;
+    setLabels(o.geometry, o);
+    if (p.refine_poses && fr.icp_ok) pl.pose = fr.refined_pose;
+    st.points_segment = seg.size();
+    st.points_after = o.geometry.size();
+    st.icp_ok = fr.icp_ok;
+    st.merged = fr.merged;
+    st.surface_ok = fr.surface_ok;
+    st.note = fr.icp_reason.empty() ? fr.surface_reason : fr.icp_reason + (fr.surface_reason.empty() ? "" : "; " + fr.surface_reason);
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    res.objects.push_back(st);
+  }
+
+  if (p.detect_new) {
+    std::vector<std::uint32_t> unl;
+    for (std::uint32_t i = 0; i < scan.size(); ++i)
+      if (scan.instance_id[i] == kNoInstance) unl.push_back(i);
+    std::vector<Vec3f> pts(unl.size());
+    for (std::size_t k = 0; k < unl.size(); ++k) pts[k] = scan.positions[unl[k]];
+    std::vector<std::vector<std::uint32_t>> found;
+    for (auto& comp : components(pts, p.component_radius)) {
+      if (comp.size() < p.min_new_points) continue;
+      for (auto& k : comp) k = unl[k];  // scan indices
+      std::vector<Vec3f> cp(comp.size());
+      for (std::size_t k = 0; k < comp.size(); ++k) cp[k] = scan.positions[comp[k]];
+      const Vec3f ext = extentsOf(cp);
+      if (ext.x() < p.min_new_size || ext.x() > p.max_new_size || ext.z() < p.min_new_height) continue;
+      found.push_back(std::move(comp));
+    }
+    // The largest first when there are too many, then uids in order of the smallest scan index.
+    std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+    if (found.size() > p.max_new_objects) found.resize(p.max_new_objects);
+    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
+
+    // Reference extents of the existing dynamic objects, for the class of a new one.
+    std::vector<std::pair<Vec3f, std::int32_t>> refs;
+    for (const auto& o : previous.objects)
+      if (!previous.isStatic(o) && !o.geometry.empty()) refs.emplace_back(extentsOf(o.geometry.positions), o.class_id);
+
+    for (const auto& comp : found) {
+      ObjectFusionStats st;
+      const auto t0 = std::chrono::steady_clock::now();
+      const PointCloud seg = orientedSubset(scan, comp);
+      double cx = 0, cz = 0;
+      for (const auto& q : seg.positions) {
+        cx += q.x();
+        cz += q.z();
+      }
+      cx /= double(seg.size());
+      cz /= double(seg.size());
+      const Pose pose = Pose::floor(cx, cz, 0.0);
+      const FusionResult fr = fuseObject(PointCloud{}, seg, pose, p.fusion);
+
+      ObjectModel o;
+      o.uid = res.model.nextUid();
+      const Vec3f ext = extentsOf(seg.positions);
+      o.class_id = p.fallback_class;
+      float best = p.class_match_tolerance;
+      for (const auto& [e, cls] : refs) {
+        const float d = (e - ext).norm();
+        if (d < best) {
+          best = d;
+          o.class_id = cls;
+        }
+      }
+      o.geometry = fr.geometry;
+      setLabels(o.geometry, o);
+      res.model.objects.push_back(o);  // nextUid is above every uid: the list stays sorted
+      placements.push_back(Placement{o.uid, pose, p.new_object_score});
+      res.new_uids.push_back(o.uid);
+      for (const auto i : comp) {
+        res.class_id[i] = o.class_id;
+        res.instance_id[i] = o.uid;
+      }
+      st.uid = o.uid;
+      st.is_new = true;
+      st.points_segment = seg.size();
+      st.points_after = o.geometry.size();
+      st.merged = fr.merged;
+      st.surface_ok = fr.surface_ok;
+      st.note = fr.surface_reason;
+      st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      res.objects.push_back(st);
+    }
+  }
+
+  Arrangement next;
+  next.step = arrangement.step;
+  next.scan = arrangement.scan;
+  next.placements = std::move(placements);
+  std::sort(next.placements.begin(), next.placements.end(), [](const Placement& a, const Placement& b) { return a.uid < b.uid; });
+  res.model.arrangements.push_back(std::move(next));
+  std::sort(res.objects.begin(), res.objects.end(), [](const auto& a, const auto& b) { return a.uid < b.uid; });
+  res.model.validate();
+  return res;
+}
+
+PointCloud composeModel(const TemporalModel& model, std::int32_t step) {
+  const Arrangement* arr = nullptr;
+  for (const auto& a : model.arrangements)
+    if (a.step == step) arr = &a;
+  if (!arr) throw InvalidArgument("composeModel: the model has no arrangement for step " + std::to_string(step));
+  bool normals = true;
+  std::size_t total = 0;
+  for (const auto& pl : arr->placements) {
+    const ObjectModel* o = model.find(pl.uid);
+    if (!o) throw InvalidArgument("composeModel: placement of unknown uid " + std::to_string(pl.uid));
+    normals = normals && (o->geometry.hasNormals() || o->geometry.empty());
+    total += o->geometry.size();
+  }
+  PointCloud out;
+  out.positions.reserve(total);
+  if (normals) out.normals.reserve(total);
+  out.class_id.reserve(total);
+  out.instance_id.reserve(total);
+  for (const auto& pl : arr->placements) {
+    const ObjectModel& o = *model.find(pl.uid);
+    for (std::size_t i = 0; i < o.geometry.size(); ++i) {
+      out.positions.push_back(pl.pose.apply(o.geometry.positions[i]));
+      if (normals) out.normals.push_back(pl.pose.rotate(o.geometry.normals[i]));
+      out.class_id.push_back(o.class_id);
+      out.instance_id.push_back(o.uid);
+    }
+  }
+  return out;
+}
+
+}  // namespace rescan::transfer

@@ -1,0 +1,71 @@
+#pragma once
+// Model update (Rescan section 3.6, BRIEF section 4): from the segmented scan S_i and its arrangement A_i
+// to the model M_i: A_i appended, every placed dynamic object's geometry fused with its scan segment,
+// new objects for large connected pieces of the scan that no object explains, and the model completion
+// (every object's geometry at its step-i pose, composed into one cloud).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/core/model.h"
+#include "engine/transfer/fusion.h"
+
+namespace rescan::transfer {
+
+struct UpdateParams {
+  FusionParams fusion{};            // per-object ICP + mean surface (cap: fusion.surface.max_points)
+  bool fuse = true;                 // false: geometry kept as it was (arrangement and new objects only)
+  bool refine_poses = true;         // the appended placement takes fusion's ICP-refined pose when ICP succeeded
+  bool carry_static = true;         // static objects the arrangement omits are placed at their latest pose
+  // New objects: connected components of scan points without an instance (kNoInstance).
+  bool detect_new = true;
+  float component_radius = 0.04f;   // metres: unlabelled points closer than this are connected
+  std::size_t min_new_points = 300; // smaller components are noise, not objects
+  float min_new_size = 0.15f;       // metres: the component's largest bounding-box side must reach this
+  float max_new_size = 3.0f;        // metres: larger components are unexplained structure, not furniture
+  float min_new_height = 0.08f;     // metres: flat components (floor patches) are not objects
+  std::size_t max_new_objects = 32; // at most this many per step (largest first)
+  // Class of a new object: the class of the existing dynamic object whose sorted extents (footprint
+  // long side, short side, height) are nearest, when that distance is below this; else fallback_class.
+  float class_match_tolerance = 0.2f;  // metres
+  std::int32_t fallback_class = 39;    // NYU40 otherfurniture
+  double new_object_score = 0.4;       // placement score of a new object (the paper's novel-object hysteresis)
+};
+
+struct ObjectFusionStats {
+  std::int32_t uid = 0;
+  std::size_t points_before = 0;   // model points before
+  std::size_t points_segment = 0;  // scan points labelled with this uid
+  std::size_t points_after = 0;    // model points after
+  bool icp_ok = false;
+  bool merged = false;
+  bool surface_ok = false;
+  bool is_new = false;             // created this step
+  double seconds = 0.0;            // wall time of this object's fusion (informational)
+  std::string note;                // ICP / surface reason, when any
+};
+
+struct UpdateResult {
+  TemporalModel model;                     // previous + appended arrangement + fused / new objects
+  std::vector<ObjectFusionStats> objects;  // one per fused or created object, in uid order
+  std::vector<std::int32_t> new_uids;      // uids created this step, ascending
+  // The scan's labels with the new objects' points labelled (class and uid); otherwise the input labels.
+  std::vector<std::int32_t> class_id;
+  std::vector<std::int32_t> instance_id;
+};
+
+// `scan`: scan frame, with class_id and instance_id (the final per-point labels, instance = uid or
+// kNoInstance); normals used when present. `arrangement`: placements of uids of `previous`, with a step
+// greater than every step of previous. Throws InvalidArgument for a scan without labels, inconsistent or
+// non-finite input, an instance label that is not a uid of previous, an arrangement placing an unknown
+// uid or a uid twice, or a step not after the last one. Pure: no file IO (the caller saves the model).
+// Objects absent from the arrangement (removed or unseen) keep their geometry and history.
+UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, const Arrangement& arrangement,
+                         const UpdateParams& params = {});
+
+// Model completion: every placed object's geometry at its pose in the arrangement of `step`, concatenated
+// in placement order (scan frame; positions, normals when every object has them, class_id = the object's
+// class, instance_id = its uid). Throws InvalidArgument when no arrangement has that step.
+PointCloud composeModel(const TemporalModel& model, std::int32_t step);
+
+}  // namespace rescan::transfer

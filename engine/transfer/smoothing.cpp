@@ -1,0 +1,293 @@
+// Alpha-expansion (Boykov, Veksler, Zabih 2001) over a Potts energy on a k-NN graph (Rescan section 3.5;
+// the reference's parameters: 8 neighbours within 5 cm, data cost 30, weight 10 (n.n')^16). Each move
+// "some points switch to alpha" is a binary submodular problem, cut exactly by Boykov-Kolmogorov max-flow
+// (Kolmogorov-Zabih construction). Moves are accepted only when they lower the energy, evaluated exactly,
+// so rounding in the flow can never make it rise.
+#include "engine/transfer/smoothing.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wshadow"
+#pragma GCC diagnostic ignored "-Wpedantic"
+#pragma GCC diagnostic ignored "-Wunused-parameter"
+#endif
+#include <maxflow/graph.h>
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "engine/core/error.h"
+#include "engine/points/grid_index.h"
+
+namespace rescan::transfer {
+namespace {
+
+using FlowGraph = maxflow::Graph<double, double, double>;
+
+struct Edge {
+  std::uint32_t a = 0, b = 0;  // a < b
+  double w = 0.0;
+};
+
+void checkInput(const PointCloud& scan, std::span<const std::int32_t> labels, std::span<const float> conf, const SmoothParams& p) {
+  scan.validate("smoothLabels scan");
+  if (scan.empty()) throw InvalidArgument("smoothLabels: empty scan");
+  if (labels.size() != scan.size())
+    throw InvalidArgument("smoothLabels: " + std::to_string(labels.size()) + " labels for " + std::to_string(scan.size()) + " points");
+  if (!conf.empty() && conf.size() != scan.size())
+    throw InvalidArgument("smoothLabels: " + std::to_string(conf.size()) + " confidences for " + std::to_string(scan.size()) + " points");
+  for (std::size_t i = 0; i < conf.size(); ++i)
+    if (!std::isfinite(conf[i]) || conf[i] < 0.f) throw InvalidArgument("smoothLabels: confidence " + std::to_string(i) + " is " + std::to_string(conf[i]));
+  if (const auto bad = firstNonFinite(scan); bad >= 0) throw InvalidArgument("smoothLabels: scan point " + std::to_string(bad) + " is not finite");
+  if (p.k == 0 || p.k > 64) throw InvalidArgument("smoothLabels: k must be in 1..64, got " + std::to_string(p.k));
+  if (!(p.radius > 0.f) || !std::isfinite(p.radius)) throw InvalidArgument("smoothLabels: radius must be finite and > 0, got " + std::to_string(p.radius));
+  if (!(p.data_cost >= 0.0) || !std::isfinite(p.data_cost)) throw InvalidArgument("smoothLabels: data_cost must be finite and >= 0");
+  if (!(p.potts_weight >= 0.0) || !std::isfinite(p.potts_weight)) throw InvalidArgument("smoothLabels: potts_weight must be finite and >= 0");
+  if (p.normal_exponent < 0 || p.normal_exponent > 256) throw InvalidArgument("smoothLabels: normal_exponent must be in 0..256, got " + std::to_string(p.normal_exponent));
+  if (p.sweeps < 0 || p.sweeps > 100) throw InvalidArgument("smoothLabels: sweeps must be in 0..100, got " + std::to_string(p.sweeps));
+  if (p.expansion_hops < 1 || p.expansion_hops > 100) throw InvalidArgument("smoothLabels: expansion_hops must be in 1..100, got " + std::to_string(p.expansion_hops));
+}
+
+// Symmetrised k-NN edges, each unordered pair once, sorted by (a, b).
+std::vector<Edge> buildEdges(const PointCloud& scan, const SmoothParams& p) {
+  const std::size_t n = scan.size();
+  const points::GridIndex index(scan.positions, p.radius);
+  std::vector<std::vector<std::uint32_t>> nbrs(n);
+  // Queries in the index's cell order (spatially coherent: several times faster than input order); each
+  // point's answer lands in its own slot, so the order does not change the result.
+  const auto order = index.cellOrder();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<points::Neighbor> nb;
+    for (std::size_t t = r.begin(); t != r.end(); ++t) {
+      const std::size_t i = order[t];
+      index.knn(scan.positions[i], p.k + 1, p.radius, nb);
+      auto& out = nbrs[i];
+      for (const auto& q : nb)
+        if (q.index != i && out.size() < p.k) out.push_back(q.index);
+    }
+  });
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+  pairs.reserve(n * p.k);
+  for (std::size_t i = 0; i < n; ++i)
+    for (const std::uint32_t j : nbrs[i]) pairs.emplace_back(std::min<std::uint32_t>(static_cast<std::uint32_t>(i), j), std::max<std::uint32_t>(static_cast<std::uint32_t>(i), j));
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  std::vector<Edge> edges(pairs.size());
+  const bool normals = scan.hasNormals();
+  for (std::size_t e = 0; e < pairs.size(); ++e) {
+    double w = p.potts_weight;
+    if (normals) {
+      const double d = std::max(0.0, static_cast<double>(scan.normals[pairs[e].first].dot(scan.normals[pairs[e].second])));
+      w *= std::pow(std::min(1.0, d), p.normal_exponent);
+    }
+    edges[e] = Edge{pairs[e].first, pairs[e].second, w};
+  }
+  return edges;
+}
+
+}  // namespace
+
+SmoothResult smoothLabels(const PointCloud& scan, std::span<const std::int32_t> labels, std::span<const float> confidence,
+                          const SmoothParams& p) {
+  checkInput(scan, labels, confidence, p);
+  const std::size_t n = scan.size();
+
+  // Dense label numbers in ascending label order: the fixed expansion order.
+  std::vector<std::int32_t> values(labels.begin(), labels.end());
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+  const auto dense = [&](std::int32_t v) { return static_cast<std::uint32_t>(std::lower_bound(values.begin(), values.end(), v) - values.begin()); };
+  std::vector<std::uint32_t> L0(n), L(n);
+  for (std::size_t i = 0; i < n; ++i) L0[i] = L[i] = dense(labels[i]);
+  std::vector<double> cost(n);  // cost of leaving the input label
+  for (std::size_t i = 0; i < n; ++i) cost[i] = p.data_cost * (confidence.empty() ? 1.0 : static_cast<double>(confidence[i]));
+  const auto D = [&](std::size_t i, std::uint32_t l) { return l == L0[i] ? 0.0 : cost[i]; };
+
+  const std::vector<Edge> edges = buildEdges(scan, p);
+  // Adjacency (CSR) of edge numbers per point.
+  std::vector<std::uint32_t> start(n + 1, 0), adj(2 * edges.size());
+  for (const auto& e : edges) {
+    ++start[e.a + 1];
+    ++start[e.b + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t e = 0; e < edges.size(); ++e) {
+      adj[fill[edges[e].a]++] = e;
+      adj[fill[edges[e].b]++] = e;
+    }
+  }
+  const auto energy = [&]() {
+    double s = 0.0;
+    for (std::size_t i = 0; i < n; ++i) s += D(i, L[i]);
+    for (const auto& e : edges) s += L[e.a] != L[e.b] ? e.w : 0.0;
+    return s;
+  };
+
+  SmoothResult res;
+  res.edges = edges.size();
+  res.label_count = values.size();
+  res.energy_before = energy();
+  double E = res.energy_before;
+
+  std::vector<std::int32_t> node(n, -1);   // point -> graph node during one expansion
+  std::vector<std::int32_t> hop(n, -1);    // BFS depth during one expansion
+  std::vector<std::uint32_t> region, frontier, next, vars, comp;
+  for (int sweep = 0; sweep < p.sweeps; ++sweep) {
+    std::size_t accepted_this_sweep = 0;
+    std::vector<std::vector<std::uint32_t>> members(values.size());
+    for (std::uint32_t i = 0; i < n; ++i) {
+      members[L[i]].push_back(i);
+      if (L0[i] != L[i]) members[L0[i]].push_back(i);
+    }
+    for (std::uint32_t alpha = 0; alpha < values.size(); ++alpha) {
+      // Region: points within expansion_hops of a point labelled alpha now or in the input.
+      region.clear();
+      frontier.clear();
+      for (const std::uint32_t i : members[alpha]) {
+        if (hop[i] >= 0) continue;
+        hop[i] = 0;
+        region.push_back(i);
+        frontier.push_back(i);
+      }
+      for (int h = 1; h <= p.expansion_hops && !frontier.empty(); ++h) {
+        next.clear();
+        for (const std::uint32_t i : frontier)
+          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+            const Edge& e = edges[adj[k]];
+            const std::uint32_t j = e.a == i ? e.b : e.a;
+            if (hop[j] >= 0) continue;
+            hop[j] = h;
+            region.push_back(j);
+            next.push_back(j);
+          }
+        frontier.swap(next);
+      }
+      // One connected piece `comp` of the move's variables (node[] holds their local numbers): cut it and
+      // apply the result when it lowers the energy. Returns whether it was applied.
+      auto solvePiece = [&]() -> bool {
+        // Binary move: x_p = 1 takes alpha (sink side), x_p = 0 keeps L_p (source side).
+        std::vector<double> e0(comp.size(), 0.0), e1(comp.size(), 0.0);
+        std::size_t pair_edges = 0;
+        for (std::size_t v = 0; v < comp.size(); ++v) {
+          const std::uint32_t i = comp[v];
+          e0[v] = D(i, L[i]);
+          e1[v] = D(i, alpha);
+          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+            const Edge& e = edges[adj[k]];
+            const std::uint32_t j = e.a == i ? e.b : e.a;
+            if (node[j] >= 0) {
+              pair_edges += j > i ? 1 : 0;
+              continue;
+            }
+            e0[v] += L[i] != L[j] ? e.w : 0.0;  // j fixed at L[j]
+            e1[v] += alpha != L[j] ? e.w : 0.0;
+          }
+        }
+        FlowGraph g(static_cast<int>(comp.size()), static_cast<int>(std::max<std::size_t>(1, pair_edges)));
+        g.add_node(static_cast<int>(comp.size()));
+        for (std::size_t v = 0; v < comp.size(); ++v) {
+          const std::uint32_t i = comp[v];
+          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+            const Edge& e = edges[adj[k]];
+            const std::uint32_t j = e.a == i ? e.b : e.a;
+            if (node[j] < 0 || j < i) continue;
+            // E(0,0) = w[L_i != L_j], E(0,1) = E(1,0) = w, E(1,1) = 0 (both differ from alpha):
+            // E = A + (C - A) x_i + (D - C) x_j + (B + C - A - D)(1 - x_i) x_j.
+            const double A = L[i] != L[j] ? e.w : 0.0, B = e.w, C = e.w;
+            const std::size_t vj = static_cast<std::size_t>(node[j]);
+            e1[v] += C - A;   // >= 0
+            e0[vj] += C;      // (D - C) x_j with D = 0: -C x_j, i.e. +C on x_j = 0 (constant shift)
+            g.add_edge(static_cast<int>(v), static_cast<int>(vj), B + C - A, 0.0);
+          }
+        }
+        for (std::size_t v = 0; v < comp.size(); ++v) {
+          const double m = std::min(e0[v], e1[v]);
+          g.add_tweights(static_cast<int>(v), e1[v] - m, e0[v] - m);  // source cap paid on the sink side
+        }
+        g.maxflow();
+        // Exact energy change of the proposed move, over the variables and their edges.
+        std::vector<std::uint32_t> proposed;
+        for (std::size_t v = 0; v < comp.size(); ++v)
+          if (g.what_segment(static_cast<int>(v)) == FlowGraph::SINK) proposed.push_back(comp[v]);
+        if (!proposed.empty()) {
+          double before = 0.0, after = 0.0;
+          for (const std::uint32_t i : proposed) {
+            before += D(i, L[i]);
+            after += D(i, alpha);
+          }
+          // Edge terms: every edge with at least one proposed endpoint, counted once (L is still the old labelling).
+          for (const std::uint32_t i : proposed) hop[i] = -2;  // mark "switching" (hop reset below anyway)
+          for (const std::uint32_t i : proposed)
+            for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+              const Edge& e = edges[adj[k]];
+              const std::uint32_t j = e.a == i ? e.b : e.a;
+              const bool j_switch = hop[j] == -2;
+              if (j_switch && j < i) continue;  // counted from the other end
+              before += L[i] != L[j] ? e.w : 0.0;
+              after += alpha != (j_switch ? alpha : L[j]) ? e.w : 0.0;
+            }
+          for (const std::uint32_t i : proposed) hop[i] = 0;  // back to "in the region"
+          const double delta = after - before;
+          if (delta < -1e-9 * std::max(1.0, std::abs(E))) {
+            for (const std::uint32_t i : proposed) L[i] = alpha;
+            E += delta;
+            return true;
+          }
+        }
+        return false;
+      };
+      vars.clear();
+      for (const std::uint32_t i : region)
+        if (L[i] != alpha) vars.push_back(i);
+      std::sort(vars.begin(), vars.end());
+      constexpr std::int32_t kVar = std::numeric_limits<std::int32_t>::max();  // a variable not yet numbered
+      for (const std::uint32_t i : vars) node[i] = kVar;
+      // The variables split into connected pieces that do not interact (no edge joins two pieces), so each
+      // piece is cut on its own: many small flow graphs instead of one large one, the same optimum.
+      for (const std::uint32_t seed : vars) {
+        if (node[seed] != kVar) continue;
+        comp.clear();
+        comp.push_back(seed);
+        node[seed] = 0;
+        for (std::size_t head = 0; head < comp.size(); ++head) {
+          const std::uint32_t i = comp[head];
+          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+            const Edge& e = edges[adj[k]];
+            const std::uint32_t j = e.a == i ? e.b : e.a;
+            if (node[j] != kVar) continue;
+            node[j] = static_cast<std::int32_t>(comp.size());
+            comp.push_back(j);
+          }
+        }
+        if (solvePiece()) {
+          res.energy_trace.push_back(E);
+          ++res.expansions;
+          ++accepted_this_sweep;
+        }
+      }
+      for (const std::uint32_t i : vars) node[i] = -1;
+      for (const std::uint32_t i : region) hop[i] = -1;
+    }
+    res.iterations = sweep + 1;
+    if (accepted_this_sweep == 0) break;
+  }
+
+  res.energy_after = energy();
+  res.labels.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    res.labels[i] = values[L[i]];
+    res.changed += L[i] != L0[i] ? 1 : 0;
+  }
+  return res;
+}
+
+}  // namespace rescan::transfer
