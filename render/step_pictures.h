@@ -1,0 +1,73 @@
+#pragma once
+// The pictures a run leaves per scene and step (issue 8): input colours, predicted instances, ground-truth
+// instances, errors against ground truth, the model completion (each object's geometry at its pose in the
+// step's arrangement) and the changes since the previous arrangement; and one contact sheet per scene with
+// a row per step. The end-to-end pipeline calls renderStepPictures per step, then writeStepPictures and
+// writeSceneContactSheet.
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/core/model.h"
+#include "render/colors.h"
+#include "render/contact_sheet.h"
+#include "render/renderer.h"
+
+namespace rescan::render {
+
+enum class StepPicture { kInput, kPredicted, kGroundTruth, kErrors, kModel, kChanges };
+inline constexpr int kStepPictureCount = 6;
+std::string_view stepPictureName(StepPicture kind);   // "input", "predicted", "truth", "errors", "model", "changes"
+std::string_view stepPictureTitle(StepPicture kind);  // "input", "predicted instances", ...
+
+struct StepInput {
+  std::int32_t step = 0;
+  const PointCloud* prediction = nullptr;    // required: the step's scan (input colours, normals, radius) with
+                                             // the predicted class_id / instance_id (uids of the model)
+  const PointCloud* ground_truth = nullptr;  // optional: the same points with GT labels (index aligned)
+  const TemporalModel* model = nullptr;      // optional: for the model-completion and changes pictures
+  std::int32_t arrangement = -1;             // index into model->arrangements; -1: the one with .step == step,
+                                             // else none (model pictures left blank)
+  std::string caption;                       // extra text for the sheet row (e.g. metrics); may be empty
+};
+
+struct StepPicturesParams {
+  RenderParams render;     // size, view, splats (mode ignored: every mode is drawn)
+  CameraParams camera;     // fitting and cut-away
+  ChangeParams changes;    // thresholds for "moved"
+  bool dim_static = true;  // instance pictures: static classes (walls, floor...) in pale colours
+};
+
+struct StepPictures {
+  std::int32_t step = 0;
+  std::vector<Image> images;  // kStepPictureCount entries in StepPicture order; empty Image where the input
+                              // for that picture was not given
+  std::string caption;        // input caption, plus the point accuracy when ground truth was given
+  ErrorCounts errors;         // zero without ground truth
+  std::vector<LegendEntry> semantic_legend;  // classes of the prediction, for annotation
+};
+
+// Each object's geometry mapped by its placement pose in `arrangement`: instance_id = uid, class_id = the
+// object's class (attributes other than positions/normals/colours/radius dropped). Objects without a
+// placement are left out. Throws InvalidArgument when a placement names an unknown uid.
+PointCloud placedModel(const TemporalModel& model, const Arrangement& arrangement);
+
+// Renders every picture of one step with one camera (fitted to the prediction's robust bounds, so the
+// pictures line up). Throws InvalidArgument when prediction is null or empty, ground_truth differs in
+// size, or arrangement is out of range; GpuError from Vulkan.
+StepPictures renderStepPictures(OffscreenRenderer& renderer, const StepInput& input, const StepPicturesParams& params);
+
+// Writes `<dir>/<prefix>step<k>_<name>.png` for every non-empty picture, each with its title and (errors,
+// changes) legend drawn on it; returns the paths in StepPicture order. Atomic writes, IoError naming a path.
+std::vector<std::filesystem::path> writeStepPictures(const StepPictures& pictures, const std::filesystem::path& dir,
+                                                     const std::string& prefix = "");
+
+// Draws `title` at the top-left and the legend at the bottom-left of `image` (on light backing boxes).
+void annotate(Image& image, const std::string& title, std::span<const LegendEntry> legend = {});
+
+// One row per step, the six pictures side by side with column labels, errors and changes legends.
+void writeSceneContactSheet(std::span<const StepPictures> steps, const std::filesystem::path& path,
+                            const std::string& title, ContactSheetParams params = {});
+
+}  // namespace rescan::render
