@@ -1,21 +1,13 @@
 #!/usr/bin/env bash
-# The README's main job until `rescan demo` exists: the tool at work on a small example it makes itself.
-#   scripts/example.sh [OUT_DIR]   (default: out/example)
-# 1. rescan synth: a synthetic room scanned three times while furniture moves (seconds);
-# 2. rescan info: what the first scan holds;
-# 3. rescan init: the temporal model from the segmented first scan;
-# 4. rescan baseline static + rescan eval: the no-motion baseline, scored with the paper's metrics.
+# The README's main job: `rescan demo` on the built-in example.
+#   scripts/example.sh [OUT_DIR]   (default: out/demo)
+# Synthesises a small room scanned three times while furniture moves, segments every later scan
+# inductively (pose proposal on Vulkan/lavapipe or the CPU kernels, arrangement optimisation, transfer,
+# fusion), evaluates it beside the no-motion baseline and writes the report; about a minute on 2 cores.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="$root/build/rescan"
-out="${1:-$root/out/example}"
+out="${1:-$root/out/demo}"
 [ -x "$bin" ] || { echo "example: $bin not built; run scripts/setup.sh first" >&2; exit 1; }
 set -x
-"$bin" synth --preset tiny --seed 1 --out "$out/data"
-scene="$(head -n 1 "$out/data/scene_list.txt")"
-"$bin" info "$out/data/$scene/gt_segmentation/${scene}_0.ply"
-"$bin" init "$out/data/$scene/gt_segmentation/${scene}_0.ply" --out "$out/model"
-"$bin" baseline static "$out/data" --out "$out/baseline"
-"$bin" eval "$out/data" "$out/baseline" --json "$out/baseline_eval.json"
-{ set +x; } 2>/dev/null
-echo "example: outputs in $out (data/, model/, baseline/, baseline_eval.json)" >&2
+"$bin" demo --out "$out"

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "engine/cli/commands.h"
+#include "engine/cli/eval_text.h"
 #include "engine/core/fs.h"
 #include "engine/eval/evaluate.h"
 #include "engine/eval/export.h"
@@ -24,12 +25,7 @@ struct EvalOptions {
   bool per_step = true;
 };
 
-std::string fmt(double v) {
-  if (std::isnan(v)) return "-";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3f", v);
-  return b;
-}
+std::string fmt(double v) { return fmt3(v); }
 
 eval::ProgressFn progressToStderr() {
   if (globalOptions().quiet) return {};
@@ -55,27 +51,7 @@ std::string renderReport(const eval::EvalReport& r, const EvalOptions& o) {
        scenes, scenes == 1 ? "" : "s", static_cast<unsigned long long>(ov.points), o.dataset.c_str(),
        o.predictions.c_str());
 
-  // Overall: one column per variant.
-  line(os, "%-40s", "Overall");
-  for (const auto& v : ov.variants) line(os, " %9s", v.variant.c_str());
-  os << "\n";
-  auto row = [&](const char* name, auto get) {
-    line(os, "  %-38s", name);
-    for (const auto& v : ov.variants) line(os, " %9s", fmt(get(v)).c_str());
-    os << "\n";
-  };
-  row("Semantic Label (mean class IoU)", [](const eval::VariantResult& v) { return v.semantic_label.mean_iou; });
-  row("Semantic Instance (AP, IoU 0.5)", [](const eval::VariantResult& v) { return v.semantic_instance.ap50; });
-  row("Semantic Instance AP25", [](const eval::VariantResult& v) { return v.semantic_instance.ap25; });
-  row("Semantic Instance AP (IoU 0.50:0.90)", [](const eval::VariantResult& v) { return v.semantic_instance.ap; });
-  const auto& it = ov.instance_transfer;
-  line(os, "  %-38s %9s   mean over %zu scans of the mean over GT instances\n", "Instance Transfer (mean IoU)",
-       fmt(it.mean).c_str(), it.scans);
-  if (it.scans_with_truth == 0)
-    line(os, "  %-38s %9s   no truth.json: changed objects unknown\n", "Moved-object Instance Transfer", "-");
-  else
-    line(os, "  %-38s %9s   mean over all %zu changed instances of %zu steps\n", "Moved-object Instance Transfer",
-         fmt(it.moved_mean).c_str(), it.moved_instances, it.scans_with_truth);
+  os << overallTable(r);
 
   // Per scene and per step.
   auto scopeHeader = [&](const char* title, bool step) {

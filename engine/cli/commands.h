@@ -13,6 +13,8 @@ struct GlobalOptions {
   int verbosity = 0;   // -v: info, -vv: debug
   bool quiet = false;  // errors only
   int threads = 0;     // 0 = all cores
+  std::string command_line;  // argv joined by spaces (recorded in reports)
+  int exit_code = 0;   // returned by main after a command that finished with partial failures (batch: 3)
   std::string device = "auto";  // --device auto|cpu|vulkan: which kernel implementation (gpu::parseDeviceKind)
 };
 GlobalOptions& globalOptions();
@@ -25,6 +27,10 @@ void addBaselineCommand(CLI::App& app);    // cmd_baseline.cpp: rescan baseline 
 void addSynthCommand(CLI::App& app);
 void addProposeCommand(CLI::App& app);     // cmd_propose.cpp: rescan propose (issue 5)
 void addRenderCommand(CLI::App& app);      // cmd_render.cpp: rescan render (issue 8)
+void addStepCommand(CLI::App& app);        // cmd_step.cpp: rescan step
+void addRunCommand(CLI::App& app);         // cmd_run.cpp: rescan run
+void addBatchCommand(CLI::App& app);       // cmd_batch.cpp: rescan batch
+void addDemoCommand(CLI::App& app);        // cmd_demo.cpp: rescan demo
 
 // Parses "y" / "z" for --up; throws InvalidArgument otherwise.
 bool parseZUp(const std::string& up);

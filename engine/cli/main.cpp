@@ -1,10 +1,11 @@
 // rescan: command-line front end. The only place that prints results or chooses exit codes:
-//   0 success, 1 internal failure, 2 bad input or usage.
+//   0 success, 1 internal failure, 2 bad input or usage, 3 a batch finished with failed scenes.
 #include <tbb/global_control.h>
 
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <string>
 
 #include "engine/cli/commands.h"
 #include "engine/core/error.h"
@@ -32,6 +33,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.fallthrough();  // global options (-v, -q, -j) work before or after the command name
   auto& g = cli::globalOptions();
+  for (int i = 0; i < argc; ++i) g.command_line += (i ? " " : "") + std::string(i ? argv[i] : "rescan");
   app.add_flag("-v,--verbose", g.verbosity, "More log output on stderr (-v info, -vv debug)");
   app.add_flag("-q,--quiet", g.quiet, "Only errors on stderr");
   app.add_option("-j,--threads", g.threads, "Worker threads (0 = all cores; results do not depend on it)")
@@ -57,7 +59,13 @@ int main(int argc, char** argv) {
   cli::addEvalCommand(app);
   cli::addExportEvalCommand(app);
   cli::addBaselineCommand(app);
+  cli::addStepCommand(app);
+  cli::addRunCommand(app);
+  cli::addBatchCommand(app);
+  cli::addDemoCommand(app);
   cli::addSynthCommand(app);
+  cli::addProposeCommand(app);
+  cli::addRenderCommand(app);
 
   try {
     app.parse(argc, argv);
@@ -76,6 +84,9 @@ int main(int argc, char** argv) {
   } catch (const InvalidArgument& e) {
     std::fprintf(stderr, "rescan: error: %s\n", e.what());
     return 2;
+  } catch (const GpuError& e) {
+    std::fprintf(stderr, "rescan: error: %s\n", e.what());
+    return 1;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "rescan: error: out of memory\n");
     return 1;
@@ -83,5 +94,5 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "rescan: internal error: %s\n", e.what());
     return 1;
   }
-  return 0;
+  return g.exit_code;
 }

@@ -37,8 +37,10 @@ stdfs::path predictionPath(const stdfs::path& predictions, const std::string& sc
   if (isFile(flat)) return flat;
   const stdfs::path nested = predictions / scene / name;
   if (isFile(nested)) return nested;
+  const stdfs::path run = predictions / scene / "predictions" / name;  // `rescan run` / `batch` output
+  if (isFile(run)) return run;
   throw IoError(flat.string() + ": missing prediction for scene " + scene + " step " + std::to_string(k) +
-                " (also looked for " + nested.string() + ")");
+                " (also looked for " + nested.string() + " and " + run.string() + ")");
 }
 
 std::map<int, std::vector<std::int32_t>> loadChangedSince0(const stdfs::path& truth_json) {

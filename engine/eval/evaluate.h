@@ -2,7 +2,7 @@
 // Evaluating a folder of predictions against a dataset's ground truth (BRIEF section 5; docs/eval_format.md).
 // Every step k >= 1 of every (selected) scene is evaluated; step 0 is the given input and never read
 // from the predictions. A prediction is <predictions>/<scene>_<k>.ply, or
-// <predictions>/<scene>/<scene>_<k>.ply, with one point per GT point in GT order (reference layout:
+// <predictions>/<scene>/<scene>_<k>.ply, or <predictions>/<scene>/predictions/<scene>_<k>.ply, with one point per GT point in GT order (reference layout:
 // class_idx, instance_idx; 1024 = no instance).
 #include <cstdint>
 #include <filesystem>
@@ -39,8 +39,9 @@ struct DatasetEvalParams {
 EvalReport evaluateDataset(const std::filesystem::path& dataset_root, const std::filesystem::path& predictions,
                            const DatasetEvalParams& params = {});
 
-// The prediction file of step k of `scene`: <predictions>/<scene>_<k>.ply if it exists, else
-// <predictions>/<scene>/<scene>_<k>.ply if that exists. Throws IoError naming the first when neither does.
+// The prediction file of step k of `scene`, the first that exists of <predictions>/<scene>_<k>.ply,
+// <predictions>/<scene>/<scene>_<k>.ply and <predictions>/<scene>/predictions/<scene>_<k>.ply (the layout
+// `rescan run` and `rescan batch` write). Throws IoError naming the first when none does.
 std::filesystem::path predictionPath(const std::filesystem::path& predictions, const std::string& scene, int k);
 
 // `changed_since_0` of every step of a truth.json (docs/truth_format.md), by k. Throws IoError naming the

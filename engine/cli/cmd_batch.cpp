@@ -1,0 +1,144 @@
+// rescan batch <dataset> --out <dir> [--jobs N] [--shard i/n]: every scene (or a shard of them), resumable,
+// one failing scene reported while the rest finish; then the evaluation, the no-motion baseline beside it,
+// and <dir>/report.md + report.json. Exit code 3 when some scenes failed.
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "engine/cli/batch_command.h"
+#include "engine/cli/commands.h"
+#include "engine/cli/eval_text.h"
+#include "engine/cli/pipeline_options.h"
+#include "engine/core/error.h"
+#include "engine/core/fs.h"
+#include "engine/eval/baseline.h"
+#include "engine/eval/evaluate.h"
+#include "engine/gpu/context.h"
+#include "engine/pipeline/batch.h"
+#include "engine/pipeline/report.h"
+#include "engine/store/dataset.h"
+
+namespace rescan::cli {
+namespace {
+
+std::string duration(double s) {
+  if (s < 0) return "?";
+  char b[32];
+  const long t = static_cast<long>(s + 0.5);
+  if (t >= 3600) std::snprintf(b, sizeof b, "%ldh%02ldm", t / 3600, (t % 3600) / 60);
+  else if (t >= 60) std::snprintf(b, sizeof b, "%ldm%02lds", t / 60, t % 60);
+  else std::snprintf(b, sizeof b, "%lds", t);
+  return b;
+}
+
+std::string machine() {
+  std::string model;
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
+    }
+  return std::to_string(std::thread::hardware_concurrency()) + " cores" + (model.empty() ? "" : ", " + model);
+}
+
+}  // namespace
+
+void runBatchCommand(const BatchOptions& o) {
+  const store::Dataset ds = store::openDataset(o.dataset);
+  pipeline::BatchParams p;
+  p.scene.step = stepParams(o.pipeline);
+  p.scene.resume = !o.no_resume;
+  p.scenes = o.scenes;
+  p.jobs = o.jobs;
+  std::tie(p.shard_index, p.shard_count) = pipeline::parseShard(o.shard);
+  if (globalOptions().device != "cpu") p.open_device = [] { return openDevice(); };
+  const bool tty = isatty(fileno(stderr)) != 0;
+  if (!globalOptions().quiet)
+    p.progress = [tty](const pipeline::BatchProgress& s) {
+      char head[160];
+      std::snprintf(head, sizeof head, "[scenes %zu/%zu%s, steps %zu/%zu, %s, ETA %s]", s.scenes_done, s.scenes_total,
+                    s.scenes_failed ? (", " + std::to_string(s.scenes_failed) + " failed").c_str() : "", s.steps_done,
+                    s.steps_total, duration(s.elapsed).c_str(), duration(s.eta).c_str());
+      const bool final_line = s.event.stage.rfind("failed", 0) == 0;
+      if (tty && !final_line)
+        std::fprintf(stderr, "\r\033[K%s %s", head, s.event.text().c_str());
+      else
+        std::fprintf(stderr, "%srescan: %s %s\n", tty ? "\r\033[K" : "", head, s.event.text().c_str());
+    };
+  const pipeline::BatchResult r = pipeline::runBatch(ds, o.out, p);
+  if (tty && !globalOptions().quiet) std::fprintf(stderr, "\r\033[K");
+
+  std::vector<std::string> ok;
+  for (const auto& s : r.scenes)
+    if (s.ok) ok.push_back(s.scene);
+  pipeline::ReportInput report;
+  report.dataset = o.dataset;
+  report.command = o.command;
+  report.machine = machine();
+  report.batch = &r;
+  for (const auto& s : r.scenes) {  // link each scene's contact sheet (the last picture written)
+    std::vector<std::string> links;
+    if (s.ok && !s.result.pictures.empty())
+      links.push_back(std::filesystem::relative(s.result.pictures.back(), o.out).string());
+    report.pictures.push_back(std::move(links));
+  }
+  bool any_steps = false;
+  for (const auto& s : r.scenes) any_steps |= s.ok && !s.result.steps.empty();
+  if (!o.no_eval && any_steps) {
+    eval::DatasetEvalParams ep;
+    ep.scenes = ok;
+    report.ours = eval::evaluateDataset(o.dataset, o.out, ep);
+    if (!o.no_baseline) {
+      eval::BaselineRunParams bp;
+      bp.scenes = ok;
+      const std::filesystem::path bdir = std::filesystem::path(o.out) / "baseline";
+      eval::runStaticBaseline(o.dataset, bdir, bp);
+      report.baseline = eval::evaluateDataset(o.dataset, bdir, ep);
+    }
+  }
+  const std::filesystem::path out = o.out;
+  fs::writeFileAtomic(out / "report.json", pipeline::reportJson(report));
+  fs::writeFileAtomic(out / "report.md", pipeline::reportMarkdown(report));
+
+  std::printf("rescan batch: %zu scenes (shard %s), %zu failed, %s, peak memory %.0f MiB\n", r.scenes.size(),
+              o.shard.c_str(), r.failed, duration(r.seconds).c_str(), static_cast<double>(r.peak_rss_bytes) / 1048576.0);
+  std::printf("  %-28s %6s %8s %9s %9s  %s\n", "scene", "steps", "resumed", "seconds", "device", "status");
+  for (const auto& s : r.scenes)
+    std::printf("  %-28s %6zu %8zu %9.1f %9s  %s\n", s.scene.c_str(), s.ok ? s.result.steps.size() : 0,
+                s.ok ? s.result.resumed : 0, s.ok ? s.result.seconds : 0.0, s.device.c_str(),
+                s.ok ? "ok" : ("FAILED: " + s.error).c_str());
+  if (report.ours) std::cout << "\nRescan engine\n" << overallTable(*report.ours);
+  if (report.baseline) std::cout << "\nNo-motion baseline\n" << overallTable(*report.baseline);
+  std::cout << "\n  report " << (out / "report.md").string() << "\n";
+  if (r.failed) globalOptions().exit_code = 3;
+}
+
+void addBatchCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("batch", "Every scene of a dataset: resumable, parallel, sharded, with a report");
+  auto o = std::make_shared<BatchOptions>();
+  cmd->add_option("dataset", o->dataset, "Dataset root (scene_list.txt, <scene>/gt_segmentation/)")->required();
+  cmd->add_option("--out", o->out, "Output folder: <out>/<scene>/..., report.md, report.json")->required();
+  cmd->add_option("--jobs", o->jobs, "Scenes processed at once (stages are parallel inside each)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--shard", o->shard, "This machine's part i/n of the scene list (scenes p with p mod n = i-1)")
+      ->capture_default_str();
+  cmd->add_option("--scene", o->scenes, "Only this scene (repeatable)");
+  cmd->add_flag("--no-resume", o->no_resume, "Recompute finished steps instead of skipping them");
+  cmd->add_flag("--no-eval", o->no_eval, "Do not evaluate against the ground truth");
+  cmd->add_flag("--no-baseline", o->no_baseline, "Do not run the no-motion baseline for comparison");
+  addPipelineOptions(cmd, o->pipeline);
+  cmd->callback([o] {
+    o->command = globalOptions().command_line;
+    runBatchCommand(*o);
+  });
+}
+
+}  // namespace rescan::cli

@@ -1,0 +1,96 @@
+// rescan step --model <store> --scan <ply> --out <dir>: one inductive step on any scan, no ground truth
+// needed. Writes <dir>/segmented.ply (reference layout, input point order), <dir>/model/ (the updated
+// store) and <dir>/step.json (stage times and the change report), and prints the change report.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "engine/cli/commands.h"
+#include "engine/cli/pipeline_options.h"
+#include "engine/cli/scan_input.h"
+#include "engine/cli/step_text.h"
+#include "engine/core/error.h"
+#include "engine/core/fs.h"
+#include "engine/core/log.h"
+#include "engine/gpu/context.h"
+#include "engine/io/ply.h"
+#include "engine/pipeline/scene_run.h"
+#include "engine/store/model_store.h"
+
+namespace rescan::cli {
+namespace {
+
+namespace stdfs = std::filesystem;
+
+struct StepOptions {
+  std::string model, scan, out, previous, up = "y";
+  PipelineOptions pipeline;
+};
+
+void runStepCommand(const StepOptions& o) {
+  const bool z_up = parseZUp(o.up);
+  const TemporalModel model = store::loadModel(o.model);
+  const ScanInput in = loadScan(o.scan, z_up);
+  // The previous segmented scan: given, or segmented.ply beside a store written by an earlier `rescan step`.
+  std::string previous = o.previous;
+  if (previous.empty()) {
+    const stdfs::path beside = stdfs::path(o.model).lexically_normal().parent_path() / "segmented.ply";
+    std::error_code ec;
+    if (stdfs::path(o.model).filename() == "model" && stdfs::is_regular_file(beside, ec)) previous = beside.string();
+  }
+  PointCloud prev;
+  if (!previous.empty()) prev = io::readPointCloud(previous, {.z_up = z_up, .require_labels = true});
+  else
+    log::warn("rescan step: no --previous segmented scan; every label is derived from the model (unmoved objects "
+              "may lose points at their borders)");
+  const auto ctx = openDevice();
+  pipeline::StepInput si;
+  si.model = &model;
+  si.scan = &in.cloud;
+  si.previous_scan = previous.empty() ? nullptr : &prev;
+  si.scan_name = o.scan;
+  if (!globalOptions().quiet)
+    si.on_stage = [](std::string_view stage) { std::fprintf(stderr, "rescan: step: %.*s\n", int(stage.size()), stage.data()); };
+  const pipeline::StepResult r = pipeline::runStep(si, ctx.get(), stepParams(o.pipeline));
+
+  pipeline::StepRecord rec;
+  rec.k = r.arrangement.step;
+  rec.scan = o.scan;
+  rec.device = r.device;
+  rec.seconds = r.seconds;
+  rec.times = r.times;
+  rec.changes = r.changes;
+  rec.points = in.cloud.size();
+  rec.static_points = r.static_points;
+  rec.labelled_points = r.labelled_points;
+  rec.kept_points = r.kept_points;
+  rec.objects = r.model.objects.size();
+  rec.oracle_static_mask = r.oracle_static_mask;
+  const stdfs::path out = o.out;
+  io::writePly((out / "segmented.ply").string(), r.segmented, {.z_up = z_up});
+  fs::writeFileAtomic(out / "step.json", pipeline::stepRecordJson(rec, model.classes));
+  store::saveModel(r.model, out / "model");
+  std::cout << "rescan step " << rec.k << " on " << r.device << ": " << stepSummary(rec) << "\n"
+            << changeTable(rec, model.classes) << "  segmented " << (out / "segmented.ply").string() << "\n  model     "
+            << (out / "model").string() << "\n  record    " << (out / "step.json").string() << "\n";
+}
+
+}  // namespace
+
+void addStepCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand("step", "One inductive step: segment a new scan with a model, update the model");
+  auto o = std::make_shared<StepOptions>();
+  cmd->add_option("--model", o->model, "Model store (from rescan init, or <dir>/model of an earlier step)")->required();
+  cmd->add_option("--scan", o->scan, "The new scan (PLY point cloud or mesh)")->required();
+  cmd->add_option("--out", o->out, "Output folder: segmented.ply, step.json, model/")->required();
+  cmd->add_option("--previous", o->previous,
+                  "The previous step's segmented scan (for step 1: the labelled first scan); default: "
+                  "segmented.ply beside --model when it is <dir>/model");
+  cmd->add_option("--up", o->up, "Up axis of the input files: y (default) or z (ScanNet, 3RScan)");
+  addPipelineOptions(cmd, o->pipeline);
+  cmd->callback([o] { runStepCommand(*o); });
+}
+
+}  // namespace rescan::cli

@@ -1,0 +1,60 @@
+// Pipeline options shared by the commands that run inductive steps (see pipeline_options.h).
+#include "engine/cli/pipeline_options.h"
+
+#include "engine/cli/commands.h"
+#include "engine/gpu/context.h"
+
+namespace rescan::cli {
+
+void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
+  cmd->add_option("--seed", o.seed, "Seed of every randomised stage (annealing, sampling)")->capture_default_str();
+  cmd->add_option("--iterations", o.iterations, "Simulated-annealing iterations per step (0 = greedy only)")
+      ->check(CLI::Range(0, 10'000'000))
+      ->capture_default_str();
+  cmd->add_option("--weights", o.weights, "Arrangement weights: paper {2.0,0.3,1.0,1.8} or reference {1.8,0.5,1.0,3.0}")
+      ->check(CLI::IsMember({"paper", "reference"}))
+      ->capture_default_str();
+  cmd->add_option("--yaw-steps", o.yaw_steps, "Yaw samples over 360 degrees in the pose search")
+      ->check(CLI::Range(1, 360))
+      ->capture_default_str();
+  cmd->add_option("--hysteresis-absent", o.absent,
+                  "Hysteresis score of an object the new arrangement leaves out (negative: not counted, as the paper)");
+  cmd->add_flag("--oracle-static", o.oracle_static,
+                "ORACLE, for comparison only: take the static-structure mask from the scan's ground-truth labels");
+  cmd->add_flag("--no-smooth", o.no_smooth, "Skip the graph-cut smoothing of transferred labels");
+  cmd->add_flag("--no-fusion", o.no_fusion, "Keep object geometry as it is (no fusion, no new objects)");
+  cmd->add_flag("--no-keep-unmoved", o.no_keep,
+                "Re-derive every label from the model (unmoved objects too), as the reference does");
+  cmd->add_flag("--no-coverage", o.no_coverage, "Ablation: drop the coverage term");
+  cmd->add_flag("--no-geometry", o.no_geometry, "Ablation: drop the geometry term");
+  cmd->add_flag("--no-intersection", o.no_intersection, "Ablation: drop the intersection term");
+  cmd->add_flag("--no-hysteresis", o.no_hysteresis, "Ablation: drop the hysteresis term");
+}
+
+pipeline::StepParams stepParams(const PipelineOptions& o) {
+  pipeline::StepParams p;
+  p.arrange.seed = o.seed;
+  p.propose.seed = o.seed;
+  p.statics.seed = o.seed;
+  p.arrange.iterations = o.iterations;
+  p.arrange.weights = o.weights == "reference" ? arrange::Weights::referenceAnnealing() : arrange::Weights::paper();
+  p.arrange.enabled.coverage = !o.no_coverage;
+  p.arrange.enabled.geometry = !o.no_geometry;
+  p.arrange.enabled.intersection = !o.no_intersection;
+  p.arrange.enabled.hysteresis = !o.no_hysteresis;
+  p.propose.yaw_steps = o.yaw_steps;
+  if (o.absent > -1.5) p.arrange.hysteresis.absent = o.absent;
+  p.statics.oracle_from_labels = o.oracle_static;
+  p.smooth_enabled = !o.no_smooth;
+  p.update_enabled = !o.no_fusion;
+  p.keep_unmoved_labels = !o.no_keep;
+  return p;
+}
+
+std::unique_ptr<gpu::Context> openDevice() {
+  return gpu::openContext(gpu::parseDeviceKind(globalOptions().device));
+}
+
+std::string deviceLabel(const gpu::Context* ctx) { return ctx ? ctx->deviceName() : std::string("cpu"); }
+
+}  // namespace rescan::cli

@@ -1,0 +1,36 @@
+#pragma once
+// Options of the inductive pipeline shared by `rescan step`, `run`, `batch` and `demo`, and their mapping
+// onto pipeline::StepParams. Defaults are the pipeline's; each flag names what it switches.
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "engine/pipeline/step.h"
+
+namespace rescan::gpu {
+class Context;
+}
+
+namespace rescan::cli {
+
+struct PipelineOptions {
+  std::uint64_t seed = 1;
+  int iterations = 25000;
+  std::string weights = "paper";  // paper | reference
+  bool oracle_static = false;     // ORACLE static mask from the scan's GT labels (comparison only)
+  bool no_smooth = false, no_fusion = false, no_keep = false;
+  bool no_coverage = false, no_geometry = false, no_intersection = false, no_hysteresis = false;
+  int yaw_steps = 10;
+  double absent = -2.0;           // hysteresis score of a disappeared object (< -1.5: the pipeline default)
+};
+
+void addPipelineOptions(CLI::App* cmd, PipelineOptions& o);
+pipeline::StepParams stepParams(const PipelineOptions& o);
+
+// The Vulkan context the global --device option asks for (nullptr: CPU kernels), and its name for logs.
+std::unique_ptr<gpu::Context> openDevice();
+std::string deviceLabel(const gpu::Context* ctx);
+
+}  // namespace rescan::cli

@@ -1,0 +1,37 @@
+// Change-report renderings (see step_text.h).
+#include "engine/cli/step_text.h"
+
+#include <cstdio>
+
+namespace rescan::cli {
+
+std::string stepSummary(const pipeline::StepRecord& r) {
+  std::size_t counts[4] = {0, 0, 0, 0};
+  for (const auto& c : r.changes) ++counts[static_cast<int>(c.kind)];
+  char b[256];
+  std::snprintf(b, sizeof b, "%zu moved, %zu appeared, %zu disappeared, %zu unchanged; %.1f s (", counts[1], counts[2],
+                counts[3], counts[0], r.seconds);
+  std::string s = b;
+  for (std::size_t i = 0; i < r.times.size(); ++i) {
+    std::snprintf(b, sizeof b, "%s%s %.1f", i ? ", " : "", r.times[i].stage.c_str(), r.times[i].seconds);
+    s += b;
+  }
+  return s + ")";
+}
+
+std::string changeTable(const pipeline::StepRecord& r, const ClassTable& classes) {
+  std::string s;
+  char b[256];
+  for (const auto& c : r.changes) {
+    if (c.kind == pipeline::ChangeKind::kUnchanged) continue;
+    const std::string what = classes.name(c.class_id) + " " + std::to_string(c.uid);
+    if (c.kind == pipeline::ChangeKind::kMoved)
+      std::snprintf(b, sizeof b, "    %-12s %-22s %6.2f m %7.1f deg\n", "moved", what.c_str(), c.distance, c.yaw_deg);
+    else
+      std::snprintf(b, sizeof b, "    %-12s %-22s\n", std::string(pipeline::changeKindName(c.kind)).c_str(), what.c_str());
+    s += b;
+  }
+  return s;
+}
+
+}  // namespace rescan::cli

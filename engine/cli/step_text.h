@@ -1,0 +1,15 @@
+#pragma once
+// One-line and table renderings of a step's change report, shared by `rescan step`, `run` and `batch`.
+#include <string>
+
+#include "engine/core/class_table.h"
+#include "engine/pipeline/scene_run.h"
+
+namespace rescan::cli {
+
+// "3 moved, 1 appeared, 0 disappeared, 9 unchanged; 4.2 s (propose 2.1, static 0.3, ...)"
+std::string stepSummary(const pipeline::StepRecord& record);
+// One line per moved / appeared / disappeared object: "  moved        chair 12    0.84 m   90.0 deg".
+std::string changeTable(const pipeline::StepRecord& record, const ClassTable& classes);
+
+}  // namespace rescan::cli

@@ -1,0 +1,44 @@
+#pragma once
+// Filling the gaps transfer leaves (issue 9): scan points that no posed object explains within the transfer
+// radius, although they plainly belong to something known.
+//   static fill: a point the static-structure pass (RANSAC, never labels) found to be floor, wall or ceiling
+//     takes the label of the nearest point labelled with a static object, within `static_radius`. Covers
+//     parts of the room seen for the first time (the model's static geometry and the previous scan only
+//     hold what was seen before); without it they would become spurious "new objects".
+//   growth: a connected piece of unlabelled, non-static points that touches exactly one placed dynamic
+//     object and lies (mostly) inside that object's posed bounding box (plus a margin) takes its label:
+//     the sides of a moved desk that its model, cut from an earlier view, did not contain.
+// Deterministic: every decision reads the labels as they were before the pass.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "engine/core/model.h"
+#include "engine/core/point_cloud.h"
+
+namespace rescan::pipeline {
+
+struct FillParams {
+  bool static_fill = true;
+  float static_radius = 0.30f;      // metres: farthest static label a static point may take
+  bool grow = true;
+  float grow_link = 0.03f;          // metres: unlabelled points closer than this form one piece, and a piece
+                                    // touches an object when one of its points is this close to the object's
+  float grow_margin = 0.15f;        // metres added to every side of the object's posed bounding box
+  float grow_inside = 0.9f;         // fraction of the piece's points that must lie in that box
+  std::size_t grow_max_points = 50000;  // larger pieces are left alone (not a missing part of one object)
+};
+
+struct FillResult {
+  std::size_t static_filled = 0;    // points labelled by the static fill
+  std::size_t grown = 0;            // points labelled by growth
+  std::size_t pieces_grown = 0;
+};
+
+// `instance`: per scan point uid or kNoInstance, updated in place. `is_static`: per scan point (empty: no
+// static fill). Placements of `arrangement` must be uids of `model`. Throws InvalidArgument for mismatched
+// sizes or bad parameters.
+FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_static, const TemporalModel& model,
+                      const Arrangement& arrangement, std::vector<std::int32_t>& instance, const FillParams& params = {});
+
+}  // namespace rescan::pipeline

@@ -1,0 +1,200 @@
+// report.md / report.json of a batch (see report.h).
+#include "engine/pipeline/report.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+namespace rescan::pipeline {
+
+using nlohmann::json;
+
+std::vector<PaperNumbers> paperNumbers() {
+  return {{"Rescan (paper, its own dataset)", 0.859, 0.837, 0.650},
+          {"fine-tuned MASC (paper)", 0.737, 0.562, 0.345}};
+}
+
+std::vector<StageTime> meanStageTimes(const BatchResult& batch) {
+  std::vector<StageTime> order;
+  std::map<std::string, std::pair<double, std::size_t>> sums;
+  for (const auto& s : batch.scenes) {
+    if (!s.ok) continue;
+    for (const auto& st : s.result.steps)
+      for (const auto& t : st.times) {
+        auto& e = sums[t.stage];
+        if (e.second == 0 && std::none_of(order.begin(), order.end(), [&](const StageTime& o) { return o.stage == t.stage; }))
+          order.push_back({t.stage, 0.0});
+        e.first += t.seconds;
+        ++e.second;
+      }
+  }
+  for (auto& o : order) o.seconds = sums[o.stage].first / static_cast<double>(std::max<std::size_t>(1, sums[o.stage].second));
+  return order;
+}
+
+namespace {
+
+std::string f3(double v) {
+  if (std::isnan(v)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", v);
+  return b;
+}
+
+json num(double v) { return std::isnan(v) ? json(nullptr) : json(v); }
+
+const eval::VariantResult* variant(const eval::ScopeResult& s, const std::string& name) {
+  for (const auto& v : s.variants)
+    if (v.variant == name) return &v;
+  return nullptr;
+}
+
+const eval::ScopeResult* sceneScope(const std::optional<eval::EvalReport>& r, const std::string& scene) {
+  if (!r) return nullptr;
+  for (const auto& s : r->scenes)
+    if (s.scene == scene) return &s;
+  return nullptr;
+}
+
+json scopeJson(const eval::ScopeResult& s) {
+  json j;
+  j["scans"] = s.scans;
+  j["points"] = s.points;
+  for (const auto& v : s.variants)
+    j[v.variant] = {{"semantic_label", num(v.semantic_label.mean_iou)},
+                    {"ap50", num(v.semantic_instance.ap50)},
+                    {"ap25", num(v.semantic_instance.ap25)},
+                    {"ap", num(v.semantic_instance.ap)}};
+  j["instance_transfer"] = num(s.instance_transfer.mean);
+  j["moved_instance_transfer"] = num(s.instance_transfer.moved_mean);
+  j["moved_instances"] = s.instance_transfer.moved_instances;
+  return j;
+}
+
+// One table row: SL / AP50 for each variant, then IT and moved IT.
+std::string metricCells(const eval::ScopeResult* s) {
+  if (!s) return "| - | - | - | - | - | - |";
+  std::string out;
+  for (const char* name : {"nyu40", "scannet"}) {
+    const auto* v = variant(*s, name);
+    out += "| " + (v ? f3(v->semantic_label.mean_iou) : "-") + " | " + (v ? f3(v->semantic_instance.ap50) : "-") + " ";
+  }
+  out += "| " + f3(s->instance_transfer.mean) + " | " + f3(s->instance_transfer.moved_mean) + " |";
+  return out;
+}
+
+}  // namespace
+
+std::string reportJson(const ReportInput& in) {
+  json j;
+  j["format"] = "rescan-report";
+  j["version"] = 1;
+  j["dataset"] = in.dataset;
+  j["command"] = in.command;
+  j["machine"] = in.machine;
+  const BatchResult& b = *in.batch;
+  j["seconds"] = b.seconds;
+  j["peak_rss_bytes"] = b.peak_rss_bytes;
+  j["failed"] = b.failed;
+  if (in.ours) j["overall"] = scopeJson(in.ours->overall);
+  if (in.baseline) j["baseline_overall"] = scopeJson(in.baseline->overall);
+  json paper = json::array();
+  for (const auto& p : paperNumbers())
+    paper.push_back({{"method", p.method}, {"semantic_label", p.semantic_label}, {"ap50", p.ap50},
+                     {"instance_transfer", p.instance_transfer}});
+  j["paper"] = paper;
+  json stages = json::array();
+  for (const auto& t : meanStageTimes(b)) stages.push_back({{"stage", t.stage}, {"mean_seconds", t.seconds}});
+  j["stage_times"] = stages;
+  json scenes = json::array();
+  for (std::size_t i = 0; i < b.scenes.size(); ++i) {
+    const auto& s = b.scenes[i];
+    json e{{"scene", s.scene}, {"ok", s.ok}, {"device", s.device}};
+    if (!s.ok) e["error"] = s.error;
+    if (s.ok) {
+      json steps = json::array();
+      for (const auto& st : s.result.steps) {
+        json times = json::object();
+        for (const auto& t : st.times) times[t.stage] = t.seconds;
+        std::size_t moved = 0, appeared = 0, disappeared = 0;
+        for (const auto& c : st.changes) {
+          moved += c.kind == ChangeKind::kMoved;
+          appeared += c.kind == ChangeKind::kAppeared;
+          disappeared += c.kind == ChangeKind::kDisappeared;
+        }
+        steps.push_back({{"k", st.k}, {"seconds", st.seconds}, {"stages", times}, {"moved", moved},
+                         {"appeared", appeared}, {"disappeared", disappeared}});
+      }
+      e["steps"] = steps;
+      e["resumed_steps"] = s.result.resumed;
+    }
+    if (const auto* sc = sceneScope(in.ours, s.scene)) e["metrics"] = scopeJson(*sc);
+    if (const auto* sc = sceneScope(in.baseline, s.scene)) e["baseline"] = scopeJson(*sc);
+    if (i < in.pictures.size()) e["pictures"] = in.pictures[i];
+    scenes.push_back(e);
+  }
+  j["scenes"] = scenes;
+  return j.dump(2) + "\n";
+}
+
+std::string reportMarkdown(const ReportInput& in) {
+  const BatchResult& b = *in.batch;
+  std::ostringstream os;
+  char buf[512];
+  os << "# Rescan batch report\n\n";
+  os << "- dataset: `" << in.dataset << "`\n- command: `" << in.command << "`\n";
+  if (!in.machine.empty()) os << "- machine: " << in.machine << "\n";
+  std::snprintf(buf, sizeof buf, "- %zu scenes, %zu failed, %.1f s, peak memory %.0f MiB\n\n", b.scenes.size(), b.failed,
+                b.seconds, static_cast<double>(b.peak_rss_bytes) / (1024.0 * 1024.0));
+  os << buf;
+
+  os << "## Overall (steps k >= 1; higher is better)\n\n";
+  os << "| method | SL nyu40 | AP50 nyu40 | SL scannet | AP50 scannet | Instance Transfer | moved-object IT |\n";
+  os << "| --- | --- | --- | --- | --- | --- | --- |\n";
+  if (in.ours) os << "| **Rescan engine** " << metricCells(&in.ours->overall) << "\n";
+  if (in.baseline) os << "| no-motion baseline " << metricCells(&in.baseline->overall) << "\n";
+  for (const auto& p : paperNumbers()) {
+    std::snprintf(buf, sizeof buf, "| %s | %.3f | %.3f | | | %.3f | |\n", p.method, p.semantic_label, p.ap50,
+                  p.instance_transfer);
+    os << buf;
+  }
+  os << "\nSL = Semantic Label (mean class IoU), AP50 = Semantic Instance AP at IoU 0.5, IT = Instance Transfer; "
+        "the paper's rows are on its own dataset, for reference only.\n\n";
+
+  os << "## Per scene\n\n";
+  os << "| scene | steps | SL nyu40 | AP50 nyu40 | SL scannet | AP50 scannet | IT | moved IT | baseline IT | "
+        "baseline moved IT | pictures |\n";
+  os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (std::size_t i = 0; i < b.scenes.size(); ++i) {
+    const auto& s = b.scenes[i];
+    if (!s.ok) {
+      os << "| " << s.scene << " | **failed**: " << s.error << " | | | | | | | | | |\n";
+      continue;
+    }
+    const auto* base = sceneScope(in.baseline, s.scene);
+    os << "| " << s.scene << " | " << s.result.steps.size() << " " << metricCells(sceneScope(in.ours, s.scene)) << " "
+       << (base ? f3(base->instance_transfer.mean) : "-") << " | " << (base ? f3(base->instance_transfer.moved_mean) : "-")
+       << " | ";
+    if (i < in.pictures.size())
+      for (const auto& p : in.pictures[i]) os << "[" << std::filesystem::path(p).filename().string() << "](" << p << ") ";
+    os << "|\n";
+  }
+
+  os << "\n## Time\n\n| stage | mean seconds per step |\n| --- | --- |\n";
+  double total = 0.0;
+  for (const auto& t : meanStageTimes(b)) {
+    std::snprintf(buf, sizeof buf, "| %s | %.2f |\n", t.stage.c_str(), t.seconds);
+    os << buf;
+    total += t.seconds;
+  }
+  std::snprintf(buf, sizeof buf, "| **step** | **%.2f** |\n", total);
+  os << buf;
+  return os.str();
+}
+
+}  // namespace rescan::pipeline

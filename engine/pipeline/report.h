@@ -1,0 +1,40 @@
+#pragma once
+// The batch report (issue 9): report.md for people, report.json for tools. The three metrics of the paper
+// in both class variants per scene and overall, the no-motion baseline beside them, the paper's published
+// numbers for reference, time per stage and per step, peak memory, failures and links to the pictures.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/eval/metrics.h"
+#include "engine/pipeline/batch.h"
+
+namespace rescan::pipeline {
+
+struct ReportInput {
+  std::string dataset;                         // dataset root as given
+  std::string command;                         // the command line that produced the batch
+  std::string machine;                         // e.g. "2 cores, AMD EPYC 7B13" (informational)
+  const BatchResult* batch = nullptr;
+  std::optional<eval::EvalReport> ours;        // absent when the dataset has no later steps to score
+  std::optional<eval::EvalReport> baseline;    // the no-motion baseline on the same scenes
+  // Per scene (same order as batch->scenes): picture paths relative to the report's folder (may be empty).
+  std::vector<std::vector<std::string>> pictures;
+};
+
+// The paper's numbers on its own 13-scene dataset (BRIEF section 5): Semantic Label, Semantic Instance
+// AP50, Instance Transfer.
+struct PaperNumbers {
+  const char* method;
+  double semantic_label, ap50, instance_transfer;
+};
+std::vector<PaperNumbers> paperNumbers();
+
+// Mean seconds per stage over every computed step of the batch (resumed steps included from their records),
+// in pipeline order.
+std::vector<StageTime> meanStageTimes(const BatchResult& batch);
+
+std::string reportMarkdown(const ReportInput& input);
+std::string reportJson(const ReportInput& input);
+
+}  // namespace rescan::pipeline

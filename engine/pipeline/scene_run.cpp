@@ -1,0 +1,240 @@
+// runScene (see scene_run.h): init from the ground truth of step 0, then one runStep per later step, each
+// step's prediction, record and model written atomically in that order, so a killed run resumes exactly.
+#include "engine/pipeline/scene_run.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <system_error>
+
+#include "engine/core/error.h"
+#include "engine/core/fs.h"
+#include "engine/core/log.h"
+#include "engine/io/ply.h"
+#include "engine/store/model_store.h"
+#include "engine/gpu/context.h"
+#include "render/step_pictures.h"
+
+namespace rescan::pipeline {
+
+namespace stdfs = std::filesystem;
+using nlohmann::json;
+
+stdfs::path scenePredictionPath(const stdfs::path& out, const std::string& scene, int k) {
+  return out / scene / "predictions" / (scene + "_" + std::to_string(k) + ".ply");
+}
+stdfs::path sceneRecordPath(const stdfs::path& out, const std::string& scene, int k) {
+  return out / scene / "steps" / (scene + "_" + std::to_string(k) + ".json");
+}
+stdfs::path sceneModelPath(const stdfs::path& out, const std::string& scene) { return out / scene / "model"; }
+
+std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
+  json j;
+  j["format"] = "rescan-step";
+  j["version"] = 1;
+  j["scene"] = r.scene;
+  j["k"] = r.k;
+  j["scan"] = r.scan;
+  j["device"] = r.device;
+  j["seconds"] = r.seconds;
+  j["points"] = r.points;
+  j["static_points"] = r.static_points;
+  j["labelled_points"] = r.labelled_points;
+  j["kept_points"] = r.kept_points;
+  j["objects"] = r.objects;
+  j["oracle_static_mask"] = r.oracle_static_mask;
+  json stages = json::array();
+  for (const auto& t : r.times) stages.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
+  j["stages"] = stages;
+  json changes = json::array();
+  for (const auto& c : r.changes) {
+    changes.push_back({{"uid", c.uid},
+                       {"class", c.class_id},
+                       {"class_name", classes.name(c.class_id)},
+                       {"change", std::string(changeKindName(c.kind))},
+                       {"distance", c.distance},
+                       {"yaw_deg", c.yaw_deg}});
+  }
+  j["changes"] = changes;
+  return j.dump(2) + "\n";
+}
+
+StepRecord parseStepRecord(const std::string& text, const std::string& path) {
+  try {
+    const json j = json::parse(text);
+    if (j.at("format").get<std::string>() != "rescan-step") throw IoError(path + ": not a rescan-step record");
+    StepRecord r;
+    r.scene = j.at("scene").get<std::string>();
+    r.k = j.at("k").get<int>();
+    r.scan = j.at("scan").get<std::string>();
+    r.device = j.at("device").get<std::string>();
+    r.seconds = j.at("seconds").get<double>();
+    r.points = j.at("points").get<std::size_t>();
+    r.static_points = j.at("static_points").get<std::size_t>();
+    r.labelled_points = j.at("labelled_points").get<std::size_t>();
+    r.kept_points = j.at("kept_points").get<std::size_t>();
+    r.objects = j.at("objects").get<std::size_t>();
+    r.oracle_static_mask = j.at("oracle_static_mask").get<bool>();
+    for (const auto& s : j.at("stages")) r.times.push_back({s.at("stage").get<std::string>(), s.at("seconds").get<double>()});
+    for (const auto& c : j.at("changes")) {
+      ObjectChange oc{.uid = c.at("uid").get<std::int32_t>(), .class_id = c.at("class").get<std::int32_t>()};
+      const std::string kind = c.at("change").get<std::string>();
+      oc.kind = kind == "moved" ? ChangeKind::kMoved
+                : kind == "appeared" ? ChangeKind::kAppeared
+                : kind == "disappeared" ? ChangeKind::kDisappeared
+                : ChangeKind::kUnchanged;
+      oc.distance = c.at("distance").get<double>();
+      oc.yaw_deg = c.at("yaw_deg").get<double>();
+      r.changes.push_back(oc);
+    }
+    return r;
+  } catch (const json::exception& e) {
+    throw IoError(path + ": malformed step record: " + e.what());
+  }
+}
+
+namespace {
+
+bool isFile(const stdfs::path& p) {
+  std::error_code ec;
+  return stdfs::is_regular_file(p, ec);
+}
+
+// The last step k such that the model store holds arrangement k and steps 1..k have a prediction and a
+// record; 0 when nothing usable is there (start from the ground truth of step 0).
+int finishedSteps(const stdfs::path& out, const store::Scene& scene, TemporalModel& model) {
+  const stdfs::path dir = sceneModelPath(out, scene.name);
+  if (!isFile(dir / "model.json")) return 0;
+  try {
+    model = store::loadModel(dir);
+  } catch (const IoError& e) {
+    log::warn(scene.name, ": ignoring an unreadable model store, starting again (", e.what(), ")");
+    return 0;
+  }
+  if (model.arrangements.empty()) return 0;
+  const int last = std::min<int>(model.arrangements.back().step, static_cast<int>(scene.steps.size()) - 1);
+  if (!isFile(scenePredictionPath(out, scene.name, 0))) return 0;
+  for (int k = 1; k <= last; ++k)
+    if (!isFile(scenePredictionPath(out, scene.name, k)) || !isFile(sceneRecordPath(out, scene.name, k))) return 0;
+  return last;
+}
+
+// Pictures of steps 0..last from the written predictions, the scans' ground truth (when labelled) and the
+// final model, then the contact sheet.
+std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::path& out, int last,
+                                       const TemporalModel& model, gpu::Context* ctx, const SceneRunParams& params) {
+  std::unique_ptr<gpu::Context> own;
+  if (!ctx) {
+    own = gpu::openContext(gpu::DeviceKind::kAuto);
+    ctx = own.get();
+  }
+  if (!ctx) {
+    log::warn(scene.name, ": no Vulkan device, so no pictures");
+    return {};
+  }
+  render::OffscreenRenderer renderer(*ctx);
+  render::StepPicturesParams pp;
+  pp.render.width = params.picture_width;
+  pp.render.height = params.picture_height;
+  std::vector<render::StepPictures> rows;
+  std::vector<stdfs::path> written;
+  const stdfs::path dir = out / scene.name / "pictures";
+  for (int k = 0; k <= last; ++k) {
+    const PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(), {.require_labels = true});
+    PointCloud gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string());
+    const bool has_gt = gt.hasClasses() && gt.hasInstances() && gt.size() == pred.size();
+    render::StepInput in;
+    in.step = k;
+    in.prediction = &pred;
+    in.ground_truth = has_gt ? &gt : nullptr;
+    in.model = &model;
+    in.caption = k == 0 ? "step 0 (given)" : "step " + std::to_string(k);
+    rows.push_back(render::renderStepPictures(renderer, in, pp));
+    for (auto& p : render::writeStepPictures(rows.back(), dir, scene.name + "_")) written.push_back(std::move(p));
+  }
+  const stdfs::path sheet = out / scene.name / (scene.name + "_sheet.png");
+  render::writeSceneContactSheet(rows, sheet, scene.name);
+  written.push_back(sheet);
+  return written;
+}
+
+}  // namespace
+
+SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, const stdfs::path& out,
+                        gpu::Context* ctx, const SceneRunParams& params) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (scene.steps.empty()) throw IoError(scene.dir.string() + ": scene has no steps");
+  SceneRunResult result;
+  result.scene = scene.name;
+  result.dir = out / scene.name;
+  result.predictions = result.dir / "predictions";
+  const int steps = static_cast<int>(scene.steps.size());
+  auto say = [&](int k, std::string stage) {
+    if (params.progress) params.progress({scene.name, k, steps - 1, std::move(stage)});
+  };
+
+  TemporalModel model;
+  int done = params.resume ? finishedSteps(out, scene, model) : 0;
+  PointCloud previous;
+  if (done > 0) {
+    for (int k = 1; k <= done; ++k) {
+      const stdfs::path rp = sceneRecordPath(out, scene.name, k);
+      result.steps.push_back(parseStepRecord(fs::readFile(rp), rp.string()));
+    }
+    result.resumed = static_cast<std::size_t>(done);
+    previous = io::readPointCloud(scenePredictionPath(out, scene.name, done).string(), {.require_labels = true});
+    say(done, "resumed");
+  } else {
+    say(0, "init");
+    previous = io::readPointCloud(scene.steps[0].ply.string(), {.require_labels = true});
+    store::InitParams ip = params.init;
+    ip.classes = classes;
+    model = store::initModel(previous, scene.steps[0].ply.string(), ip).model;
+    io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous);
+    store::saveModel(model, sceneModelPath(out, scene.name));
+  }
+
+  const int last = params.until_step >= 0 ? std::min(params.until_step, steps - 1) : steps - 1;
+  for (int k = done + 1; k <= last; ++k) {
+    const PointCloud scan = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string());
+    StepInput in;
+    in.model = &model;
+    in.scan = &scan;
+    in.previous_scan = &previous;
+    in.scan_name = scene.steps[static_cast<std::size_t>(k)].ply.string();
+    in.on_stage = [&](std::string_view stage) { say(k, std::string(stage)); };
+    StepResult r = runStep(in, ctx, params.step);
+
+    StepRecord rec;
+    rec.scene = scene.name;
+    rec.k = k;
+    rec.scan = in.scan_name;
+    rec.device = r.device;
+    rec.seconds = r.seconds;
+    rec.times = r.times;
+    rec.changes = r.changes;
+    rec.points = scan.size();
+    rec.static_points = r.static_points;
+    rec.labelled_points = r.labelled_points;
+    rec.kept_points = r.kept_points;
+    rec.objects = r.model.objects.size();
+    rec.oracle_static_mask = r.oracle_static_mask;
+
+    io::writePly(scenePredictionPath(out, scene.name, k).string(), r.segmented);
+    fs::writeFileAtomic(sceneRecordPath(out, scene.name, k), stepRecordJson(rec, classes));
+    store::saveModel(r.model, sceneModelPath(out, scene.name));
+    result.steps.push_back(std::move(rec));
+    model = std::move(r.model);
+    previous = std::move(r.segmented);
+  }
+  if (params.pictures) {
+    say(last, "pictures");
+    result.pictures = writePictures(scene, out, last, model, ctx, params);
+  }
+  say(last, "done");
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+}  // namespace rescan::pipeline

@@ -1,0 +1,88 @@
+#pragma once
+// Running the inductive pipeline over one scene of a dataset (issue 9): the model from step 0's ground
+// truth, then every later step in order, each step's outputs written atomically so an interrupted run can
+// be resumed and gives the same files as an uninterrupted one.
+//
+// Layout under <out>/<scene>/:
+//   predictions/<scene>_<k>.ply   segmented scan k (reference PLY layout, points in input order; k = 0 is a
+//                                 copy of the given ground truth)
+//   steps/<scene>_<k>.json        the step record: stage times, change report, counts (docs/run_format.md)
+//   model/                        the model store after the latest finished step (engine/store/model_store.h)
+//   pictures/<scene>_step<k>_<name>.png  input, predicted, truth, errors, model, changes (render/step_pictures.h)
+//   <scene>_sheet.png             the contact sheet: a row per step, those pictures side by side
+// A step k counts as finished when its prediction and record exist and the model store's latest
+// arrangement is step k or later. Write order per step: prediction, record, model store (each atomic).
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/pipeline/step.h"
+#include "engine/store/dataset.h"
+#include "engine/store/init_model.h"
+
+namespace rescan::pipeline {
+
+struct StepRecord {
+  std::string scene;
+  int k = 0;
+  std::string scan;                    // input file
+  std::string device;                  // "cpu" or the Vulkan device name
+  double seconds = 0.0;
+  std::vector<StageTime> times;
+  std::vector<ObjectChange> changes;   // dynamic objects only
+  std::size_t points = 0, static_points = 0, labelled_points = 0, kept_points = 0;
+  std::size_t objects = 0;             // objects in the model after the step
+  bool oracle_static_mask = false;
+};
+
+// JSON text of a record (class names from `classes`), and back. parseStepRecord throws IoError naming `path`.
+std::string stepRecordJson(const StepRecord& record, const ClassTable& classes);
+StepRecord parseStepRecord(const std::string& text, const std::string& path);
+
+struct SceneProgress {
+  std::string scene;
+  int k = 0;           // step being computed (0: init from the ground truth)
+  int last = 0;        // the scene's last step
+  std::string stage;   // "init", "propose", "static", "arrange", "transfer", "smooth", "update", "resumed", "done"
+  // "scene_0002 step 2/3: arrange"; scene-level events ("finished", "failed: ...") as "scene_0002: finished"
+  std::string text() const {
+    if (stage == "finished" || stage.rfind("failed", 0) == 0) return scene + ": " + stage;
+    return scene + " step " + std::to_string(k) + "/" + std::to_string(last) + ": " + stage;
+  }
+};
+
+struct SceneRunParams {
+  StepParams step;
+  store::InitParams init;
+  bool resume = true;   // skip finished steps (see the header comment); false: start again from step 0
+  int until_step = -1;  // stop after this step (-1: the scene's last); a later call with resume continues
+  // Pictures of every step and the contact sheet, rendered offscreen with Vulkan (the kernels' context, or
+  // one opened for rendering when the kernels run on the CPU). No Vulkan device: a warning, no pictures.
+  bool pictures = true;
+  int picture_width = 800, picture_height = 600;  // pixels per picture
+  // Called as each stage of every step starts (progress displays); see SceneProgress::text().
+  std::function<void(const SceneProgress&)> progress;
+};
+
+struct SceneRunResult {
+  std::string scene;
+  std::filesystem::path dir;           // <out>/<scene>
+  std::filesystem::path predictions;   // <out>/<scene>/predictions
+  std::vector<StepRecord> steps;       // k = 1 .. K-1 (resumed ones read back from their records)
+  std::size_t resumed = 0;             // steps skipped because they were finished
+  std::vector<std::filesystem::path> pictures;  // every picture written, the contact sheet last
+  double seconds = 0.0;                // this call's wall time
+};
+
+// Throws IoError naming the file for unreadable input or unwritable output, InvalidArgument from the stages.
+SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, const std::filesystem::path& out,
+                        gpu::Context* ctx, const SceneRunParams& params = {});
+
+// <out>/<scene>/predictions/<scene>_<k>.ply etc.
+std::filesystem::path scenePredictionPath(const std::filesystem::path& out, const std::string& scene, int k);
+std::filesystem::path sceneRecordPath(const std::filesystem::path& out, const std::string& scene, int k);
+std::filesystem::path sceneModelPath(const std::filesystem::path& out, const std::string& scene);
+
+}  // namespace rescan::pipeline

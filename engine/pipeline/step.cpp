@@ -1,0 +1,242 @@
+// One inductive step (see step.h): the stages in paper order, timed, with unmoved objects and static
+// structure labelled from the previous segmented scan (the no-motion baseline's source) and everything
+// that moved from its model geometry at the new pose.
+#include "engine/pipeline/step.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <unordered_map>
+
+#include "engine/core/error.h"
+#include "engine/core/log.h"
+#include "engine/gpu/context.h"
+#include "engine/points/normals.h"
+
+namespace rescan::pipeline {
+
+std::string_view changeKindName(ChangeKind kind) {
+  switch (kind) {
+    case ChangeKind::kUnchanged: return "unchanged";
+    case ChangeKind::kMoved: return "moved";
+    case ChangeKind::kAppeared: return "appeared";
+    case ChangeKind::kDisappeared: return "disappeared";
+  }
+  return "unchanged";
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double yawDelta(const Pose& a, const Pose& b) {
+  double d = b.yaw() - a.yaw();
+  while (d > std::numbers::pi) d -= 2 * std::numbers::pi;
+  while (d <= -std::numbers::pi) d += 2 * std::numbers::pi;
+  return d;
+}
+
+bool unmoved(const Placement& before, const Placement& after, const StepParams& p) {
+  return before.pose.floorDistanceTo(after.pose) <= p.unmoved_distance &&
+         std::abs(yawDelta(before.pose, after.pose)) <= p.unmoved_yaw;
+}
+
+// The labels source for transfer: per placed object either its own points in the previous segmented scan
+// (scan frame, identity pose) when it is static or did not move, or its model geometry at the new pose.
+struct TransferSource {
+  TemporalModel model;
+  Arrangement arrangement;
+  std::vector<std::uint8_t> kept;  // per placement of `arrangement`: 1 = from the previous scan
+};
+
+TransferSource transferSource(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
+                              const PointCloud* previous_scan, const StepParams& params) {
+  TransferSource src;
+  src.model.classes = model.classes;
+  src.model.static_classes = model.static_classes;
+  src.arrangement.step = chosen.step;
+  src.arrangement.scan = chosen.scan;
+  std::unordered_map<std::int32_t, std::vector<std::uint32_t>> points_of;
+  if (previous_scan && params.keep_unmoved_labels) {
+    const auto& inst = previous_scan->instance_id;
+    for (std::size_t i = 0; i < inst.size(); ++i)
+      if (inst[i] != kNoInstance) points_of[inst[i]].push_back(static_cast<std::uint32_t>(i));
+  }
+  for (const Placement& pl : chosen.placements) {
+    const ObjectModel* obj = model.find(pl.uid);
+    if (!obj) throw InvalidArgument("pipeline::runStep: the arrangement places uid " + std::to_string(pl.uid) +
+                                    " which the model lacks");
+    const Placement* before = previous.find(pl.uid);
+    const auto it = points_of.find(pl.uid);
+    const bool keep = it != points_of.end() && before && (model.isStatic(*obj) || unmoved(*before, pl, params));
+    ObjectModel o{.uid = obj->uid, .class_id = obj->class_id, .geometry = {}};
+    Placement p = pl;
+    if (keep) {
+      auto geometryOnly = [](PointCloud c) {  // positions and normals; labels come from the placement
+        c.class_id.clear();
+        c.instance_id.clear();
+        c.colors.clear();
+        c.radius.clear();
+        return c;
+      };
+      o.geometry = geometryOnly(subset(*previous_scan, it->second));
+      // Static structure: also what the model holds of it (parts the previous scan missed).
+      if (model.isStatic(*obj)) o.geometry = concatenate(o.geometry, geometryOnly(transformed(obj->geometry, pl.pose)));
+      p.pose = Pose::identity();
+    } else {
+      o.geometry = obj->geometry;
+    }
+    src.model.objects.push_back(std::move(o));
+    src.arrangement.placements.push_back(p);
+    src.kept.push_back(keep ? 1 : 0);
+  }
+  src.model.arrangements.push_back(src.arrangement);
+  return src;
+}
+
+std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, const Arrangement& before,
+                                         const TemporalModel& after_model, const Arrangement& after,
+                                         const StepParams& params) {
+  std::vector<ObjectChange> out;
+  auto dynamicClass = [](const TemporalModel& m, std::int32_t uid, std::int32_t& cls) {
+    const ObjectModel* o = m.find(uid);
+    if (!o || m.isStatic(*o)) return false;
+    cls = o->class_id;
+    return true;
+  };
+  for (const Placement& b : before.placements) {
+    std::int32_t cls = 0;
+    if (!dynamicClass(before_model, b.uid, cls)) continue;
+    ObjectChange c{.uid = b.uid, .class_id = cls};
+    if (const Placement* a = after.find(b.uid)) {
+      c.distance = b.pose.floorDistanceTo(a->pose);
+      c.yaw_deg = yawDelta(b.pose, a->pose) * 180.0 / std::numbers::pi;
+      c.kind = unmoved(b, *a, params) ? ChangeKind::kUnchanged : ChangeKind::kMoved;
+    } else {
+      c.kind = ChangeKind::kDisappeared;
+    }
+    out.push_back(c);
+  }
+  for (const Placement& a : after.placements) {
+    std::int32_t cls = 0;
+    if (before.find(a.uid) || !dynamicClass(after_model, a.uid, cls)) continue;
+    out.push_back({.uid = a.uid, .class_id = cls, .kind = ChangeKind::kAppeared});
+  }
+  std::sort(out.begin(), out.end(), [](const ObjectChange& x, const ObjectChange& y) { return x.uid < y.uid; });
+  return out;
+}
+
+}  // namespace
+
+StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& params) {
+  if (!input.model || !input.scan) throw InvalidArgument("pipeline::runStep: model and scan are required");
+  const TemporalModel& model = *input.model;
+  if (model.arrangements.empty()) throw InvalidArgument("pipeline::runStep: the model has no arrangement (run rescan init)");
+  if (input.scan->empty()) throw InvalidArgument("pipeline::runStep: the scan '" + input.scan_name + "' has no points");
+  if (input.previous_scan && params.keep_unmoved_labels &&
+      (!input.previous_scan->hasInstances() || !input.previous_scan->hasClasses()))
+    throw InvalidArgument("pipeline::runStep: the previous scan has no class/instance labels");
+  const auto t_all = Clock::now();
+  StepResult out;
+  out.device = ctx ? ctx->deviceName() : "cpu";
+
+  // The scan as the stages see it: positions and normals only (labels are never read).
+  PointCloud scan = *input.scan;
+  scan.class_id.clear();
+  scan.instance_id.clear();
+  if (!scan.hasNormals()) points::estimateNormals(scan);
+  const Arrangement& previous = model.arrangements.back();
+  const std::int32_t step = previous.step + 1;
+
+  auto stage = [&](const char* name) {
+    if (input.on_stage) input.on_stage(name);
+    return Clock::now();
+  };
+  auto t0 = stage("propose");
+  const propose::ProposeResult proposals = propose::proposePoses(model, scan, ctx, params.propose);
+  out.times.push_back({"propose", since(t0)});
+
+  t0 = stage("static");
+  const arrange::StaticStructure statics =
+      params.statics.oracle_from_labels ? arrange::oracleStaticMask(*input.scan, params.statics.oracle_classes)
+                                        : arrange::detectStaticStructure(scan, params.statics);
+  const std::vector<std::uint8_t> dynamic = arrange::dynamicMask(statics);
+  out.static_points = statics.static_points;
+  out.oracle_static_mask = statics.oracle_used;
+  out.times.push_back({"static", since(t0)});
+
+  t0 = stage("arrange");
+  arrange::ArrangeInput ain;
+  ain.scan = &scan;
+  ain.dynamic_mask = dynamic;
+  ain.model = &model;
+  ain.proposals = &proposals.proposals;
+  ain.previous = &previous;
+  ain.step = step;
+  arrange::ArrangeResult arranged = arrange::optimizeArrangement(ain, params.arrange);
+  arranged.arrangement.step = step;
+  arranged.arrangement.scan = input.scan_name;
+  out.times.push_back({"arrange", since(t0)});
+
+  t0 = stage("transfer");
+  const TransferSource src = transferSource(model, previous, arranged.arrangement, input.previous_scan, params);
+  transfer::TransferParams tp = params.transfer;
+  tp.carry_static = false;  // static placements are in the arrangement already (carried by arrange)
+  const transfer::TransferResult transferred = transfer::transferLabels(scan, src.model, src.arrangement, tp);
+  std::vector<std::uint8_t> kept_point(scan.size(), 0);
+  {
+    std::unordered_map<std::int32_t, std::uint8_t> kept_uid;
+    for (std::size_t i = 0; i < src.arrangement.placements.size(); ++i)
+      kept_uid[src.arrangement.placements[i].uid] = src.kept[i];
+    for (std::size_t i = 0; i < scan.size(); ++i) {
+      const auto it = kept_uid.find(transferred.instance_id[i]);
+      if (it != kept_uid.end() && it->second) {
+        kept_point[i] = 1;
+        ++out.kept_points;
+      }
+    }
+  }
+  out.times.push_back({"transfer", since(t0)});
+
+  t0 = stage("smooth");
+  std::vector<std::int32_t> instance = transferred.instance_id;
+  if (params.smooth_enabled) {
+    instance = transfer::smoothLabels(scan, transferred.instance_id, transferred.confidence, params.smooth).labels;
+    // Unmoved objects keep the labels the previous scan gave them exactly.
+    for (std::size_t i = 0; i < scan.size(); ++i)
+      if (kept_point[i]) instance[i] = transferred.instance_id[i];
+  }
+  out.fill = fillLabels(scan, statics.is_static, model, arranged.arrangement, instance, params.fill);
+  out.times.push_back({"smooth", since(t0)});
+
+  out.segmented = *input.scan;
+  out.segmented.instance_id = instance;
+  out.segmented.class_id = transfer::classesOf(model, instance);
+
+  t0 = stage("update");
+  if (params.update_enabled) {
+    transfer::UpdateResult updated = transfer::updateModel(model, out.segmented, arranged.arrangement, params.update);
+    out.model = std::move(updated.model);
+    if (updated.instance_id.size() == out.segmented.size()) {  // new objects carved out of the scan
+      out.segmented.instance_id = std::move(updated.instance_id);
+      out.segmented.class_id = std::move(updated.class_id);
+    }
+  } else {
+    out.model = model;
+    out.model.arrangements.push_back(arranged.arrangement);
+  }
+  out.arrangement = out.model.arrangements.back();
+  out.times.push_back({"update", since(t0)});
+
+  for (const std::int32_t id : out.segmented.instance_id) out.labelled_points += id != kNoInstance;
+  out.changes = changesBetween(model, previous, out.model, out.arrangement, params);
+  out.seconds = since(t_all);
+  log::info("step ", step, ": ", out.changes.size(), " dynamic objects, ", out.kept_points, " of ", scan.size(),
+            " points kept from the previous scan, ", out.seconds, " s");
+  return out;
+}
+
+}  // namespace rescan::pipeline

@@ -1,0 +1,102 @@
+#pragma once
+// One inductive step of Rescan (paper section 3, BRIEF section 1): from the temporal model M_{i-1} and a new
+// scan S_i to a segmentation of S_i whose instance ids are the model's uids, and the updated model M_i.
+//   pose proposal -> static structure -> arrangement optimisation -> segmentation transfer ->
+//   graph-cut smoothing -> label fill (label_fill.h) -> geometry fusion and model update
+// No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed
+// through (nullptr = CPU reference kernels).
+//
+// Unmoved objects keep their labels exactly (BRIEF section 6: the reference re-derives every label and falls
+// below a no-motion baseline). When the previous step's segmented scan is given, every object placed where
+// it was (within `unmoved_distance` / `unmoved_yaw`) and all static structure transfer their labels from
+// their own points in that scan (static structure: also from its model geometry), as the no-motion baseline
+// would; only objects that moved, appeared or changed transfer from their model geometry at the new pose.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "engine/arrange/arrangement.h"
+#include "engine/arrange/static_structure.h"
+#include "engine/core/model.h"
+#include "engine/core/point_cloud.h"
+#include "engine/pipeline/label_fill.h"
+#include "engine/propose/propose.h"
+#include "engine/transfer/model_update.h"
+#include "engine/transfer/smoothing.h"
+#include "engine/transfer/transfer.h"
+
+namespace rescan::gpu {
+class Context;
+}
+
+namespace rescan::pipeline {
+
+struct StepParams {
+  propose::ProposeParams propose;
+  arrange::StaticParams statics;    // statics.oracle_from_labels: ORACLE mask from the scan's GT (comparison only)
+  // The paper's arrangement, except that an object of the previous arrangement left out scores the
+  // hysteresis of a long move (0.4, energy.h HysteresisParams::absent): on the tiny preset (seeds 1-5) this
+  // lifts moved-object Instance Transfer on three of five seeds (e.g. 0.39 -> 0.66) and lowers none.
+  arrange::ArrangeParams arrange = [] {
+    arrange::ArrangeParams a;
+    a.hysteresis.absent = 0.4;
+    return a;
+  }();
+  transfer::TransferParams transfer;
+  transfer::SmoothParams smooth;
+  bool smooth_enabled = true;       // graph-cut smoothing of the transferred labels
+  FillParams fill;                  // static fill and growth of the labels transfer leaves out (label_fill.h)
+  transfer::UpdateParams update;
+  bool update_enabled = true;       // geometry fusion and new objects (off: the model keeps its geometry)
+  bool keep_unmoved_labels = true;  // see the header comment; needs StepInput::previous_scan
+  double unmoved_distance = 0.03;   // metres on the floor: closer to the previous pose counts as unmoved
+  double unmoved_yaw = 0.0873;      // radians (5 degrees)
+};
+
+struct StepInput {
+  const TemporalModel* model = nullptr;         // M_{i-1}, with at least one arrangement
+  const PointCloud* scan = nullptr;             // S_i, scan frame; labels, if any, are never read
+  const PointCloud* previous_scan = nullptr;    // S_{i-1} with its class_id/instance_id labels (optional)
+  std::string scan_name;                        // recorded in the new arrangement
+  std::function<void(std::string_view stage)> on_stage;  // called as each stage starts (progress), optional
+};
+
+enum class ChangeKind { kUnchanged, kMoved, kAppeared, kDisappeared };
+std::string_view changeKindName(ChangeKind kind);  // "unchanged", "moved", "appeared", "disappeared"
+
+// What a person re-scanning a room wants to know first: every object that moved, appeared or disappeared.
+struct ObjectChange {
+  std::int32_t uid = 0;
+  std::int32_t class_id = 0;
+  ChangeKind kind = ChangeKind::kUnchanged;
+  double distance = 0.0;   // metres on the floor between the previous and the new pose (moved)
+  double yaw_deg = 0.0;    // degrees of rotation about +Y, in (-180, 180] (moved)
+};
+
+struct StageTime {
+  std::string stage;       // "propose", "static", "arrange", "transfer", "smooth", "update"
+  double seconds = 0.0;
+};
+
+struct StepResult {
+  PointCloud segmented;             // the input scan's points in input order, with class_id and instance_id
+  TemporalModel model;              // M_i: the new arrangement appended, geometry fused, new objects added
+  Arrangement arrangement;          // A_i (also model.arrangements.back())
+  std::vector<ObjectChange> changes;  // every dynamic object of M_{i-1} or M_i, by uid
+  std::vector<StageTime> times;     // in pipeline order
+  double seconds = 0.0;
+  std::string device;               // "cpu" or the Vulkan device name
+  std::size_t static_points = 0;    // scan points found to be static structure
+  std::size_t labelled_points = 0;  // scan points with an instance after smoothing
+  std::size_t kept_points = 0;      // scan points labelled from the previous scan (unmoved objects, structure)
+  FillResult fill;                  // points labelled by the static fill and by growth
+  bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)
+};
+
+// Throws InvalidArgument for a missing model or scan, a model without arrangements, a previous scan without
+// labels; the stages' own errors otherwise (InvalidArgument, GpuError).
+StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& params = {});
+
+}  // namespace rescan::pipeline

@@ -1,0 +1,101 @@
+// Batch over a dataset: a corrupt scan fails its scene with a message naming the file while the other scene
+// completes; shards split the scene list; the report names both outcomes.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "engine/core/error.h"
+#include "engine/core/fs.h"
+#include "engine/pipeline/batch.h"
+#include "engine/pipeline/report.h"
+#include "engine/store/dataset.h"
+#include "engine/synth/dataset_writer.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::pipeline {
+namespace {
+
+namespace stdfs = std::filesystem;
+
+TEST(Batch, ParsesShards) {
+  EXPECT_EQ(parseShard("1/1"), std::make_pair(0, 1));
+  EXPECT_EQ(parseShard("3/8"), std::make_pair(2, 8));
+  for (const char* bad : {"0/4", "5/4", "1/0", "x/2", "1/", "/2", "12", "1/2/3", "-1/2"})
+    EXPECT_THROW(parseShard(bad), InvalidArgument) << bad;
+}
+
+TEST(Batch, ShardsPartitionTheSceneList) {
+  std::vector<store::Scene> scenes(7);
+  std::vector<const store::Scene*> ptrs;
+  for (auto& s : scenes) ptrs.push_back(&s);
+  std::size_t total = 0;
+  for (int i = 0; i < 3; ++i) {
+    const auto part = shardScenes(ptrs, i, 3);
+    total += part.size();
+    for (std::size_t j = 0; j < part.size(); ++j) EXPECT_EQ(part[j], ptrs[static_cast<std::size_t>(i) + 3 * j]);
+  }
+  EXPECT_EQ(total, scenes.size());
+  EXPECT_THROW(shardScenes(ptrs, 3, 3), InvalidArgument);
+}
+
+// Two copies of the tiny scene, the second with a truncated scan of step 1.
+stdfs::path twoSceneDataset() {
+  const stdfs::path dir = fixtures::freshDir("batch");
+  const stdfs::path one = dir / "one";
+  synth::writeDataset({.out = one, .preset = synth::Preset::kTiny, .seed = 3});
+  const store::Dataset ds = store::openDataset(one);
+  const std::string name = ds.scenes.at(0).name;
+  const stdfs::path root = dir / "data";
+  stdfs::create_directories(root);
+  for (const std::string copy : {"good", "bad"}) {
+    stdfs::create_directories(root / copy / "gt_segmentation");
+    for (const auto& st : ds.scenes[0].steps)
+      stdfs::copy_file(st.ply, root / copy / "gt_segmentation" / (copy + "_" + std::to_string(st.k) + ".ply"));
+  }
+  const stdfs::path victim = root / "bad" / "gt_segmentation" / "bad_1.ply";
+  const std::string bytes = fs::readFile(victim);
+  fs::writeFileAtomic(victim, std::string_view(bytes).substr(0, bytes.size() / 2));
+  fs::writeFileAtomic(root / "scene_list.txt", std::string("good\nbad\n"));
+  return root;
+}
+
+TEST(Batch, CorruptScanFailsItsSceneOnly) {
+  const stdfs::path root = twoSceneDataset();
+  const store::Dataset ds = store::openDataset(root);
+  const stdfs::path out = root.parent_path() / "out";
+  BatchParams p;
+  p.jobs = 2;
+  p.scene.until_step = 1;  // one inductive step per scene keeps the test short
+  p.scene.pictures = false;
+  std::size_t events = 0;
+  p.progress = [&](const BatchProgress& e) {
+    ++events;
+    EXPECT_LE(e.steps_done, e.steps_total);
+  };
+  const BatchResult r = runBatch(ds, out, p);
+  ASSERT_EQ(r.scenes.size(), 2u);
+  EXPECT_EQ(r.failed, 1u);
+  EXPECT_TRUE(r.scenes[0].ok) << r.scenes[0].error;
+  EXPECT_EQ(r.scenes[0].scene, "good");
+  EXPECT_EQ(r.scenes[0].result.steps.size(), 1u);
+  EXPECT_FALSE(r.scenes[1].ok);
+  EXPECT_NE(r.scenes[1].error.find("bad_1.ply"), std::string::npos) << r.scenes[1].error;
+  EXPECT_GT(events, 3u);
+  EXPECT_GT(r.peak_rss_bytes, 0u);
+  EXPECT_TRUE(stdfs::is_regular_file(scenePredictionPath(out, "good", 1)));
+  EXPECT_FALSE(stdfs::exists(scenePredictionPath(out, "bad", 1)));
+
+  ReportInput in;
+  in.dataset = root.string();
+  in.command = "rescan batch test";
+  in.batch = &r;
+  const std::string md = reportMarkdown(in);
+  EXPECT_NE(md.find("| good |"), std::string::npos) << md;
+  EXPECT_NE(md.find("**failed**"), std::string::npos) << md;
+  const std::string js = reportJson(in);
+  EXPECT_NE(js.find("\"failed\": 1"), std::string::npos) << js;
+}
+
+}  // namespace
+}  // namespace rescan::pipeline

@@ -1,0 +1,100 @@
+// The label fill: static points take the nearest static label, a missing side of a placed object joins
+// it, and a separate new thing on the floor stays unlabelled for the new-object pass.
+#include <gtest/gtest.h>
+
+#include "engine/pipeline/label_fill.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::pipeline {
+namespace {
+
+struct Scene {
+  PointCloud scan;
+  std::vector<std::uint8_t> is_static;
+  std::vector<std::int32_t> labels;
+  TemporalModel model;
+  Arrangement arrangement;
+};
+
+// Floor (uid 0, static) at y = 0 over 4 x 4 m; a box object (uid 5) of 0.6 m at (1, 0, 1), of which the
+// scan labels only the top; a second, unknown box at (-1, 0, -1), unlabelled.
+Scene scene() {
+  Scene s;
+  for (int i = 0; i < 80; ++i)
+    for (int j = 0; j < 80; ++j) s.scan.positions.push_back({-2.f + 0.05f * i, 0.f, -2.f + 0.05f * j});
+  const std::size_t floor_n = s.scan.size();
+  const PointCloud known = fixtures::boxSurface({0.7f, 0.02f, 0.7f}, {1.3f, 0.62f, 1.3f}, 0.02f);
+  const PointCloud unknown = fixtures::boxSurface({-1.3f, 0.02f, -1.3f}, {-0.7f, 0.62f, -0.7f}, 0.02f);
+  for (const auto& p : known.positions) s.scan.positions.push_back(p);
+  for (const auto& p : unknown.positions) s.scan.positions.push_back(p);
+  s.is_static.assign(s.scan.size(), 0);
+  s.labels.assign(s.scan.size(), kNoInstance);
+  for (std::size_t i = 0; i < floor_n; ++i) {
+    s.is_static[i] = 1;
+    if (s.scan.positions[i].x() < 0.5f) s.labels[i] = 0;  // half the floor was seen before
+  }
+  for (std::size_t i = floor_n; i < floor_n + known.size(); ++i)
+    if (s.scan.positions[i].y() > 0.6f) s.labels[i] = 5;  // transfer found only the top
+  s.model.objects = {{.uid = 0, .class_id = 2, .geometry = {}}, {.uid = 5, .class_id = 7, .geometry = {}}};
+  s.model.objects[0].geometry.positions = {{0, 0, 0}};
+  // The object's model: a box of the same size in its own frame, centred on the origin.
+  s.model.objects[1].geometry = fixtures::boxSurface({-0.3f, 0.02f, -0.3f}, {0.3f, 0.62f, 0.3f}, 0.05f);
+  s.arrangement.placements = {{.uid = 0, .pose = Pose::identity(), .score = 1},
+                              {.uid = 5, .pose = Pose::floor(1.0, 1.0, 0.0), .score = 1}};
+  return s;
+}
+
+TEST(LabelFill, StaticFillAndGrowth) {
+  Scene s = scene();
+  const auto before = s.labels;
+  const FillResult r = fillLabels(s.scan, s.is_static, s.model, s.arrangement, s.labels);
+  const std::size_t floor_n = 80 * 80;
+  // Every floor point within 0.3 m of a labelled one is floor now; farther ones stay unlabelled.
+  for (std::size_t i = 0; i < floor_n; ++i) {
+    if (s.scan.positions[i].x() < 0.5f + 0.3f - 1e-3f) {
+      EXPECT_EQ(s.labels[i], 0) << i;
+    } else if (s.scan.positions[i].x() > 0.5f + 0.3f + 1e-3f) {
+      EXPECT_EQ(s.labels[i], kNoInstance) << i;
+    }
+  }
+  EXPECT_GT(r.static_filled, 0u);
+  // The known box's sides joined it; the unknown box stays unlabelled.
+  std::size_t known_labelled = 0, known_total = 0, unknown_labelled = 0;
+  for (std::size_t i = floor_n; i < s.scan.size(); ++i) {
+    const bool known = s.scan.positions[i].x() > 0.f;
+    if (known) {
+      ++known_total;
+      known_labelled += s.labels[i] == 5;
+    } else {
+      unknown_labelled += s.labels[i] != kNoInstance;
+    }
+  }
+  EXPECT_EQ(known_labelled, known_total);
+  EXPECT_EQ(unknown_labelled, 0u);
+  EXPECT_EQ(r.pieces_grown, 1u);
+  // Labels that were there are never changed.
+  for (std::size_t i = 0; i < before.size(); ++i)
+    if (before[i] != kNoInstance) {
+      EXPECT_EQ(s.labels[i], before[i]);
+    }
+}
+
+TEST(LabelFill, GrowthNeedsTheBox) {
+  Scene s = scene();
+  // Move the placement 1 m away: the box sides are outside the posed box, so nothing grows.
+  s.arrangement.placements[1].pose = Pose::floor(2.2, 1.0, 0.0);
+  const FillResult r = fillLabels(s.scan, {}, s.model, s.arrangement, s.labels);
+  EXPECT_EQ(r.pieces_grown, 0u);
+  EXPECT_EQ(r.static_filled, 0u);  // no static mask given
+}
+
+TEST(LabelFill, RejectsMismatchedSizes) {
+  Scene s = scene();
+  std::vector<std::int32_t> short_labels(3, kNoInstance);
+  EXPECT_THROW(fillLabels(s.scan, s.is_static, s.model, s.arrangement, short_labels), InvalidArgument);
+  std::vector<std::uint8_t> short_mask(3, 0);
+  EXPECT_THROW(fillLabels(s.scan, short_mask, s.model, s.arrangement, s.labels), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescan::pipeline

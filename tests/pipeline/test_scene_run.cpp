@@ -1,0 +1,143 @@
+// End to end on the tiny synthetic preset: every step predicted, the metrics at least the no-motion
+// baseline's (whole scan) and far above it on moved objects, uids kept, and a run interrupted after a step
+// and resumed writes the same files as an uninterrupted one.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "engine/core/fs.h"
+#include "engine/eval/baseline.h"
+#include "engine/eval/evaluate.h"
+#include "engine/io/ply.h"
+#include "engine/pipeline/scene_run.h"
+#include "engine/store/dataset.h"
+#include "engine/synth/dataset_writer.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::pipeline {
+namespace {
+
+namespace stdfs = std::filesystem;
+
+struct Shared {
+  stdfs::path root, out;
+  store::Dataset ds;
+  SceneRunResult run;
+};
+
+Shared& shared() {
+  static Shared s = [] {
+    Shared x;
+    const stdfs::path dir = fixtures::freshDir("scene_run_shared");
+    x.root = dir / "data";
+    x.out = dir / "out";
+    synth::writeDataset({.out = x.root, .preset = synth::Preset::kTiny, .seed = 1});
+    x.ds = store::openDataset(x.root);
+    const SceneRunParams params;
+    x.run = runScene(x.ds.scenes.at(0), x.ds.classes, x.out, nullptr, params);
+    return x;
+  }();
+  return s;
+}
+
+TEST(SceneRun, PredictsEveryStepInInputOrder) {
+  const Shared& s = shared();
+  const store::Scene& scene = s.ds.scenes.at(0);
+  ASSERT_EQ(s.run.steps.size(), scene.steps.size() - 1);
+  for (const auto& st : scene.steps) {
+    const PointCloud gt = io::readPointCloud(st.ply.string());
+    const PointCloud pred = io::readPointCloud(scenePredictionPath(s.out, scene.name, st.k).string(), {.require_labels = true});
+    ASSERT_EQ(pred.size(), gt.size()) << st.k;
+    for (std::size_t i = 0; i < gt.size(); i += 97) ASSERT_EQ(pred.positions[i], gt.positions[i]);
+    if (st.k > 0) {
+      EXPECT_TRUE(stdfs::is_regular_file(sceneRecordPath(s.out, scene.name, st.k)));
+    }
+  }
+  EXPECT_TRUE(stdfs::is_regular_file(sceneModelPath(s.out, scene.name) / "model.json"));
+  // Pictures: input, predicted, truth, errors, model (and changes after step 0) per step, the sheet last.
+  ASSERT_FALSE(s.run.pictures.empty());
+  EXPECT_EQ(s.run.pictures.back(), s.out / scene.name / (scene.name + "_sheet.png"));
+  EXPECT_GE(s.run.pictures.size(), 5 * scene.steps.size() + 1);
+  for (const auto& p : s.run.pictures) EXPECT_GT(stdfs::file_size(p), 1000u) << p;
+}
+
+TEST(SceneRun, BeatsTheNoMotionBaseline) {
+  const Shared& s = shared();
+  const std::string name = s.ds.scenes.at(0).name;
+  eval::DatasetEvalParams ep;
+  ep.scenes = {name};
+  const eval::EvalReport ours = eval::evaluateDataset(s.root, s.run.predictions, ep);
+  const stdfs::path bdir = s.out / "baseline";
+  eval::BaselineRunParams bp;
+  bp.scenes = {name};
+  eval::runStaticBaseline(s.root, bdir, bp);
+  const eval::EvalReport base = eval::evaluateDataset(s.root, bdir, ep);
+  const auto& o = ours.overall;
+  const auto& b = base.overall;
+  // Whole-scan metrics never below doing nothing (a small tolerance for label noise at borders).
+  EXPECT_GE(o.instance_transfer.mean, b.instance_transfer.mean - 0.01);
+  EXPECT_GE(o.variants.at(0).semantic_label.mean_iou, b.variants.at(0).semantic_label.mean_iou - 0.01);
+  // Objects that moved: tracked, where the baseline loses them.
+  ASSERT_GT(o.instance_transfer.moved_instances, 0u);
+  EXPECT_GT(o.instance_transfer.moved_mean, b.instance_transfer.moved_mean + 0.2);
+  EXPECT_GT(o.instance_transfer.moved_mean, 0.6);
+}
+
+TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
+  const Shared& s = shared();
+  const store::Scene& scene = s.ds.scenes.at(0);
+  ASSERT_GE(scene.steps.size(), 3u);
+  const stdfs::path out = fixtures::freshDir("resume") / "out";
+  SceneRunParams first;
+  first.until_step = 1;  // as if killed after step 1
+  first.pictures = false;
+  const SceneRunResult a = runScene(scene, s.ds.classes, out, nullptr, first);
+  ASSERT_EQ(a.steps.size(), 1u);
+  // A half-written leftover of the killed step must not confuse the resumed run.
+  fs::writeFileAtomic(out / scene.name / "predictions" / (scene.name + "_2.ply.tmp-1-0"), std::string("garbage"));
+  SceneRunParams again;
+  again.pictures = false;
+  const SceneRunResult b = runScene(scene, s.ds.classes, out, nullptr, again);
+  EXPECT_EQ(b.resumed, 1u);
+  ASSERT_EQ(b.steps.size(), scene.steps.size() - 1);
+  for (const auto& st : scene.steps) {
+    EXPECT_EQ(fs::readFile(scenePredictionPath(out, scene.name, st.k)),
+              fs::readFile(scenePredictionPath(s.out, scene.name, st.k)))
+        << "step " << st.k;
+  }
+  EXPECT_EQ(fs::readFile(sceneModelPath(out, scene.name) / "model.json"),
+            fs::readFile(sceneModelPath(s.out, scene.name) / "model.json"));
+  for (std::size_t i = 0; i < b.steps.size(); ++i) {
+    ASSERT_EQ(b.steps[i].changes.size(), s.run.steps[i].changes.size());
+    for (std::size_t c = 0; c < b.steps[i].changes.size(); ++c) {
+      EXPECT_EQ(b.steps[i].changes[c].uid, s.run.steps[i].changes[c].uid);
+      EXPECT_EQ(b.steps[i].changes[c].kind, s.run.steps[i].changes[c].kind);
+    }
+  }
+}
+
+TEST(SceneRun, StepRecordRoundTrips) {
+  StepRecord r;
+  r.scene = "s";
+  r.k = 2;
+  r.scan = "x.ply";
+  r.device = "cpu";
+  r.seconds = 1.5;
+  r.times = {{"propose", 1.0}, {"arrange", 0.5}};
+  r.changes = {{.uid = 3, .class_id = 5, .kind = ChangeKind::kMoved, .distance = 0.8, .yaw_deg = 90.0},
+               {.uid = 4, .class_id = 7, .kind = ChangeKind::kDisappeared}};
+  r.points = 10;
+  const StepRecord back = parseStepRecord(stepRecordJson(r, ClassTable::nyu40()), "mem");
+  EXPECT_EQ(back.k, 2);
+  ASSERT_EQ(back.changes.size(), 2u);
+  EXPECT_EQ(back.changes[0].kind, ChangeKind::kMoved);
+  EXPECT_DOUBLE_EQ(back.changes[0].distance, 0.8);
+  EXPECT_EQ(back.changes[1].kind, ChangeKind::kDisappeared);
+  EXPECT_EQ(back.times.size(), 2u);
+  EXPECT_THROW(parseStepRecord("{\"format\": \"other\"}", "bad.json"), IoError);
+  EXPECT_THROW(parseStepRecord("not json", "bad.json"), IoError);
+}
+
+}  // namespace
+}  // namespace rescan::pipeline
