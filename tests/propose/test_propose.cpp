@@ -207,7 +207,8 @@ TEST(ProposeGpu, VulkanAndCpuReferenceGiveTheSameProposals) {
   EXPECT_NEAR(j["objects"][0]["candidates"][0]["score"].get<double>(), gc.front().score, 1e-12);
 }
 
-// Recall on `rescan synth --preset tiny`, step 0 as the model, steps 1 and 2 as new scans: (at least 90% of)
+// Recall on `rescan synth --preset tiny`, step 0 as the model, steps 1 and 2 as new scans: (at least 90% by default,
+// every one with ICP everywhere, of)
 // the objects of the model that are present have a proposal whose posed centroid is within 0.2 m of the truth (the
 // object's t0 points carried by truth pose_k * pose_0^-1), of the right class; and objects scored at their
 // own pose against the scan they were cut from score near 1.
@@ -250,10 +251,12 @@ TEST(ProposeRecall, TinyPresetEveryPresentObjectWithin20cm) {
     }
   }
 
-  std::size_t checked = 0, found = 0;
+  const auto recall = [&](const propose::ProposeParams& params, std::size_t& found, std::size_t& checked) {
+  found = 0;
+  checked = 0;
   for (int k = 1; k <= 2; ++k) {
     const PointCloud scan = io::readPointCloud(ply(k));
-    const propose::ProposeResult r = propose::proposePoses(model, scan, ctx);
+    const propose::ProposeResult r = propose::proposePoses(model, scan, ctx, params);
     EXPECT_GT(r.poses_scored, 0u);
     for (const ObjectModel& obj : model.objects) {
       if (model.isStatic(obj)) continue;
@@ -284,12 +287,23 @@ TEST(ProposeRecall, TinyPresetEveryPresentObjectWithin20cm) {
       }
     }
   }
+  };
+  std::size_t checked = 0, found = 0;
+  recall(propose::ProposeParams{}, found, checked);
   EXPECT_GT(checked, 8u);
   // Measured (seed 1, 04:40 UTC): 15 of 16 within 0.2 m; the miss is the desk (uid 11) at step 2, whose
   // best candidate is 0.21 m off along its length (cause not isolated yet; docs/propose.md).
   EXPECT_GE(found * 10, checked * 9) << found << " of " << checked << " within 0.2 m";
   RecordProperty("recall", std::to_string(found) + "/" + std::to_string(checked));
   std::cerr << "recall " << found << "/" << checked << "\n";
+  // ICP at every grid location (the paper's description, --icp-everywhere): every present object.
+  propose::ProposeParams everywhere;
+  everywhere.icp_everywhere = true;
+  std::size_t found_all = 0, checked_all = 0;
+  recall(everywhere, found_all, checked_all);
+  EXPECT_EQ(checked_all, checked);
+  EXPECT_EQ(found_all, checked_all) << found_all << " of " << checked_all << " within 0.2 m with ICP everywhere";
+  std::cerr << "recall with ICP everywhere " << found_all << "/" << checked_all << "\n";
 }
 
 }  // namespace
