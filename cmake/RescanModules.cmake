@@ -17,11 +17,16 @@ endfunction()
 
 # rescan_test_folder(DEPS ...): one GoogleTest binary per tests/<folder>/test_<name>.cpp, named
 # test_<name>, so a half-written sibling file never breaks another test binary.
+# NO_LEAK_CHECK <regex>: test binaries whose name matches run without LeakSanitizer (see rescan_test).
 function(rescan_test_folder)
-  cmake_parse_arguments(ARG "" "" "DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "NO_LEAK_CHECK" "DEPS;LABELS" ${ARGN})
   file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
   foreach(src ${tests})
     get_filename_component(stem ${src} NAME_WE)
-    rescan_test(${stem} SOURCES ${src} DEPS ${ARG_DEPS} LABELS ${ARG_LABELS})
+    set(leak "")
+    if(ARG_NO_LEAK_CHECK AND stem MATCHES "${ARG_NO_LEAK_CHECK}")
+      set(leak NO_LEAK_CHECK)
+    endif()
+    rescan_test(${stem} SOURCES ${src} DEPS ${ARG_DEPS} LABELS ${ARG_LABELS} ${leak})
   endforeach()
 endfunction()

@@ -18,13 +18,20 @@ function(rescan_library name)
 endfunction()
 
 # rescan_test(<name> SOURCES ... DEPS ...): one GoogleTest binary, tests discovered by ctest.
+# NO_LEAK_CHECK: under RESCAN_SANITIZE, run with LeakSanitizer off (ASan and UBSan stay on). Only for tests
+# that drive the Vulkan driver's graphics path: Mesa's lavapipe leaks 112 bytes per graphics pipeline and is
+# unloaded before exit, so the leak has no module to suppress by name.
 function(rescan_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "NO_LEAK_CHECK" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} rescan_test_support GTest::gtest GTest::gtest_main)
   rescan_warnings(${name})
   include(GoogleTest)
-  set(props ENVIRONMENT "RESCAN_TEST_TMP=${CMAKE_BINARY_DIR}/test_tmp")
+  set(env "RESCAN_TEST_TMP=${CMAKE_BINARY_DIR}/test_tmp")
+  if(ARG_NO_LEAK_CHECK AND RESCAN_SANITIZE)
+    list(APPEND env "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:strict_string_checks=1")
+  endif()
+  set(props ENVIRONMENT "${env}")
   if(ARG_LABELS)
     list(APPEND props LABELS "${ARG_LABELS}")
   endif()

@@ -34,7 +34,8 @@ Shared& shared() {
     x.out = dir / "out";
     synth::writeDataset({.out = x.root, .preset = synth::Preset::kTiny, .seed = 1});
     x.ds = store::openDataset(x.root);
-    const SceneRunParams params;
+    SceneRunParams params;
+    params.pictures = false;  // tests/pipeline/test_scene_pictures.cpp covers them
     x.run = runScene(x.ds.scenes.at(0), x.ds.classes, x.out, nullptr, params);
     return x;
   }();
@@ -55,11 +56,7 @@ TEST(SceneRun, PredictsEveryStepInInputOrder) {
     }
   }
   EXPECT_TRUE(stdfs::is_regular_file(sceneModelPath(s.out, scene.name) / "model.json"));
-  // Pictures: input, predicted, truth, errors, model (and changes after step 0) per step, the sheet last.
-  ASSERT_FALSE(s.run.pictures.empty());
-  EXPECT_EQ(s.run.pictures.back(), s.out / scene.name / (scene.name + "_sheet.png"));
-  EXPECT_GE(s.run.pictures.size(), 5 * scene.steps.size() + 1);
-  for (const auto& p : s.run.pictures) EXPECT_GT(stdfs::file_size(p), 1000u) << p;
+  EXPECT_TRUE(s.run.pictures.empty());
 }
 
 TEST(SceneRun, BeatsTheNoMotionBaseline) {
