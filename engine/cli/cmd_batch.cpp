@@ -17,17 +17,14 @@
 #include "engine/cli/pipeline_options.h"
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
-#include "engine/eval/baseline.h"
-#include "engine/eval/evaluate.h"
 #include "engine/gpu/context.h"
 #include "engine/pipeline/batch.h"
 #include "engine/pipeline/report.h"
 #include "engine/store/dataset.h"
 
 namespace rescan::cli {
-namespace {
 
-std::string duration(double s) {
+std::string durationText(double s) {
   if (s < 0) return "?";
   char b[32];
   const long t = static_cast<long>(s + 0.5);
@@ -37,7 +34,7 @@ std::string duration(double s) {
   return b;
 }
 
-std::string machine() {
+std::string machineText() {
   std::string model;
   std::ifstream in("/proc/cpuinfo");
   for (std::string line; std::getline(in, line);)
@@ -48,40 +45,46 @@ std::string machine() {
   return std::to_string(std::thread::hardware_concurrency()) + " cores" + (model.empty() ? "" : ", " + model);
 }
 
-}  // namespace
+std::function<void(const pipeline::BatchProgress&)> batchProgressPrinter(std::string prefix) {
+  if (globalOptions().quiet) return {};
+  const bool tty = isatty(fileno(stderr)) != 0;
+  return [tty, prefix = std::move(prefix)](const pipeline::BatchProgress& s) {
+    char head[200];
+    std::snprintf(head, sizeof head, "[%sscenes %zu/%zu%s, steps %zu/%zu, %s, ETA %s]", prefix.c_str(), s.scenes_done,
+                  s.scenes_total, s.scenes_failed ? (", " + std::to_string(s.scenes_failed) + " failed").c_str() : "",
+                  s.steps_done, s.steps_total, durationText(s.elapsed).c_str(), durationText(s.eta).c_str());
+    const bool final_line = s.event.stage.rfind("failed", 0) == 0;
+    if (tty && !final_line)
+      std::fprintf(stderr, "\r\033[K%s %s", head, s.event.text().c_str());
+    else
+      std::fprintf(stderr, "%srescan: %s %s\n", tty ? "\r\033[K" : "", head, s.event.text().c_str());
+  };
+}
+
+void endProgressLine() {
+  if (!globalOptions().quiet && isatty(fileno(stderr))) std::fprintf(stderr, "\r\033[K");
+}
 
 void runBatchCommand(const BatchOptions& o) {
   const store::Dataset ds = store::openDataset(o.dataset);
   pipeline::BatchParams p;
   p.scene.step = stepParams(o.pipeline);
   p.scene.resume = !o.no_resume;
+  p.scene.pictures = !o.pictures.none;
+  p.scene.picture_width = o.pictures.width;
+  p.scene.picture_height = o.pictures.height;
   p.scenes = o.scenes;
   p.jobs = o.jobs;
   std::tie(p.shard_index, p.shard_count) = pipeline::parseShard(o.shard);
   if (globalOptions().device != "cpu") p.open_device = [] { return openDevice(); };
-  const bool tty = isatty(fileno(stderr)) != 0;
-  if (!globalOptions().quiet)
-    p.progress = [tty](const pipeline::BatchProgress& s) {
-      char head[160];
-      std::snprintf(head, sizeof head, "[scenes %zu/%zu%s, steps %zu/%zu, %s, ETA %s]", s.scenes_done, s.scenes_total,
-                    s.scenes_failed ? (", " + std::to_string(s.scenes_failed) + " failed").c_str() : "", s.steps_done,
-                    s.steps_total, duration(s.elapsed).c_str(), duration(s.eta).c_str());
-      const bool final_line = s.event.stage.rfind("failed", 0) == 0;
-      if (tty && !final_line)
-        std::fprintf(stderr, "\r\033[K%s %s", head, s.event.text().c_str());
-      else
-        std::fprintf(stderr, "%srescan: %s %s\n", tty ? "\r\033[K" : "", head, s.event.text().c_str());
-    };
+  p.progress = batchProgressPrinter("");
   const pipeline::BatchResult r = pipeline::runBatch(ds, o.out, p);
-  if (tty && !globalOptions().quiet) std::fprintf(stderr, "\r\033[K");
+  endProgressLine();
 
-  std::vector<std::string> ok;
-  for (const auto& s : r.scenes)
-    if (s.ok) ok.push_back(s.scene);
   pipeline::ReportInput report;
   report.dataset = o.dataset;
   report.command = o.command;
-  report.machine = machine();
+  report.machine = machineText();
   report.batch = &r;
   for (const auto& s : r.scenes) {  // link each scene's contact sheet (the last picture written)
     std::vector<std::string> links;
@@ -89,26 +92,18 @@ void runBatchCommand(const BatchOptions& o) {
       links.push_back(std::filesystem::relative(s.result.pictures.back(), o.out).string());
     report.pictures.push_back(std::move(links));
   }
-  bool any_steps = false;
-  for (const auto& s : r.scenes) any_steps |= s.ok && !s.result.steps.empty();
-  if (!o.no_eval && any_steps) {
-    eval::DatasetEvalParams ep;
-    ep.scenes = ok;
-    report.ours = eval::evaluateDataset(o.dataset, o.out, ep);
-    if (!o.no_baseline) {
-      eval::BaselineRunParams bp;
-      bp.scenes = ok;
-      const std::filesystem::path bdir = std::filesystem::path(o.out) / "baseline";
-      eval::runStaticBaseline(o.dataset, bdir, bp);
-      report.baseline = eval::evaluateDataset(o.dataset, bdir, ep);
-    }
+  if (!o.no_eval) {
+    auto scores = pipeline::scoreBatch(o.dataset, o.out, r,
+                                       o.no_baseline ? std::filesystem::path() : std::filesystem::path(o.out) / "baseline");
+    report.ours = std::move(scores.ours);
+    report.baseline = std::move(scores.baseline);
   }
   const std::filesystem::path out = o.out;
   fs::writeFileAtomic(out / "report.json", pipeline::reportJson(report));
   fs::writeFileAtomic(out / "report.md", pipeline::reportMarkdown(report));
 
   std::printf("rescan batch: %zu scenes (shard %s), %zu failed, %s, peak memory %.0f MiB\n", r.scenes.size(),
-              o.shard.c_str(), r.failed, duration(r.seconds).c_str(), static_cast<double>(r.peak_rss_bytes) / 1048576.0);
+              o.shard.c_str(), r.failed, durationText(r.seconds).c_str(), static_cast<double>(r.peak_rss_bytes) / 1048576.0);
   std::printf("  %-28s %6s %8s %9s %9s  %s\n", "scene", "steps", "resumed", "seconds", "device", "status");
   for (const auto& s : r.scenes)
     std::printf("  %-28s %6zu %8zu %9.1f %9s  %s\n", s.scene.c_str(), s.ok ? s.result.steps.size() : 0,
@@ -135,6 +130,7 @@ void addBatchCommand(CLI::App& app) {
   cmd->add_flag("--no-eval", o->no_eval, "Do not evaluate against the ground truth");
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not run the no-motion baseline for comparison");
   addPipelineOptions(cmd, o->pipeline);
+  addPictureOptions(cmd, o->pictures);
   cmd->callback([o] {
     o->command = globalOptions().command_line;
     runBatchCommand(*o);

@@ -25,6 +25,7 @@ struct RunOptions {
   std::string dataset, scene, out;
   bool no_resume = false, no_eval = false, no_baseline = false;
   PipelineOptions pipeline;
+  PictureOptions pictures;
 };
 
 void runRun(const RunOptions& o) {
@@ -35,6 +36,9 @@ void runRun(const RunOptions& o) {
   pipeline::SceneRunParams p;
   p.step = stepParams(o.pipeline);
   p.resume = !o.no_resume;
+  p.pictures = !o.pictures.none;
+  p.picture_width = o.pictures.width;
+  p.picture_height = o.pictures.height;
   if (!globalOptions().quiet)
     p.progress = [](const pipeline::SceneProgress& e) { std::fprintf(stderr, "rescan: %s\n", e.text().c_str()); };
   const pipeline::SceneRunResult r = pipeline::runScene(*scene, ds.classes, o.out, ctx.get(), p);
@@ -47,6 +51,7 @@ void runRun(const RunOptions& o) {
   }
   std::cout << "  predictions " << r.predictions.string() << "\n  model       "
             << pipeline::sceneModelPath(o.out, r.scene).string() << "\n";
+  if (!r.pictures.empty()) std::cout << "  pictures    " << (r.dir / "pictures").string() << ", sheet " << r.pictures.back().string() << "\n";
   if (o.no_eval || scene->steps.size() < 2) return;
 
   eval::DatasetEvalParams ep;
@@ -72,11 +77,12 @@ void addRunCommand(CLI::App& app) {
   auto o = std::make_shared<RunOptions>();
   cmd->add_option("dataset", o->dataset, "Dataset root (scene_list.txt, <scene>/gt_segmentation/)")->required();
   cmd->add_option("scene", o->scene, "Scene folder name")->required();
-  cmd->add_option("--out", o->out, "Output folder: <out>/<scene>/{predictions,steps,model}")->required();
+  cmd->add_option("--out", o->out, "Output folder: <out>/<scene>/{predictions,steps,model,pictures}")->required();
   cmd->add_flag("--no-resume", o->no_resume, "Start again from step 0 even where finished steps are found");
   cmd->add_flag("--no-eval", o->no_eval, "Do not evaluate against the ground truth");
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not run the no-motion baseline for comparison");
   addPipelineOptions(cmd, o->pipeline);
+  addPictureOptions(cmd, o->pictures);
   cmd->callback([o] { runRun(*o); });
 }
 

@@ -1,11 +1,13 @@
 // rescan step --model <store> --scan <ply> --out <dir>: one inductive step on any scan, no ground truth
 // needed. Writes <dir>/segmented.ply (reference layout, input point order), <dir>/model/ (the updated
-// store) and <dir>/step.json (stage times and the change report), and prints the change report.
+// store), <dir>/step.json (stage times and the change report) and <dir>/pictures/step<k>_*.png (input,
+// predicted instances, model completion, changes), and prints the change report.
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "engine/cli/commands.h"
 #include "engine/cli/pipeline_options.h"
@@ -16,6 +18,7 @@
 #include "engine/core/log.h"
 #include "engine/gpu/context.h"
 #include "engine/io/ply.h"
+#include "engine/pipeline/pictures.h"
 #include "engine/pipeline/scene_run.h"
 #include "engine/store/model_store.h"
 
@@ -26,6 +29,7 @@ namespace stdfs = std::filesystem;
 
 struct StepOptions {
   std::string model, scan, out, previous, up = "y";
+  PictureOptions pictures;
   PipelineOptions pipeline;
 };
 
@@ -55,26 +59,27 @@ void runStepCommand(const StepOptions& o) {
     si.on_stage = [](std::string_view stage) { std::fprintf(stderr, "rescan: step: %.*s\n", int(stage.size()), stage.data()); };
   const pipeline::StepResult r = pipeline::runStep(si, ctx.get(), stepParams(o.pipeline));
 
-  pipeline::StepRecord rec;
-  rec.k = r.arrangement.step;
-  rec.scan = o.scan;
-  rec.device = r.device;
-  rec.seconds = r.seconds;
-  rec.times = r.times;
-  rec.changes = r.changes;
-  rec.points = in.cloud.size();
-  rec.static_points = r.static_points;
-  rec.labelled_points = r.labelled_points;
-  rec.kept_points = r.kept_points;
-  rec.objects = r.model.objects.size();
-  rec.oracle_static_mask = r.oracle_static_mask;
+  const int k = r.arrangement.step;
+  const pipeline::StepRecord rec = pipeline::makeStepRecord(r, "", k, o.scan, in.cloud.size());
   const stdfs::path out = o.out;
   io::writePly((out / "segmented.ply").string(), r.segmented, {.z_up = z_up});
   fs::writeFileAtomic(out / "step.json", pipeline::stepRecordJson(rec, model.classes));
   store::saveModel(r.model, out / "model");
+  std::vector<stdfs::path> pictures;
+  if (!o.pictures.none) {
+    if (si.on_stage) si.on_stage("pictures");
+    pipeline::StepPictureWriter writer(ctx.get(), o.pictures.width, o.pictures.height, o.out);
+    pipeline::StepPictureSpec spec;
+    spec.step = k;
+    spec.prediction = &r.segmented;
+    spec.model = &r.model;
+    spec.caption = "step " + std::to_string(k);
+    pictures = writer.write(spec, out / "pictures", "");
+  }
   std::cout << "rescan step " << rec.k << " on " << r.device << ": " << stepSummary(rec) << "\n"
             << changeTable(rec, model.classes) << "  segmented " << (out / "segmented.ply").string() << "\n  model     "
             << (out / "model").string() << "\n  record    " << (out / "step.json").string() << "\n";
+  if (!pictures.empty()) std::cout << "  pictures  " << (out / "pictures").string() << " (" << pictures.size() << " PNG)\n";
 }
 
 }  // namespace
@@ -84,11 +89,12 @@ void addStepCommand(CLI::App& app) {
   auto o = std::make_shared<StepOptions>();
   cmd->add_option("--model", o->model, "Model store (from rescan init, or <dir>/model of an earlier step)")->required();
   cmd->add_option("--scan", o->scan, "The new scan (PLY point cloud or mesh)")->required();
-  cmd->add_option("--out", o->out, "Output folder: segmented.ply, step.json, model/")->required();
+  cmd->add_option("--out", o->out, "Output folder: segmented.ply, step.json, model/, pictures/")->required();
   cmd->add_option("--previous", o->previous,
                   "The previous step's segmented scan (for step 1: the labelled first scan); default: "
                   "segmented.ply beside --model when it is <dir>/model");
   cmd->add_option("--up", o->up, "Up axis of the input files: y (default) or z (ScanNet, 3RScan)");
+  addPictureOptions(cmd, o->pictures);
   addPipelineOptions(cmd, o->pipeline);
   cmd->callback([o] { runStepCommand(*o); });
 }

@@ -31,6 +31,7 @@ void addStepCommand(CLI::App& app);        // cmd_step.cpp: rescan step
 void addRunCommand(CLI::App& app);         // cmd_run.cpp: rescan run
 void addBatchCommand(CLI::App& app);       // cmd_batch.cpp: rescan batch
 void addDemoCommand(CLI::App& app);        // cmd_demo.cpp: rescan demo
+void addAblateCommand(CLI::App& app);      // cmd_ablate.cpp: rescan ablate
 
 // Parses "y" / "z" for --up; throws InvalidArgument otherwise.
 bool parseZUp(const std::string& up);

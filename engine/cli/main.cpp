@@ -63,6 +63,7 @@ int main(int argc, char** argv) {
   cli::addRunCommand(app);
   cli::addBatchCommand(app);
   cli::addDemoCommand(app);
+  cli::addAblateCommand(app);
   cli::addSynthCommand(app);
   cli::addProposeCommand(app);
   cli::addRenderCommand(app);

@@ -1,6 +1,8 @@
 // Pipeline options shared by the commands that run inductive steps (see pipeline_options.h).
 #include "engine/cli/pipeline_options.h"
 
+#include <cstdio>
+
 #include "engine/cli/commands.h"
 #include "engine/gpu/context.h"
 
@@ -29,6 +31,22 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
   cmd->add_flag("--no-geometry", o.no_geometry, "Ablation: drop the geometry term");
   cmd->add_flag("--no-intersection", o.no_intersection, "Ablation: drop the intersection term");
   cmd->add_flag("--no-hysteresis", o.no_hysteresis, "Ablation: drop the hysteresis term");
+}
+
+void addPictureOptions(CLI::App* cmd, PictureOptions& o) {
+  cmd->add_flag("--no-pictures", o.none, "Do not render the pictures of each step (needs no Vulkan device then)");
+  cmd->add_option(
+      "--picture-size",
+      [&o](const CLI::results_t& v) {
+        int w = 0, h = 0;
+        char tail = 0;
+        if (std::sscanf(v[0].c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 8192 || h > 8192)
+          return false;
+        o.width = w;
+        o.height = h;
+        return true;
+      },
+      "Pixels per picture, WIDTHxHEIGHT, 16 to 8192 each (default 800x600)");
 }
 
 pipeline::StepParams stepParams(const PipelineOptions& o) {

@@ -27,6 +27,13 @@ struct PipelineOptions {
 };
 
 void addPipelineOptions(CLI::App* cmd, PipelineOptions& o);
+
+// Pictures of each step (render/step_pictures.h), shared by step, run and batch: --no-pictures, --picture-size.
+struct PictureOptions {
+  bool none = false;
+  int width = 800, height = 600;  // pixels per picture
+};
+void addPictureOptions(CLI::App* cmd, PictureOptions& o);
 pipeline::StepParams stepParams(const PipelineOptions& o);
 
 // The Vulkan context the global --device option asks for (nullptr: CPU kernels), and its name for logs.

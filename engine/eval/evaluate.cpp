@@ -127,7 +127,11 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
   const store::Dataset dataset = store::openDataset(dataset_root);
   const auto scenes = selectScenes(dataset, params.scenes);
   std::size_t total = 0;
-  for (const auto* s : scenes) total += s->steps.empty() ? 0 : s->steps.size() - 1;
+  const auto evaluated = [&](const store::Step& step) {
+    return step.k > 0 && (params.last_step < 0 || step.k <= params.last_step);  // t0 is given, not predicted
+  };
+  for (const auto* s : scenes)
+    for (const store::Step& step : s->steps) total += evaluated(step);
 
   std::vector<StepCounts> counts;
   counts.reserve(total);
@@ -136,7 +140,7 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
     std::optional<std::map<int, std::vector<std::int32_t>>> changed;
     if (params.use_truth && scene->truth) changed = loadChangedSince0(*scene->truth);
     for (const store::Step& step : scene->steps) {
-      if (step.k == 0) continue;  // t0 is given, not predicted
+      if (!evaluated(step)) continue;
       ++done;
       if (params.progress)
         params.progress("eval: " + scene->name + " step " + std::to_string(step.k) + " (" + std::to_string(done) + "/" +

@@ -25,6 +25,7 @@ struct DatasetEvalParams {
   MetricParams metrics;             // variants and min_region_size; class names come from the dataset
   std::vector<std::string> scenes;  // evaluate only these scenes (empty: every scene of scene_list.txt)
   bool use_truth = true;            // read <scene>/truth.json for the moved-object metric when present
+  int last_step = -1;               // evaluate only steps 1..last_step of each scene (-1: every step)
   // Warn (never fail) when prediction points lie more than this far from the GT point of the same
   // index, a sign of a prediction written in another point order. Metres; <= 0 disables the check.
   float position_tolerance = 0.01f;

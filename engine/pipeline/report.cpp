@@ -1,5 +1,6 @@
 // report.md / report.json of a batch (see report.h).
 #include "engine/pipeline/report.h"
+#include "engine/pipeline/report_internal.h"
 
 #include <nlohmann/json.hpp>
 
@@ -10,34 +11,14 @@
 #include <map>
 #include <sstream>
 
+#include "engine/eval/baseline.h"
+#include "engine/eval/evaluate.h"
+
 namespace rescan::pipeline {
 
 using nlohmann::json;
 
-std::vector<PaperNumbers> paperNumbers() {
-  return {{"Rescan (paper, its own dataset)", 0.859, 0.837, 0.650},
-          {"fine-tuned MASC (paper)", 0.737, 0.562, 0.345}};
-}
-
-std::vector<StageTime> meanStageTimes(const BatchResult& batch) {
-  std::vector<StageTime> order;
-  std::map<std::string, std::pair<double, std::size_t>> sums;
-  for (const auto& s : batch.scenes) {
-    if (!s.ok) continue;
-    for (const auto& st : s.result.steps)
-      for (const auto& t : st.times) {
-        auto& e = sums[t.stage];
-        if (e.second == 0 && std::none_of(order.begin(), order.end(), [&](const StageTime& o) { return o.stage == t.stage; }))
-          order.push_back({t.stage, 0.0});
-        e.first += t.seconds;
-        ++e.second;
-      }
-  }
-  for (auto& o : order) o.seconds = sums[o.stage].first / static_cast<double>(std::max<std::size_t>(1, sums[o.stage].second));
-  return order;
-}
-
-namespace {
+namespace detail {
 
 std::string f3(double v) {
   if (std::isnan(v)) return "-";
@@ -76,7 +57,6 @@ json scopeJson(const eval::ScopeResult& s) {
   return j;
 }
 
-// One table row: SL / AP50 for each variant, then IT and moved IT.
 std::string metricCells(const eval::ScopeResult* s) {
   if (!s) return "| - | - | - | - | - | - |";
   std::string out;
@@ -88,7 +68,56 @@ std::string metricCells(const eval::ScopeResult* s) {
   return out;
 }
 
-}  // namespace
+}  // namespace detail
+
+using namespace detail;
+
+std::vector<PaperNumbers> paperNumbers() {
+  return {{"Rescan (paper, its own dataset)", 0.859, 0.837, 0.650},
+          {"fine-tuned MASC (paper)", 0.737, 0.562, 0.345}};
+}
+
+BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesystem::path& out, const BatchResult& batch,
+                       const std::filesystem::path& baseline_dir, int last_step) {
+  BatchScores scores;
+  std::vector<std::string> ok;
+  bool any_steps = false;
+  for (const auto& s : batch.scenes)
+    if (s.ok) {
+      ok.push_back(s.scene);
+      any_steps |= !s.result.steps.empty();
+    }
+  if (!any_steps) return scores;
+  eval::DatasetEvalParams ep;
+  ep.scenes = ok;
+  ep.last_step = last_step;
+  scores.ours = eval::evaluateDataset(dataset, out, ep);
+  if (!baseline_dir.empty()) {
+    eval::BaselineRunParams bp;
+    bp.scenes = ok;
+    eval::runStaticBaseline(dataset, baseline_dir, bp);
+    scores.baseline = eval::evaluateDataset(dataset, baseline_dir, ep);
+  }
+  return scores;
+}
+
+std::vector<StageTime> meanStageTimes(const BatchResult& batch) {
+  std::vector<StageTime> order;
+  std::map<std::string, std::pair<double, std::size_t>> sums;
+  for (const auto& s : batch.scenes) {
+    if (!s.ok) continue;
+    for (const auto& st : s.result.steps)
+      for (const auto& t : st.times) {
+        auto& e = sums[t.stage];
+        if (e.second == 0 && std::none_of(order.begin(), order.end(), [&](const StageTime& o) { return o.stage == t.stage; }))
+          order.push_back({t.stage, 0.0});
+        e.first += t.seconds;
+        ++e.second;
+      }
+  }
+  for (auto& o : order) o.seconds = sums[o.stage].first / static_cast<double>(std::max<std::size_t>(1, sums[o.stage].second));
+  return order;
+}
 
 std::string reportJson(const ReportInput& in) {
   json j;

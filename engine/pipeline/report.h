@@ -2,6 +2,7 @@
 // The batch report (issue 9): report.md for people, report.json for tools. The three metrics of the paper
 // in both class variants per scene and overall, the no-motion baseline beside them, the paper's published
 // numbers for reference, time per stage and per step, peak memory, failures and links to the pictures.
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -33,6 +34,16 @@ std::vector<PaperNumbers> paperNumbers();
 // Mean seconds per stage over every computed step of the batch (resumed steps included from their records),
 // in pipeline order.
 std::vector<StageTime> meanStageTimes(const BatchResult& batch);
+
+// The metrics of a batch's finished scenes (predictions under `out`), and with a non-empty `baseline_dir`
+// the no-motion baseline written there and scored on the same scenes. Both absent when no finished scene
+// has a later step. `last_step` >= 0 scores only steps 1..last_step (a batch run with until_step). Throws
+// as eval::evaluateDataset.
+struct BatchScores {
+  std::optional<eval::EvalReport> ours, baseline;
+};
+BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesystem::path& out, const BatchResult& batch,
+                       const std::filesystem::path& baseline_dir, int last_step = -1);
 
 std::string reportMarkdown(const ReportInput& input);
 std::string reportJson(const ReportInput& input);

@@ -13,8 +13,7 @@
 #include "engine/core/log.h"
 #include "engine/io/ply.h"
 #include "engine/store/model_store.h"
-#include "engine/gpu/context.h"
-#include "render/step_pictures.h"
+#include "engine/pipeline/pictures.h"
 
 namespace rescan::pipeline {
 
@@ -124,42 +123,47 @@ int finishedSteps(const stdfs::path& out, const store::Scene& scene, TemporalMod
 // final model, then the contact sheet.
 std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::path& out, int last,
                                        const TemporalModel& model, gpu::Context* ctx, const SceneRunParams& params) {
-  std::unique_ptr<gpu::Context> own;
-  if (!ctx) {
-    own = gpu::openContext(gpu::DeviceKind::kAuto);
-    ctx = own.get();
-  }
-  if (!ctx) {
-    log::warn(scene.name, ": no Vulkan device, so no pictures");
-    return {};
-  }
-  render::OffscreenRenderer renderer(*ctx);
-  render::StepPicturesParams pp;
-  pp.render.width = params.picture_width;
-  pp.render.height = params.picture_height;
-  std::vector<render::StepPictures> rows;
+  StepPictureWriter writer(ctx, params.picture_width, params.picture_height, scene.name);
+  if (!writer.available()) return {};
   std::vector<stdfs::path> written;
   const stdfs::path dir = out / scene.name / "pictures";
   for (int k = 0; k <= last; ++k) {
     const PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(), {.require_labels = true});
     PointCloud gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string());
     const bool has_gt = gt.hasClasses() && gt.hasInstances() && gt.size() == pred.size();
-    render::StepInput in;
-    in.step = k;
-    in.prediction = &pred;
-    in.ground_truth = has_gt ? &gt : nullptr;
-    in.model = &model;
-    in.caption = k == 0 ? "step 0 (given)" : "step " + std::to_string(k);
-    rows.push_back(render::renderStepPictures(renderer, in, pp));
-    for (auto& p : render::writeStepPictures(rows.back(), dir, scene.name + "_")) written.push_back(std::move(p));
+    StepPictureSpec spec;
+    spec.step = k;
+    spec.prediction = &pred;
+    spec.ground_truth = has_gt ? &gt : nullptr;
+    spec.model = &model;
+    spec.caption = k == 0 ? "step 0 (given)" : "step " + std::to_string(k);
+    for (auto& p : writer.write(spec, dir, scene.name + "_")) written.push_back(std::move(p));
   }
   const stdfs::path sheet = out / scene.name / (scene.name + "_sheet.png");
-  render::writeSceneContactSheet(rows, sheet, scene.name);
-  written.push_back(sheet);
+  if (writer.writeSheet(sheet, scene.name)) written.push_back(sheet);
   return written;
 }
 
 }  // namespace
+
+StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, const std::string& scan,
+                          std::size_t points) {
+  StepRecord rec;
+  rec.scene = scene;
+  rec.k = k;
+  rec.scan = scan;
+  rec.device = r.device;
+  rec.seconds = r.seconds;
+  rec.times = r.times;
+  rec.changes = r.changes;
+  rec.points = points;
+  rec.static_points = r.static_points;
+  rec.labelled_points = r.labelled_points;
+  rec.kept_points = r.kept_points;
+  rec.objects = r.model.objects.size();
+  rec.oracle_static_mask = r.oracle_static_mask;
+  return rec;
+}
 
 SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, const stdfs::path& out,
                         gpu::Context* ctx, const SceneRunParams& params) {
@@ -206,20 +210,7 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
     in.on_stage = [&](std::string_view stage) { say(k, std::string(stage)); };
     StepResult r = runStep(in, ctx, params.step);
 
-    StepRecord rec;
-    rec.scene = scene.name;
-    rec.k = k;
-    rec.scan = in.scan_name;
-    rec.device = r.device;
-    rec.seconds = r.seconds;
-    rec.times = r.times;
-    rec.changes = r.changes;
-    rec.points = scan.size();
-    rec.static_points = r.static_points;
-    rec.labelled_points = r.labelled_points;
-    rec.kept_points = r.kept_points;
-    rec.objects = r.model.objects.size();
-    rec.oracle_static_mask = r.oracle_static_mask;
+    StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size());
 
     io::writePly(scenePredictionPath(out, scene.name, k).string(), r.segmented);
     fs::writeFileAtomic(sceneRecordPath(out, scene.name, k), stepRecordJson(rec, classes));

@@ -37,6 +37,10 @@ struct StepRecord {
   bool oracle_static_mask = false;
 };
 
+// The record of one computed step (scene may be empty for `rescan step`).
+StepRecord makeStepRecord(const StepResult& result, const std::string& scene, int k, const std::string& scan,
+                          std::size_t points);
+
 // JSON text of a record (class names from `classes`), and back. parseStepRecord throws IoError naming `path`.
 std::string stepRecordJson(const StepRecord& record, const ClassTable& classes);
 StepRecord parseStepRecord(const std::string& text, const std::string& path);
