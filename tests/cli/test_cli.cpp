@@ -1,8 +1,6 @@
 // The `rescan` executable as a user meets it: exit codes, one-line errors, tables and JSON.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <array>
 #include <cstdlib>
@@ -13,33 +11,14 @@
 
 #include "engine/io/ply.h"
 #include "engine/store/model_store.h"
+#include "tests/cli/cli_support.h"
 #include "tests/support/fixtures.h"
 
 using namespace rescan;
+using cli_support::CmdResult;
+using cli_support::lines;
+using cli_support::rescanCmd;
 
-namespace {
-struct CmdResult {
-  int code = -1;
-  std::string out, err;
-};
-
-CmdResult rescanCmd(const std::string& args, const std::filesystem::path& dir) {
-  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(RESCAN_BINARY) + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
-  const int status = std::system(cmd.c_str());
-  CmdResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  auto slurp = [](const std::filesystem::path& p) {
-    std::ifstream f(p);
-    return std::string(std::istreambuf_iterator<char>(f), {});
-  };
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
-
-int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
-}  // namespace
 
 TEST(Cli, HelpListsCommands) {
   const auto dir = fixtures::freshDir();

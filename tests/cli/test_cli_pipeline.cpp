@@ -1,0 +1,135 @@
+// The pipeline commands as a user runs them: a batch killed (SIGKILL) part-way and started again gives the
+// same files as an uninterrupted one, on another thread count too; `rescan step` writes its segmented scan,
+// record and model; `rescan ablate` rejects an unknown row naming it.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "engine/io/ply.h"
+#include "engine/store/dataset.h"
+#include "engine/store/model_store.h"
+#include "engine/synth/dataset_writer.h"
+#include "tests/cli/cli_support.h"
+#include "tests/support/fixtures.h"
+
+using namespace rescan;
+using cli_support::CmdResult;
+using cli_support::rescanCmd;
+using cli_support::slurp;
+namespace stdfs = std::filesystem;
+
+namespace {
+
+// A step record without what depends on the clock or the device.
+nlohmann::json timeless(const stdfs::path& record) {
+  nlohmann::json j = nlohmann::json::parse(slurp(record));
+  j.erase("stages");
+  j.erase("seconds");
+  j.erase("device");
+  return j;
+}
+
+}  // namespace
+
+TEST(CliPipeline, KilledBatchRestartsToTheSameOutputs) {
+  const auto dir = fixtures::freshDir("kill");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 3});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const std::string scene = ds.scenes.at(0).name;
+  const int last = static_cast<int>(ds.scenes[0].steps.size()) - 1;
+  ASSERT_GE(last, 2);
+  const std::string common = "-q --device cpu batch " + (dir / "data").string() + " --no-eval --no-pictures --iterations 4000";
+
+  const CmdResult ref = rescanCmd(common + " --out " + (dir / "ref").string(), dir);
+  ASSERT_EQ(ref.code, 0) << ref.err;
+
+  // Start the same batch (with progress lines) and kill it as soon as the last step starts, i.e. once
+  // step 1 is completely written.
+  const stdfs::path run = dir / "run";
+  std::string loud = common;
+  loud.erase(0, 3);  // without -q
+  const pid_t pid = cli_support::rescanStart(loud + " --out " + run.string(), dir / "killed.log");
+  ASSERT_GT(pid, 0);
+  const std::string started = scene + " step " + std::to_string(last) + "/" + std::to_string(last) + ": propose";
+  bool seen = false;
+  for (int i = 0; i < 60000 && !seen; ++i) {  // at most 10 minutes
+    seen = slurp(dir / "killed.log").find(started) != std::string::npos;
+    if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(seen) << slurp(dir / "killed.log");
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the batch finished before it could be killed";
+  const stdfs::path last_pred = run / scene / "predictions" / (scene + "_" + std::to_string(last) + ".ply");
+  EXPECT_FALSE(stdfs::exists(last_pred));
+
+  // Started again, on one thread: the finished step is recognised, the rest computed.
+  const CmdResult again = rescanCmd("-j 1 " + common + " --out " + run.string(), dir);
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_NE(again.out.find(scene), std::string::npos) << again.out;
+  for (int k = 0; k <= last; ++k) {
+    const std::string name = scene + "_" + std::to_string(k);
+    EXPECT_EQ(slurp(run / scene / "predictions" / (name + ".ply")), slurp(dir / "ref" / scene / "predictions" / (name + ".ply")))
+        << "prediction of step " << k << " differs";
+    if (k > 0) {
+      EXPECT_EQ(timeless(run / scene / "steps" / (name + ".json")), timeless(dir / "ref" / scene / "steps" / (name + ".json")))
+          << "record of step " << k << " differs";
+    }
+  }
+  EXPECT_EQ(slurp(run / scene / "model" / "model.json"), slurp(dir / "ref" / scene / "model" / "model.json"));
+  const auto report = nlohmann::json::parse(slurp(run / "report.json"));
+  ASSERT_EQ(report["scenes"].size(), 1u);
+  EXPECT_EQ(report["scenes"][0]["resumed_steps"], 1);
+}
+
+TEST(CliPipeline, StepWritesSegmentedScanRecordAndModel) {
+  const auto dir = fixtures::freshDir("step");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const auto& steps = ds.scenes.at(0).steps;
+  const CmdResult init = rescanCmd("-q init " + steps.at(0).ply.string() + " --out " + (dir / "m0").string(), dir);
+  ASSERT_EQ(init.code, 0) << init.err;
+  const CmdResult r = rescanCmd("-q --device cpu step --model " + (dir / "m0").string() + " --scan " + steps.at(1).ply.string() +
+                                    " --previous " + steps.at(0).ply.string() + " --out " + (dir / "s1").string() +
+                                    " --no-pictures --iterations 4000",
+                                dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("rescan step 1 on cpu"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("moved"), std::string::npos) << r.out;
+  const PointCloud seg = io::readPointCloud((dir / "s1" / "segmented.ply").string(), {.require_labels = true});
+  EXPECT_EQ(seg.size(), io::readPointCloud(steps.at(1).ply.string()).size());
+  const auto rec = nlohmann::json::parse(slurp(dir / "s1" / "step.json"));
+  EXPECT_EQ(rec["k"], 1);
+  EXPECT_FALSE(rec["changes"].empty());
+  EXPECT_EQ(store::loadModel(dir / "s1" / "model").arrangements.size(), 2u);
+  EXPECT_FALSE(stdfs::exists(dir / "s1" / "pictures"));
+
+  // A second step chains from the first one's folder (the previous scan is found beside the model).
+  const CmdResult r2 = rescanCmd("-q --device cpu step --model " + (dir / "s1" / "model").string() + " --scan " +
+                                     steps.at(2).ply.string() + " --out " + (dir / "s2").string() + " --no-pictures --iterations 4000",
+                                 dir);
+  ASSERT_EQ(r2.code, 0) << r2.err;
+  EXPECT_EQ(store::loadModel(dir / "s2" / "model").arrangements.size(), 3u);
+
+  const CmdResult bad = rescanCmd("-q step --model " + (dir / "m0").string() + " --scan " + steps.at(1).ply.string() +
+                                      " --out " + (dir / "s3").string() + " --picture-size 10x10",
+                                  dir);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("picture-size"), std::string::npos) << bad.err;
+}
+
+TEST(CliPipeline, AblateRejectsAnUnknownRow) {
+  const auto dir = fixtures::freshDir("ablate");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
+  const CmdResult r =
+      rescanCmd("-q ablate " + (dir / "data").string() + " --out " + (dir / "out").string() + " --row no-colour", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("no-colour"), std::string::npos) << r.err;
+  EXPECT_EQ(cli_support::lines(r.err), 1) << r.err;
+}
