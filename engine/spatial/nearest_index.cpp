@@ -8,43 +8,23 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
-#include <mutex>
 #include <string>
 
 #include "engine/core/error.h"
+#include "engine/spatial/embree_device.h"
 
 namespace rescan::spatial {
 
 struct NearestIndex::Impl {
-  RTCDevice device = nullptr;
+  detail::EmbreeDevice device{"NearestIndex"};
   RTCScene scene = nullptr;
   std::vector<Vec3f> points;
   std::vector<Vec3f> normals;
-  std::mutex error_mutex;
-  std::string first_error;  // set by the device error callback
 
   ~Impl() {
-    if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
+    if (scene) rtcReleaseScene(scene);  // before the device
   }
-
-  static void onError(void* user, RTCError code, const char* str) {
-    auto* self = static_cast<Impl*>(user);
-    const std::lock_guard<std::mutex> lock(self->error_mutex);
-    if (self->first_error.empty())
-      self->first_error = "Embree error " + std::to_string(static_cast<int>(code)) + (str ? std::string(": ") + str : "");
-  }
-
-  void check(const char* what) {
-    std::string e;
-    {
-      const std::lock_guard<std::mutex> lock(error_mutex);
-      e = first_error;
-    }
-    const RTCError code = device ? rtcGetDeviceError(device) : RTC_ERROR_NONE;
-    if (e.empty() && code != RTC_ERROR_NONE) e = "Embree error " + std::to_string(static_cast<int>(code));
-    if (!e.empty()) throw Error(std::string("NearestIndex: ") + what + " failed (" + e + ")");
-  }
+  void check(const char* what) { device.check(what); }
 };
 
 namespace {
@@ -105,14 +85,11 @@ NearestIndex::NearestIndex(std::span<const Vec3f> points, std::span<const Vec3f>
   Impl& m = *impl_;
   m.points.assign(points.begin(), points.end());
   m.normals.assign(normals.begin(), normals.end());
-  m.device = rtcNewDevice(nullptr);
-  if (!m.device) throw Error("NearestIndex: rtcNewDevice failed (Embree error " + std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
-  rtcSetDeviceErrorFunction(m.device, &Impl::onError, &m);
-  m.scene = rtcNewScene(m.device);
+  m.scene = rtcNewScene(m.device.get());
   m.check("rtcNewScene");
   rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_MEDIUM);
   if (!m.points.empty()) {
-    RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_USER);
+    RTCGeometry geom = rtcNewGeometry(m.device.get(), RTC_GEOMETRY_TYPE_USER);
     m.check("rtcNewGeometry");
     rtcSetGeometryUserPrimitiveCount(geom, static_cast<unsigned>(m.points.size()));
     rtcSetGeometryUserData(geom, m.points.data());

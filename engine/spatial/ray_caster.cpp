@@ -10,13 +10,14 @@
 #include <string>
 
 #include "engine/core/error.h"
+#include "engine/spatial/embree_device.h"
 
 namespace rescan::spatial {
 
 // Owns the Embree device and the committed scene (one triangle geometry, geometry id 0) and keeps the
 // mesh arrays for normals (and for the nearest-point queries a later issue adds).
 struct RayCaster::Impl {
-  RTCDevice device = nullptr;
+  detail::EmbreeDevice device{"RayCaster"};
   RTCScene scene = nullptr;
   std::vector<Vec3f> vertices;
   std::vector<std::array<std::uint32_t, 3>> faces;
@@ -24,14 +25,9 @@ struct RayCaster::Impl {
   std::vector<Vec3f> face_normals;    // unit, or zero for a degenerate face
 
   ~Impl() {
-    if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
+    if (scene) rtcReleaseScene(scene);  // before the device
   }
-
-  void check(const char* what) const {
-    const RTCError e = rtcGetDeviceError(device);
-    if (e != RTC_ERROR_NONE) throw Error(std::string("RayCaster: ") + what + " failed (Embree error " + std::to_string(static_cast<int>(e)) + ")");
-  }
+  void check(const char* what) { device.check(what); }
 
   RayHit toHit(float t, unsigned geom, unsigned prim) const {
     RayHit h;
@@ -87,13 +83,11 @@ RayCaster::RayCaster(const TriangleMesh& mesh, std::span<const std::uint32_t> tr
     m.face_normals[f] = len > 0.f ? Vec3f(n / len) : Vec3f::Zero();
   }
 
-  m.device = rtcNewDevice(nullptr);
-  if (!m.device) throw Error("RayCaster: rtcNewDevice failed (Embree error " + std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
-  m.scene = rtcNewScene(m.device);
+  m.scene = rtcNewScene(m.device.get());
   m.check("rtcNewScene");
   rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
   if (!m.faces.empty()) {
-    RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    RTCGeometry geom = rtcNewGeometry(m.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
     m.check("rtcNewGeometry");
     auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                             3 * sizeof(float), m.vertices.size()));
