@@ -13,31 +13,13 @@
 #include "engine/gpu/context.h"
 #include "kernels/icp_step.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/gpu_context.h"
 #include "vdb/nearest_field.h"
 
 namespace rescan {
 namespace {
 
-gpu::Context* sharedContext() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::openContext(gpu::DeviceKind::kAuto);
-  return ctx.get();
-}
-
-// An asymmetric object (seat + back), faces a scan sees only, one normal per point.
-PointCloud chair(float s) {
-  const PointCloud all = concatenate(fixtures::boxSurface({-0.22f, 0.0f, -0.22f}, {0.22f, 0.45f, 0.22f}, s),
-                                     fixtures::boxSurface({-0.22f, 0.45f, 0.17f}, {0.22f, 0.9f, 0.22f}, s));
-  std::vector<std::uint32_t> keep;
-  std::set<std::array<long, 3>> seen;
-  for (std::uint32_t i = 0; i < all.size(); ++i) {
-    const Vec3f& p = all.positions[i];
-    const bool bottom = p.y() < 1e-3f;
-    const bool between = std::abs(p.y() - 0.45f) < 1e-3f && p.z() > 0.17f - 1e-3f;
-    const std::array<long, 3> key{std::lround(p.x() * 1e4f), std::lround(p.y() * 1e4f), std::lround(p.z() * 1e4f)};
-    if (!bottom && !between && seen.insert(key).second) keep.push_back(i);
-  }
-  return subset(all, keep);
-}
+PointCloud chair(float s) { return fixtures::seatAndBack(s); }
 
 struct Scene {
   Pose truth = Pose::floor(0.4, -0.3, 0.9);
@@ -111,7 +93,7 @@ TEST(IcpStep, FarFromTheSurfaceTheSystemIsRejectedNotDiverged) {
 // Vulkan vs CPU: each of the 16 sums within 1e-4 relative to the largest magnitude of its kind (float
 // partials vs double), and refined poses within 2 mm and 0.1 degree.
 TEST(IcpStepGpu, AgreesWithCpuReference) {
-  gpu::Context* ctx = sharedContext();
+  gpu::Context* ctx = fixtures::sharedContext();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   const Scene& s = scene();
   const kernels::DeviceField fc(nullptr, s.field);

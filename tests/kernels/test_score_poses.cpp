@@ -14,33 +14,13 @@
 #include "engine/gpu/context.h"
 #include "kernels/score_poses.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/gpu_context.h"
 #include "vdb/nearest_field.h"
 
 namespace rescan {
 namespace {
 
-gpu::Context* sharedContext() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::openContext(gpu::DeviceKind::kAuto);
-  return ctx.get();
-}
-
-// A room (floor, two walls) with an asymmetric object: a seat and a back (a chair), in the scan frame.
-// Faces a scan cannot see (the bottom on the floor, the faces between seat and back) are left out.
-PointCloud chair(float s) {
-  const PointCloud all = concatenate(fixtures::boxSurface({-0.22f, 0.0f, -0.22f}, {0.22f, 0.45f, 0.22f}, s),
-                                     fixtures::boxSurface({-0.22f, 0.45f, 0.17f}, {0.22f, 0.9f, 0.22f}, s));
-  // Edge samples shared by two faces: the first face's copy only (a scan has one normal per point).
-  std::vector<std::uint32_t> keep;
-  std::set<std::array<long, 3>> seen;
-  for (std::uint32_t i = 0; i < all.size(); ++i) {
-    const Vec3f& p = all.positions[i];
-    const bool bottom = p.y() < 1e-3f;
-    const bool between = std::abs(p.y() - 0.45f) < 1e-3f && p.z() > 0.17f - 1e-3f;
-    const std::array<long, 3> key{std::lround(p.x() * 1e4f), std::lround(p.y() * 1e4f), std::lround(p.z() * 1e4f)};
-    if (!bottom && !between && seen.insert(key).second) keep.push_back(i);
-  }
-  return subset(all, keep);
-}
+PointCloud chair(float s) { return fixtures::seatAndBack(s); }
 PointCloud room(float s) {
   PointCloud r = fixtures::boxSurface({-1.5f, -0.02f, -1.5f}, {1.5f, 0, 1.5f}, s);
   r = concatenate(r, fixtures::boxSurface({-1.52f, 0, -1.5f}, {-1.5f, 1.2f, 1.5f}, s));
@@ -148,7 +128,7 @@ TEST(ScorePoses, BadInputThrows) {
 // (float rounding can move a point across a voxel or threshold boundary: one point of ~500 changes a
 // score by at most 0.002), mean difference <= 1e-4.
 TEST(ScorePosesGpu, AgreesWithCpuReferenceOnRandomPosesAndClouds) {
-  gpu::Context* ctx = sharedContext();
+  gpu::Context* ctx = fixtures::sharedContext();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   for (const auto variant : {kernels::ScoreVariant::kPointDistance, kernels::ScoreVariant::kPointToPlane}) {
     for (std::uint64_t seed = 1; seed <= 2; ++seed) {
@@ -190,7 +170,7 @@ TEST(ScorePosesGpu, AgreesWithCpuReferenceOnRandomPosesAndClouds) {
 }
 
 TEST(ScorePosesGpu, ManyPosesUseTwoDimensionalDispatch) {
-  gpu::Context* ctx = sharedContext();
+  gpu::Context* ctx = fixtures::sharedContext();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   const Pose at = Pose::floor(0.1, 0.2, 0.3);
   const Scene s = makeScene(at);

@@ -22,31 +22,16 @@
 #include "engine/store/init_model.h"
 #include "engine/synth/dataset_writer.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/gpu_context.h"
 
 namespace rescan {
 namespace {
 
-gpu::Context* sharedContext() {
-  static std::unique_ptr<gpu::Context> ctx = gpu::openContext(gpu::DeviceKind::kAuto);
-  return ctx.get();
-}
-
 constexpr double kDeg = std::numbers::pi / 180.0;
 
-// Asymmetric chair (seat + back), faces a scan can see, one normal per point; object frame on the floor.
+// Asymmetric chair (seat + back) without colours, radius or labels; object frame on the floor.
 PointCloud chair(float s) {
-  const PointCloud all = concatenate(fixtures::boxSurface({-0.22f, 0.0f, -0.22f}, {0.22f, 0.45f, 0.22f}, s),
-                                     fixtures::boxSurface({-0.22f, 0.45f, 0.17f}, {0.22f, 0.9f, 0.22f}, s));
-  std::vector<std::uint32_t> keep;
-  std::set<std::array<long, 3>> seen;
-  for (std::uint32_t i = 0; i < all.size(); ++i) {
-    const Vec3f& p = all.positions[i];
-    const bool bottom = p.y() < 1e-3f;
-    const bool between = std::abs(p.y() - 0.45f) < 1e-3f && p.z() > 0.17f - 1e-3f;
-    const std::array<long, 3> key{std::lround(p.x() * 1e4f), std::lround(p.y() * 1e4f), std::lround(p.z() * 1e4f)};
-    if (!bottom && !between && seen.insert(key).second) keep.push_back(i);
-  }
-  PointCloud c = subset(all, keep);
+  PointCloud c = fixtures::seatAndBack(s);
   c.colors.clear();
   c.radius.clear();
   c.class_id.clear();
@@ -178,7 +163,7 @@ TEST(Propose, BadInputThrows) {
 }
 
 TEST(ProposeGpu, VulkanAndCpuReferenceGiveTheSameProposals) {
-  gpu::Context* ctx = sharedContext();
+  gpu::Context* ctx = fixtures::sharedContext();
   if (!ctx) GTEST_SKIP() << "no Vulkan device";
   const Pose at0 = Pose::floor(0.6, 0.5, 0.0);
   const Pose truth = Pose::floor(-0.55, 0.27, 2.0);
@@ -224,7 +209,7 @@ TEST(ProposeRecall, TinyPresetEveryPresentObjectWithin20cm) {
   const nlohmann::json truth = nlohmann::json::parse(fs::readFile(dir / scene / "truth.json"));
   const PointCloud scan0 = io::readPointCloud(ply(0));
   const TemporalModel model = store::initModel(scan0, ply(0)).model;
-  gpu::Context* ctx = sharedContext();
+  gpu::Context* ctx = fixtures::sharedContext();
 
   const auto poseOf = [](const nlohmann::json& a) {
     Mat4d m;

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
+#include <set>
 
 #include "engine/core/random.h"
 
@@ -23,6 +25,21 @@ std::filesystem::path freshDir(const std::string& tag) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+PointCloud seatAndBack(float s) {
+  const PointCloud all = concatenate(boxSurface({-0.22f, 0.0f, -0.22f}, {0.22f, 0.45f, 0.22f}, s),
+                                     boxSurface({-0.22f, 0.45f, 0.17f}, {0.22f, 0.9f, 0.22f}, s));
+  std::vector<std::uint32_t> keep;
+  std::set<std::array<long, 3>> seen;
+  for (std::uint32_t i = 0; i < all.size(); ++i) {
+    const Vec3f& p = all.positions[i];
+    const bool bottom = p.y() < 1e-3f;
+    const bool between = std::abs(p.y() - 0.45f) < 1e-3f && p.z() > 0.17f - 1e-3f;
+    const std::array<long, 3> key{std::lround(p.x() * 1e4f), std::lround(p.y() * 1e4f), std::lround(p.z() * 1e4f)};
+    if (!bottom && !between && seen.insert(key).second) keep.push_back(i);
+  }
+  return subset(all, keep);
 }
 
 PointCloud boxSurface(const Vec3f& mn, const Vec3f& mx, float spacing, std::int32_t class_id, std::int32_t instance) {

@@ -29,6 +29,11 @@ TriangleMesh boxMesh(const Vec3f& min, const Vec3f& max);
 // classes in 0..40, instances in {kNoInstance, 0..49}). Deterministic for the seed.
 PointCloud randomCloud(std::size_t n, std::uint64_t seed, float lo = -2.f, float hi = 2.f);
 
+// An asymmetric object on the floor (object frame, y up): a seat box [-.22,.22]x[0,.45]x[-.22,.22] and a
+// back [-.22,.22]x[.45,.9]x[.17,.22], sampled every `spacing` metres, with only the faces a scan can see
+// (no bottom, no faces between seat and back) and one copy (one normal) of every edge sample.
+PointCloud seatAndBack(float spacing);
+
 // A small segmented room: floor (class 2), four walls (class 1), and two chairs (class 5, boxes) and a
 // table (class 7), each with its own instance id (walls 0..3, floor 4, table 5, chairs 6, 7).
 PointCloud segmentedRoom(float spacing = 0.05f);
