@@ -1,6 +1,7 @@
 // Pipeline options shared by the commands that run inductive steps (see pipeline_options.h).
 #include "engine/cli/pipeline_options.h"
 
+#include <cmath>
 #include <cstdio>
 
 #include "engine/cli/commands.h"
@@ -8,13 +9,28 @@
 
 namespace rescan::cli {
 
+std::optional<arrange::Weights> parseWeights(const std::string& text) {
+  if (text == "paper") return arrange::Weights::paper();
+  if (text == "reference") return arrange::Weights::referenceAnnealing();
+  arrange::Weights w;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf,%lf%c", &w.coverage, &w.geometry, &w.intersection, &w.hysteresis, &tail) != 4)
+    return std::nullopt;
+  for (const double v : {w.coverage, w.geometry, w.intersection, w.hysteresis})
+    if (!std::isfinite(v) || v < 0.0) return std::nullopt;
+  if (w.coverage + w.geometry + w.intersection + w.hysteresis <= 0.0) return std::nullopt;
+  return w;
+}
+
 void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
   cmd->add_option("--seed", o.seed, "Seed of every randomised stage (annealing, sampling)")->capture_default_str();
   cmd->add_option("--iterations", o.iterations, "Simulated-annealing iterations per step (0 = greedy only)")
       ->check(CLI::Range(0, 10'000'000))
       ->capture_default_str();
-  cmd->add_option("--weights", o.weights, "Arrangement weights: paper {2.0,0.3,1.0,1.8} or reference {1.8,0.5,1.0,3.0}")
-      ->check(CLI::IsMember({"paper", "reference"}))
+  cmd->add_option("--weights", o.weights,
+                  "Arrangement weights (coverage, geometry, intersection, hysteresis): paper {2.0,0.3,1.0,1.8}, "
+                  "reference {1.8,0.5,1.0,3.0}, or four numbers C,G,I,H (each >= 0)")
+      ->check([](const std::string& v) { return parseWeights(v) ? std::string() : "expected paper, reference or C,G,I,H"; })
       ->capture_default_str();
   cmd->add_option("--yaw-steps", o.yaw_steps, "Yaw samples over 360 degrees in the pose search")
       ->check(CLI::Range(1, 360))
@@ -55,7 +71,7 @@ pipeline::StepParams stepParams(const PipelineOptions& o) {
   p.propose.seed = o.seed;
   p.statics.seed = o.seed;
   p.arrange.iterations = o.iterations;
-  p.arrange.weights = o.weights == "reference" ? arrange::Weights::referenceAnnealing() : arrange::Weights::paper();
+  p.arrange.weights = *parseWeights(o.weights);
   p.arrange.enabled.coverage = !o.no_coverage;
   p.arrange.enabled.geometry = !o.no_geometry;
   p.arrange.enabled.intersection = !o.no_intersection;
