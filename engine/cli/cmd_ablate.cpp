@@ -46,6 +46,7 @@ void addAblateCommand(CLI::App& app) {
     if (!o->rows.empty()) p.rows = pipeline::ablationRowsByName(o->rows);
     p.batch.scene.step = stepParams(o->pipeline);
     p.batch.scene.resume = !o->no_resume;
+    p.batch.scene.options = optionsText(o->pipeline);
     p.batch.scenes = o->scenes;
     p.batch.jobs = o->jobs;
     if (globalOptions().device != "cpu") p.batch.open_device = [] { return openDevice(); };

@@ -70,6 +70,7 @@ void runBatchCommand(const BatchOptions& o) {
   pipeline::BatchParams p;
   p.scene.step = stepParams(o.pipeline);
   p.scene.resume = !o.no_resume;
+  p.scene.options = optionsText(o.pipeline);
   p.scene.pictures = !o.pictures.none;
   p.scene.picture_width = o.pictures.width;
   p.scene.picture_height = o.pictures.height;

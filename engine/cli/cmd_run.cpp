@@ -36,6 +36,7 @@ void runRun(const RunOptions& o) {
   pipeline::SceneRunParams p;
   p.step = stepParams(o.pipeline);
   p.resume = !o.no_resume;
+  p.options = optionsText(o.pipeline);
   p.pictures = !o.pictures.none;
   p.picture_width = o.pictures.width;
   p.picture_height = o.pictures.height;

@@ -10,6 +10,7 @@
 namespace rescan::cli {
 
 std::optional<arrange::Weights> parseWeights(const std::string& text) {
+  if (text == "pipeline") return pipeline::StepParams{}.arrange.weights;
   if (text == "paper") return arrange::Weights::paper();
   if (text == "reference") return arrange::Weights::referenceAnnealing();
   arrange::Weights w;
@@ -28,9 +29,11 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
       ->check(CLI::Range(0, 10'000'000))
       ->capture_default_str();
   cmd->add_option("--weights", o.weights,
-                  "Arrangement weights (coverage, geometry, intersection, hysteresis): paper {2.0,0.3,1.0,1.8}, "
-                  "reference {1.8,0.5,1.0,3.0}, or four numbers C,G,I,H (each >= 0)")
-      ->check([](const std::string& v) { return parseWeights(v) ? std::string() : "expected paper, reference or C,G,I,H"; })
+                  "Arrangement weights (coverage, geometry, intersection, hysteresis): pipeline {2.0,0.3,1.0,0.3}, "
+                  "paper {2.0,0.3,1.0,1.8}, reference {1.8,0.5,1.0,3.0}, or four numbers C,G,I,H (each >= 0)")
+      ->check([](const std::string& v) {
+        return parseWeights(v) ? std::string() : "expected pipeline, paper, reference or C,G,I,H";
+      })
       ->capture_default_str();
   cmd->add_option("--yaw-steps", o.yaw_steps, "Yaw samples over 360 degrees in the pose search")
       ->check(CLI::Range(1, 360))
@@ -83,6 +86,17 @@ pipeline::StepParams stepParams(const PipelineOptions& o) {
   p.update_enabled = !o.no_fusion;
   p.keep_unmoved_labels = !o.no_keep;
   return p;
+}
+
+std::string optionsText(const PipelineOptions& o) {
+  char absent[32] = "default";
+  if (o.absent > -1.5) std::snprintf(absent, sizeof absent, "%.6g", o.absent);
+  auto flag = [](bool on) { return on ? "1" : "0"; };
+  return "seed=" + std::to_string(o.seed) + " iterations=" + std::to_string(o.iterations) + " weights=" + o.weights +
+         " yaw-steps=" + std::to_string(o.yaw_steps) + " hysteresis-absent=" + absent +
+         " oracle-static=" + flag(o.oracle_static) + " smooth=" + flag(!o.no_smooth) + " fusion=" + flag(!o.no_fusion) +
+         " keep-unmoved=" + flag(!o.no_keep) + " coverage=" + flag(!o.no_coverage) + " geometry=" + flag(!o.no_geometry) +
+         " intersection=" + flag(!o.no_intersection) + " hysteresis=" + flag(!o.no_hysteresis);
 }
 
 std::unique_ptr<gpu::Context> openDevice() {

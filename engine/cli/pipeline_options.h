@@ -19,7 +19,7 @@ namespace rescan::cli {
 struct PipelineOptions {
   std::uint64_t seed = 1;
   int iterations = 25000;
-  std::string weights = "paper";  // paper | reference | C,G,I,H
+  std::string weights = "pipeline";  // pipeline | paper | reference | C,G,I,H
   bool oracle_static = false;     // ORACLE static mask from the scan's GT labels (comparison only)
   bool no_smooth = false, no_fusion = false, no_keep = false;
   bool no_coverage = false, no_geometry = false, no_intersection = false, no_hysteresis = false;
@@ -28,7 +28,8 @@ struct PipelineOptions {
 };
 
 void addPipelineOptions(CLI::App* cmd, PipelineOptions& o);
-// "paper", "reference" or "C,G,I,H" (finite, >= 0, not all zero) -> the weights; nullopt otherwise.
+// "pipeline" (StepParams' default), "paper", "reference" or "C,G,I,H" (finite, >= 0, not all zero) -> the
+// weights; nullopt otherwise.
 std::optional<arrange::Weights> parseWeights(const std::string& text);
 
 // Pictures of each step (render/step_pictures.h), shared by step, run and batch: --no-pictures, --picture-size.
@@ -38,6 +39,8 @@ struct PictureOptions {
 };
 void addPictureOptions(CLI::App* cmd, PictureOptions& o);
 pipeline::StepParams stepParams(const PipelineOptions& o);
+// Every option as "name=value" words (recorded in step records; a resumed run must match it).
+std::string optionsText(const PipelineOptions& o);
 
 // The Vulkan context the global --device option asks for (nullptr: CPU kernels), and its name for logs.
 std::unique_ptr<gpu::Context> openDevice();

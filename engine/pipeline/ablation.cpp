@@ -69,6 +69,8 @@ AblationResult runAblation(const store::Dataset& dataset, const std::filesystem:
     BatchParams bp = params.batch;
     bp.scene.step.arrange.enabled = row.enabled;
     bp.scene.pictures = false;
+    if (!bp.scene.options.empty()) bp.scene.options.push_back(' ');
+    bp.scene.options.append("ablation-row=").append(row.name);
     if (params.progress)
       bp.progress = [&](const BatchProgress& p) { params.progress(row.name, p); };
     AblationRowResult rr;

@@ -43,6 +43,7 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   j["kept_points"] = r.kept_points;
   j["objects"] = r.objects;
   j["oracle_static_mask"] = r.oracle_static_mask;
+  j["options"] = r.options;
   json stages = json::array();
   for (const auto& t : r.times) stages.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
   j["stages"] = stages;
@@ -75,6 +76,7 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
     r.kept_points = j.at("kept_points").get<std::size_t>();
     r.objects = j.at("objects").get<std::size_t>();
     r.oracle_static_mask = j.at("oracle_static_mask").get<bool>();
+    r.options = j.value("options", std::string());
     for (const auto& s : j.at("stages")) r.times.push_back({s.at("stage").get<std::string>(), s.at("seconds").get<double>()});
     for (const auto& c : j.at("changes")) {
       ObjectChange oc{.uid = c.at("uid").get<std::int32_t>(), .class_id = c.at("class").get<std::int32_t>()};
@@ -184,7 +186,12 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
   if (done > 0) {
     for (int k = 1; k <= done; ++k) {
       const stdfs::path rp = sceneRecordPath(out, scene.name, k);
-      result.steps.push_back(parseStepRecord(fs::readFile(rp), rp.string()));
+      StepRecord rec = parseStepRecord(fs::readFile(rp), rp.string());
+      if (rec.options != params.options)
+        throw IoError(rp.string() + ": this finished step was computed with the options '" + rec.options +
+                      "', this run has '" + params.options + "'; resume with the same options, or use --no-resume or "
+                      "another output folder");
+      result.steps.push_back(std::move(rec));
     }
     result.resumed = static_cast<std::size_t>(done);
     previous = io::readPointCloud(scenePredictionPath(out, scene.name, done).string(), {.require_labels = true});
@@ -211,6 +218,7 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
     StepResult r = runStep(in, ctx, params.step);
 
     StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size());
+    rec.options = params.options;
 
     io::writePly(scenePredictionPath(out, scene.name, k).string(), r.segmented);
     fs::writeFileAtomic(sceneRecordPath(out, scene.name, k), stepRecordJson(rec, classes));

@@ -35,6 +35,7 @@ struct StepRecord {
   std::size_t points = 0, static_points = 0, labelled_points = 0, kept_points = 0;
   std::size_t objects = 0;             // objects in the model after the step
   bool oracle_static_mask = false;
+  std::string options;                 // SceneRunParams::options of the run that computed the step
 };
 
 // The record of one computed step (scene may be empty for `rescan step`).
@@ -61,6 +62,10 @@ struct SceneRunParams {
   StepParams step;
   store::InitParams init;
   bool resume = true;   // skip finished steps (see the header comment); false: start again from step 0
+  // The caller's text for the pipeline options (the CLI writes its flags), kept in every step record. A
+  // resumed run whose finished steps were computed with other options fails with an IoError naming the
+  // record, rather than mixing results of two configurations.
+  std::string options;
   int until_step = -1;  // stop after this step (-1: the scene's last); a later call with resume continues
   // Pictures of every step and the contact sheet, rendered offscreen with Vulkan (the kernels' context, or
   // one opened for rendering when the kernels run on the CPU). No Vulkan device: a warning, no pictures.

@@ -93,6 +93,13 @@ TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
   ASSERT_EQ(a.steps.size(), 1u);
   // A half-written leftover of the killed step must not confuse the resumed run.
   fs::writeFileAtomic(out / scene.name / "predictions" / (scene.name + "_2.ply.tmp-1-0"), std::string("garbage"));
+  // Resuming with other options is refused (naming the record), never a silent mix of two configurations.
+  SceneRunParams other;
+  other.pictures = false;
+  other.options = "seed=2";
+  const std::string msg = fixtures::ioErrorOf([&] { runScene(scene, s.ds.classes, out, nullptr, other); });
+  EXPECT_TRUE(fixtures::contains(msg, scene.name + "_1.json")) << msg;
+  EXPECT_TRUE(fixtures::contains(msg, "seed=2")) << msg;
   SceneRunParams again;
   again.pictures = false;
   const SceneRunResult b = runScene(scene, s.ds.classes, out, nullptr, again);
@@ -125,6 +132,7 @@ TEST(SceneRun, StepRecordRoundTrips) {
   r.changes = {{.uid = 3, .class_id = 5, .kind = ChangeKind::kMoved, .distance = 0.8, .yaw_deg = 90.0},
                {.uid = 4, .class_id = 7, .kind = ChangeKind::kDisappeared}};
   r.points = 10;
+  r.options = "seed=1 weights=pipeline";
   const StepRecord back = parseStepRecord(stepRecordJson(r, ClassTable::nyu40()), "mem");
   EXPECT_EQ(back.k, 2);
   ASSERT_EQ(back.changes.size(), 2u);
@@ -132,6 +140,7 @@ TEST(SceneRun, StepRecordRoundTrips) {
   EXPECT_DOUBLE_EQ(back.changes[0].distance, 0.8);
   EXPECT_EQ(back.changes[1].kind, ChangeKind::kDisappeared);
   EXPECT_EQ(back.times.size(), 2u);
+  EXPECT_EQ(back.options, r.options);
   EXPECT_THROW(parseStepRecord("{\"format\": \"other\"}", "bad.json"), IoError);
   EXPECT_THROW(parseStepRecord("not json", "bad.json"), IoError);
 }
