@@ -34,8 +34,9 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
   if (!is_static.empty() && is_static.size() != n)
     throw InvalidArgument("pipeline::fillLabels: static mask of " + std::to_string(is_static.size()) + " for " +
                           std::to_string(n) + " points");
-  if (!(p.static_radius > 0.f) || !(p.grow_link > 0.f) || !(p.grow_margin >= 0.f) || !(p.grow_inside >= 0.f && p.grow_inside <= 1.f))
-    throw InvalidArgument("pipeline::fillLabels: radii must be positive, grow_inside in [0, 1]");
+  if (!(p.static_radius > 0.f) || !(p.grow_link > 0.f) || !(p.grow_margin >= 0.f) || !(p.grow_below >= 0.f) ||
+      !(p.grow_inside >= 0.f && p.grow_inside <= 1.f))
+    throw InvalidArgument("pipeline::fillLabels: radii must be positive, margins >= 0, grow_inside in [0, 1]");
   FillResult out;
   std::unordered_map<std::int32_t, const ObjectModel*> placed;
   std::unordered_map<std::int32_t, Pose> pose_of;
@@ -129,7 +130,8 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         const auto bit = box_of.find(touched);
         if (bit == box_of.end() || bit->second.empty()) continue;
         const Pose inv = pose_of[touched].inverse();
-        const Vec3f lo = bit->second.min - Vec3f::Constant(p.grow_margin);
+        Vec3f lo = bit->second.min - Vec3f::Constant(p.grow_margin);
+        lo.y() -= p.grow_below;
         const Vec3f hi = bit->second.max + Vec3f::Constant(p.grow_margin);
         std::size_t inside = 0;
         for (const std::uint32_t j : piece) {

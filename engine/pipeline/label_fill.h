@@ -7,7 +7,8 @@
 //     hold what was seen before); without it they would become spurious "new objects".
 //   growth: a connected piece of unlabelled, non-static points that touches exactly one placed dynamic
 //     object and lies (mostly) inside that object's posed bounding box (plus a margin) takes its label:
-//     the sides of a moved desk that its model, cut from an earlier view, did not contain.
+//     the sides of a moved desk that its model, cut from an earlier view, did not contain; the box reaches
+//     `grow_below` further down, so the legs of a chair whose model holds only its seat and back join it.
 // Deterministic: every decision reads the labels as they were before the pass.
 #include <cstdint>
 #include <span>
@@ -25,6 +26,8 @@ struct FillParams {
   float grow_link = 0.03f;          // metres: unlabelled points closer than this form one piece, and a piece
                                     // touches an object when one of its points is this close to the object's
   float grow_margin = 0.15f;        // metres added to every side of the object's posed bounding box
+  float grow_below = 0.50f;         // metres added below the box's bottom too (gravity: the legs and base a model,
+                                    // cut from an earlier view that hid them, lacks hang below what it holds)
   float grow_inside = 0.9f;         // fraction of the piece's points that must lie in that box
   std::size_t grow_max_points = 50000;  // larger pieces are left alone (not a missing part of one object)
 };

@@ -177,6 +177,23 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   ain.previous = &previous;
   ain.step = step;
   arrange::ArrangeResult arranged = arrange::optimizeArrangement(ain, params.arrange);
+  if (params.rescue.enabled) {
+    RescueResult rescued = rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, params.rescue);
+    arranged.arrangement = std::move(rescued.arrangement);
+    out.rescued = std::move(rescued.rescued);
+  }
+  if (params.carry.enabled && proposals.field) {
+    CarryParams cp = params.carry;
+    cp.seed = params.propose.seed;
+    cp.score = params.propose.score;
+    cp.icp = params.propose.icp;
+    cp.moved_distance = params.unmoved_distance;
+    cp.moved_yaw = params.unmoved_yaw;
+    const kernels::DeviceField dfield(ctx, *proposals.field);
+    CarryResult carried = carryOnSupports(model, previous, arranged.arrangement, dfield, &proposals.proposals, cp);
+    arranged.arrangement = std::move(carried.arrangement);
+    out.carried = std::move(carried.decisions);
+  }
   arranged.arrangement.step = step;
   arranged.arrangement.scan = input.scan_name;
   out.times.push_back({"arrange", since(t0)});
@@ -234,8 +251,10 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   for (const std::int32_t id : out.segmented.instance_id) out.labelled_points += id != kNoInstance;
   out.changes = changesBetween(model, previous, out.model, out.arrangement, params);
   out.seconds = since(t_all);
-  log::info("step ", step, ": ", out.changes.size(), " dynamic objects, ", out.kept_points, " of ", scan.size(),
-            " points kept from the previous scan, ", out.seconds, " s");
+  const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const CarryDecision& d) { return d.applied; });
+  log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.rescued.size(), " re-identified, ", carried_n,
+            " carried on a moved support), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",
+            out.seconds, " s");
   return out;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // One inductive step of Rescan (paper section 3, BRIEF section 1): from the temporal model M_{i-1} and a new
 // scan S_i to a segmentation of S_i whose instance ids are the model's uids, and the updated model M_i.
-//   pose proposal -> static structure -> arrangement optimisation -> segmentation transfer ->
+//   pose proposal -> static structure -> arrangement optimisation (then re-identification of poorly
+//   explained placements and objects carried on moved supports, carried.h) -> segmentation transfer ->
 //   graph-cut smoothing -> label fill (label_fill.h) -> geometry fusion and model update
 // No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed
 // through (nullptr = CPU reference kernels).
@@ -21,6 +22,7 @@
 #include "engine/arrange/static_structure.h"
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
+#include "engine/pipeline/carried.h"
 #include "engine/pipeline/label_fill.h"
 #include "engine/propose/propose.h"
 #include "engine/transfer/model_update.h"
@@ -36,14 +38,22 @@ namespace rescan::pipeline {
 struct StepParams {
   propose::ProposeParams propose;
   arrange::StaticParams statics;    // statics.oracle_from_labels: ORACLE mask from the scan's GT (comparison only)
-  // The paper's arrangement, except that an object of the previous arrangement left out scores the
-  // hysteresis of a long move (0.4, energy.h HysteresisParams::absent): on the tiny preset (seeds 1-5) this
-  // lifts moved-object Instance Transfer on three of five seeds (e.g. 0.39 -> 0.66) and lowers none.
+  // The paper's arrangement (weights {2.0, 0.3, 1.0, 1.8}), except that an object of the previous
+  // arrangement left out scores the hysteresis of a long move (0.4, energy.h HysteresisParams::absent)
+  // instead of not counting. A lighter hysteresis (0.3) was better without the passes after the
+  // arrangement (rescue and carry, carried.h); with them the paper's weight is as good on the paper preset
+  // and better on the tiny preset (docs/arrangement.md "Weights").
   arrange::ArrangeParams arrange = [] {
     arrange::ArrangeParams a;
     a.hysteresis.absent = 0.4;
     return a;
   }();
+  // Objects resting on a support that moved (carried.h), after the arrangement; its seed, score and icp
+  // are taken from `propose` and its moved_distance / moved_yaw from unmoved_distance / unmoved_yaw, so
+  // its scores compare with the proposals'. carry.enabled = false: the arrangement's placements as they are.
+  CarryParams carry;
+  // Poorly explained placements re-identified from the proposals (carried.h), before the carried pass.
+  RescueParams rescue;
   transfer::TransferParams transfer;
   transfer::SmoothParams smooth;
   bool smooth_enabled = true;       // graph-cut smoothing of the transferred labels
@@ -76,7 +86,7 @@ struct ObjectChange {
 };
 
 struct StageTime {
-  std::string stage;       // "propose", "static", "arrange", "transfer", "smooth", "update"
+  std::string stage;       // "propose", "static", "arrange" (with the carried pass), "transfer", "smooth", "update"
   double seconds = 0.0;
 };
 
@@ -92,6 +102,8 @@ struct StepResult {
   std::size_t labelled_points = 0;  // scan points with an instance after smoothing
   std::size_t kept_points = 0;      // scan points labelled from the previous scan (unmoved objects, structure)
   FillResult fill;                  // points labelled by the static fill and by growth
+  std::vector<RescueDecision> rescued; // placements replaced by a proposal (carried.h)
+  std::vector<CarryDecision> carried;  // objects on a moved support (carried.h), applied or not
   bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)
 };
 

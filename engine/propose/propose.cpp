@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <string>
 
@@ -149,8 +150,9 @@ ProposeResult proposePoses(const TemporalModel& model, const PointCloud& scan_in
     points::estimateNormals(scan_normals);
     scan = &scan_normals;
   }
-  const NearestField field = vdb::buildNearestField(*scan, params.field);
-  const kernels::DeviceField dfield(ctx, field);
+  auto field = std::make_shared<const NearestField>(vdb::buildNearestField(*scan, params.field));
+  res.field = field;
+  const kernels::DeviceField dfield(ctx, *field);
   res.field_seconds = since(t);
   const Aabb box = bounds(*scan);
 

@@ -6,6 +6,7 @@
 // re-score and NMS again. The scoring and ICP kernels run on Vulkan (ctx) or their CPU reference (nullptr);
 // both give the same answers within the kernels' stated tolerance.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,9 @@ struct ProposeResult {
   std::size_t poses_scored = 0;     // (pose, level) evaluations over every object and level
   std::size_t point_pose_evaluations = 0;  // sum of poses x object points over every score and ICP call
   double field_seconds = 0.0;       // building and uploading the scan's NearestField
+  // The scan's NearestField (scan frame, params.field), kept so later stages can score further poses
+  // against the same scan (pipeline/carried.h) without building it again.
+  std::shared_ptr<const NearestField> field;
   double seconds = 0.0;             // whole stage, wall time
   std::string device;               // "cpu" or the Vulkan device name
 };
