@@ -29,8 +29,8 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
       ->check(CLI::Range(0, 10'000'000))
       ->capture_default_str();
   cmd->add_option("--weights", o.weights,
-                  "Arrangement weights (coverage, geometry, intersection, hysteresis): pipeline {2.0,0.3,1.0,0.3}, "
-                  "paper {2.0,0.3,1.0,1.8}, reference {1.8,0.5,1.0,3.0}, or four numbers C,G,I,H (each >= 0)")
+                  "Arrangement weights (coverage, geometry, intersection, hysteresis): pipeline (its default, now the "
+                  "paper's), paper {2.0,0.3,1.0,1.8}, reference {1.8,0.5,1.0,3.0}, or four numbers C,G,I,H (each >= 0)")
       ->check([](const std::string& v) {
         return parseWeights(v) ? std::string() : "expected pipeline, paper, reference or C,G,I,H";
       })
