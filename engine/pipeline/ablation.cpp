@@ -17,7 +17,7 @@ using nlohmann::json;
 using namespace detail;
 
 std::vector<AblationRow> paperAblationRows() {
-  auto without = [](bool coverage, bool geometry, bool intersection, bool hysteresis) {
+  auto terms = [](bool coverage, bool geometry, bool intersection, bool hysteresis) {
     arrange::TermSwitches t;
     t.coverage = coverage;
     t.geometry = geometry;
@@ -25,11 +25,12 @@ std::vector<AblationRow> paperAblationRows() {
     t.hysteresis = hysteresis;
     return t;
   };
-  return {{"no-coverage", "no coverage term", without(false, true, true, true)},
-          {"no-geometry", "no geometry term", without(true, false, true, true)},
-          {"no-intersection", "no intersection term", without(true, true, false, true)},
-          {"no-hysteresis", "no hysteresis term", without(true, true, true, false)},
-          {"full", "full method", without(true, true, true, true)}};
+  return {{"no-coverage", "no coverage term", terms(false, true, true, true)},
+          {"no-geometry", "no geometry term", terms(true, false, true, true)},
+          {"no-intersection", "no intersection term", terms(true, true, false, true)},
+          {"no-hysteresis", "no hysteresis term", terms(true, true, true, false)},
+          {"full", "full method", terms(true, true, true, true)},
+          {"pipeline", "full method + rescue and carry passes", terms(true, true, true, true), true}};
 }
 
 std::vector<AblationRow> ablationRowsByName(const std::vector<std::string>& names) {
@@ -44,7 +45,7 @@ std::vector<AblationRow> ablationRowsByName(const std::vector<std::string>& name
       }
     if (!found)
       throw InvalidArgument("unknown ablation row '" + n +
-                            "' (rows: no-coverage, no-geometry, no-intersection, no-hysteresis, full)");
+                            "' (rows: no-coverage, no-geometry, no-intersection, no-hysteresis, full, pipeline)");
   }
   return rows;
 }
@@ -68,6 +69,10 @@ AblationResult runAblation(const store::Dataset& dataset, const std::filesystem:
   for (const auto& row : params.rows) {
     BatchParams bp = params.batch;
     bp.scene.step.arrange.enabled = row.enabled;
+    if (!row.passes) {
+      bp.scene.step.rescue.enabled = false;
+      bp.scene.step.carry.enabled = false;
+    }
     bp.scene.pictures = false;
     if (!bp.scene.options.empty()) bp.scene.options.push_back(' ');
     bp.scene.options.append("ablation-row=").append(row.name);
@@ -135,7 +140,9 @@ std::string ablationMarkdown(const AblationResult& result, const std::string& co
                   f3(c.ap50).c_str(), f3(c.it).c_str(), f3(c.moved).c_str());
     os << buf;
   }
-  os << "\nNYU40 variant (the paper's). The paper's Table 2, on its own dataset, for reference:\n\n";
+  os << "\nNYU40 variant (the paper's). The term rows and the full method are the paper's arrangement alone; the "
+        "last row adds the passes after it (re-identification, carried objects). The paper's Table 2, on its own "
+        "dataset, for reference:\n\n";
   os << "| row | SL | AP50 | Instance Transfer |\n| --- | --- | --- | --- |\n";
   for (const auto& p : paperAblationNumbers()) {
     std::snprintf(buf, sizeof buf, "| %s | %.3f | %.3f | %.3f |\n", p.row, p.semantic_label, p.ap50, p.instance_transfer);
@@ -160,6 +167,7 @@ std::string ablationJson(const AblationResult& result, const std::string& comman
              {"geometry", r.row.enabled.geometry},
              {"intersection", r.row.enabled.intersection},
              {"hysteresis", r.row.enabled.hysteresis}}},
+           {"passes", r.row.passes},
            {"failed_scenes", r.batch.failed},
            {"mean_step_seconds", meanStep(r.batch)}};
     if (r.report) e["overall"] = scopeJson(r.report->overall);

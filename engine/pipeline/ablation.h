@@ -1,7 +1,9 @@
 #pragma once
 // The paper's Table 2 on any dataset (issue 9): the full method and one row per arrangement term left out
 // (coverage, geometry, intersection, hysteresis), each a complete batch run into its own folder and scored
-// like `rescan eval`, beside the no-motion baseline. Rows resume like batches: a killed ablation run picks
+// like `rescan eval`, beside the no-motion baseline. These rows measure the paper's arrangement alone: the
+// passes after it (re-identification and carried objects, carried.h) are off in them, because they repair
+// what a missing term breaks; a last row, "pipeline", is the whole default pipeline with those passes. Rows resume like batches: a killed ablation run picks
 // up where it stopped.
 //
 // Layout under <out>/: <row>/<scene>/... (scene_run.h, pictures off), baseline/, ablation.md, ablation.json.
@@ -21,16 +23,19 @@ struct AblationRow {
   std::string name;                // folder and key: "full", "no-coverage", ...
   std::string label;               // table text: "full method", "no coverage term", ...
   arrange::TermSwitches enabled;   // the arrangement terms this row keeps
+  bool passes = false;             // the rescue and carry passes after the arrangement (carried.h)
 };
 
-// The paper's rows in its order: no coverage, no geometry, no intersection, no hysteresis, full.
+// The paper's rows in its order: no coverage, no geometry, no intersection, no hysteresis, full; then
+// "pipeline" (full, with the passes).
 std::vector<AblationRow> paperAblationRows();
 // Those rows whose names are listed (any order kept as given). Throws InvalidArgument naming an unknown row.
 std::vector<AblationRow> ablationRowsByName(const std::vector<std::string>& names);
 
 struct AblationParams {
   BatchParams batch;                 // pipeline parameters, scenes, jobs; each row's switches replace
-                                     // batch.scene.step.arrange.enabled; pictures are always off
+                                     // batch.scene.step.arrange.enabled, its `passes` the passes' enabled
+                                     // flags (rows with passes keep them as given); pictures are always off
   std::vector<AblationRow> rows = paperAblationRows();
   bool baseline = true;              // also score the no-motion baseline
   // Called as each row starts ("no-coverage", ...) and with every batch progress event of that row.

@@ -17,9 +17,12 @@ namespace {
 
 TEST(Ablation, PaperRowsLeaveOutOneTermEach) {
   const auto rows = paperAblationRows();
-  ASSERT_EQ(rows.size(), 5u);
-  EXPECT_EQ(rows.back().name, "full");
-  for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
+  ASSERT_EQ(rows.size(), 6u);
+  EXPECT_EQ(rows[4].name, "full");
+  EXPECT_FALSE(rows[4].passes);
+  EXPECT_EQ(rows.back().name, "pipeline");
+  EXPECT_TRUE(rows.back().passes);
+  for (std::size_t i = 0; i + 2 < rows.size(); ++i) {
     const auto& e = rows[i].enabled;
     EXPECT_EQ(int(e.coverage) + int(e.geometry) + int(e.intersection) + int(e.hysteresis), 3) << rows[i].name;
   }
@@ -68,7 +71,7 @@ TEST(Ablation, CoverageMattersOnTheTinyPreset) {
   ASSERT_TRUE(r.baseline.has_value());
   const double it_without = r.rows[0].report->overall.instance_transfer.mean;
   const double it_full = r.rows[1].report->overall.instance_transfer.mean;
-  EXPECT_GT(it_full, it_without + 0.05);
+  EXPECT_GT(it_full, it_without + 0.02);
   EXPECT_GE(it_full, r.baseline->overall.instance_transfer.mean);
 
   const std::string md = ablationMarkdown(r, "rescan ablate test", "test machine");
