@@ -45,22 +45,17 @@ timed eval_baseline_paper "$bin" -q eval "$out/paper" "$out/paper_baseline" --no
 for s in 1 2 3 4 5; do timed "synth_tiny_seed$s" "$bin" -q synth --preset tiny --seed "$s" --out "$out/tiny_$s"; done
 echo
 
-echo "== pipeline on the paper preset, CPU kernels: rescan --device cpu batch $out/paper --no-pictures --seed $seed"
-rm -rf "$out/run_paper_cpu"
-timed batch_paper_cpu "$bin" --device cpu batch "$out/paper" --out "$out/run_paper_cpu" --no-pictures --seed "$seed"
-overall "$out/run_paper_cpu/report.md"
-echo
-sed -n '/^## Time/,$p' "$out/run_paper_cpu/report.md" | tail -n +3
-echo
-if [ "$quick" = 0 ]; then
-  echo "== pipeline on the paper preset, Vulkan kernels: rescan --device vulkan batch $out/paper --no-pictures --seed $seed"
-  rm -rf "$out/run_paper_vulkan"
-  timed batch_paper_vulkan "$bin" --device vulkan batch "$out/paper" --out "$out/run_paper_vulkan" --no-pictures --seed "$seed"
-  overall "$out/run_paper_vulkan/report.md"
+paper_batch() {  # paper_batch DEVICE: the pipeline on the paper preset with that kernel device
+  echo "== pipeline on the paper preset, $1 kernels: rescan --device $1 batch $out/paper --no-pictures --seed $seed"
+  rm -rf "$out/run_paper_$1"
+  timed "batch_paper_$1" "$bin" --device "$1" batch "$out/paper" --out "$out/run_paper_$1" --no-pictures --seed "$seed"
+  overall "$out/run_paper_$1/report.md"
   echo
-  sed -n '/^## Time/,$p' "$out/run_paper_vulkan/report.md" | tail -n +3
+  sed -n '/^## Time/,$p' "$out/run_paper_$1/report.md" | tail -n +3
   echo
-fi
+}
+paper_batch cpu
+if [ "$quick" = 0 ]; then paper_batch vulkan; fi
 
 echo "== tiny preset, seeds 1-5: rescan --device cpu batch tiny_<s> --no-pictures --seed <s> (SL, AP50, IT, moved IT: ours / baseline)"
 below=0
