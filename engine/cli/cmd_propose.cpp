@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "engine/cli/commands.h"
+#include "engine/cli/pipeline_options.h"
 #include "engine/cli/scan_input.h"
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
@@ -35,7 +36,7 @@ void runPropose(const ProposeOptions& o) {
   p.seed = o.seed;
   if (o.variant == "plane") p.score.variant = kernels::ScoreVariant::kPointToPlane;
   else if (o.variant != "point") throw InvalidArgument("--score must be 'point' or 'plane', got '" + o.variant + "'");
-  const std::unique_ptr<gpu::Context> ctx = gpu::openContext(gpu::parseDeviceKind(globalOptions().device));
+  const std::unique_ptr<gpu::Context> ctx = openDevice();
   const propose::ProposeResult r = propose::proposePoses(model, in.cloud, ctx.get(), p);
   fs::writeFileAtomic(o.out, propose::proposalJson(r, model.classes));
   std::printf("device      %s\n", r.device.c_str());

@@ -75,6 +75,18 @@ const PointCloud& levelAtMost(const points::PointLevels& lv, int want) {
   return lv.level[3];
 }
 
+// Sets uid's placement in `a`: replaces it, or appends it and sorts the placements by uid.
+void place(Arrangement& a, std::int32_t uid, const Pose& pose, double score) {
+  for (Placement& p : a.placements)
+    if (p.uid == uid) {
+      p.pose = pose;
+      p.score = score;
+      return;
+    }
+  a.placements.push_back({uid, pose, score});
+  std::sort(a.placements.begin(), a.placements.end(), [](const Placement& x, const Placement& y) { return x.uid < y.uid; });
+}
+
 }  // namespace
 
 std::vector<SupportRelation> inferSupports(const TemporalModel& model, const Arrangement& arrangement,
@@ -144,16 +156,10 @@ CarryResult carryOnSupports(const TemporalModel& model, const Arrangement& previ
   if (!params.enabled) return res;
   res.relations = inferSupports(model, previous, params.support);
 
-  auto placementOf = [&](std::int32_t uid) -> Placement* {
-    for (Placement& p : res.arrangement.placements)
-      if (p.uid == uid) return &p;
-    return nullptr;
-  };
-
   for (const SupportRelation& rel : res.relations) {
     const Placement* s_old = previous.find(rel.support);
     const Placement* c_old = previous.find(rel.child);
-    const Placement* s_new = placementOf(rel.support);
+    const Placement* s_new = res.arrangement.find(rel.support);
     if (!s_old || !c_old || !s_new) continue;  // the support is gone: the arrangement decides about the child
     if (s_old->pose.floorDistanceTo(s_new->pose) <= params.moved_distance &&
         std::abs(yawDelta(s_old->pose, s_new->pose)) <= params.moved_yaw)
@@ -190,7 +196,7 @@ CarryResult carryOnSupports(const TemporalModel& model, const Arrangement& previ
         }
       }
     }
-    Placement* c_new = placementOf(rel.child);
+    const Placement* c_new = res.arrangement.find(rel.child);
     if (c_new) tries.push_back(c_new->pose);
     // The decision cloud: the child above its base.
     PointCloud raised;
@@ -224,14 +230,7 @@ CarryResult carryOnSupports(const TemporalModel& model, const Arrangement& previ
     if (d.applied) {
       ++res.applied;
       const double full = kernels::scorePoses(field, l1, std::span<const Pose>(&d.carried, 1), params.score).front();
-      if (c_new) {
-        c_new->pose = d.carried;
-        c_new->score = full;
-      } else {
-        res.arrangement.placements.push_back({child.uid, d.carried, full});
-        std::sort(res.arrangement.placements.begin(), res.arrangement.placements.end(),
-                  [](const Placement& a, const Placement& b) { return a.uid < b.uid; });
-      }
+      place(res.arrangement, child.uid, d.carried, full);
     }
     log::debug("carryOnSupports: uid ", d.child, " on ", d.support, ": carried score ", d.carried_score,
                " chosen ", d.chosen_score, d.applied ? " (applied)" : "");
@@ -304,17 +303,7 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
       if (!boxed) boxes.push_back({uid, b});
       res.rescued.push_back({uid, pc.pose, pc.score, chosen_score, now != nullptr});
       log::debug("rescuePoorPlacements: uid ", uid, " from score ", chosen_score, " to ", pc.score);
-      Placement* w = nullptr;
-      for (Placement& p : res.arrangement.placements)
-        if (p.uid == uid) w = &p;
-      if (w) {
-        w->pose = pc.pose;
-        w->score = pc.score;
-      } else {
-        res.arrangement.placements.push_back({uid, pc.pose, pc.score});
-        std::sort(res.arrangement.placements.begin(), res.arrangement.placements.end(),
-                  [](const Placement& x, const Placement& y) { return x.uid < y.uid; });
-      }
+      place(res.arrangement, uid, pc.pose, pc.score);
       break;
     }
   }
