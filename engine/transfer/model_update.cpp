@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <string>
@@ -89,6 +90,59 @@ std::vector<std::vector<std::uint32_t>> components(const std::vector<Vec3f>& poi
   return out;
 }
 
+// Components whose floor footprints overlap (stacked parts of one object) merged, see UpdateParams; each
+// merged component's indices ascending, components ordered by their smallest index.
+std::vector<std::vector<std::uint32_t>> stacked(std::vector<std::vector<std::uint32_t>> comps, const std::vector<Vec3f>& points,
+                                                const UpdateParams& p) {
+  if (!(p.stack_overlap > 0.f)) return comps;
+  struct Foot {
+    std::size_t comp;
+    float x0, x1, z0, z1;
+    float area() const { return (x1 - x0) * (z1 - z0); }
+  };
+  std::vector<Foot> feet;
+  for (std::size_t c = 0; c < comps.size(); ++c) {
+    if (comps[c].size() < p.stack_min_points) continue;
+    Foot f{c, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest(), std::numeric_limits<float>::max(),
+           std::numeric_limits<float>::lowest()};
+    for (const auto i : comps[c]) {
+      f.x0 = std::min(f.x0, points[i].x());
+      f.x1 = std::max(f.x1, points[i].x());
+      f.z0 = std::min(f.z0, points[i].z());
+      f.z1 = std::max(f.z1, points[i].z());
+    }
+    f.x0 -= p.component_radius;
+    f.x1 += p.component_radius;
+    f.z0 -= p.component_radius;
+    f.z1 += p.component_radius;
+    feet.push_back(f);
+  }
+  std::vector<std::uint32_t> parent(comps.size());
+  std::iota(parent.begin(), parent.end(), 0u);
+  for (std::size_t a = 0; a < feet.size(); ++a)
+    for (std::size_t b = a + 1; b < feet.size(); ++b) {
+      const Foot &fa = feet[a], &fb = feet[b];
+      const float w = std::min(fa.x1, fb.x1) - std::max(fa.x0, fb.x0), h = std::min(fa.z1, fb.z1) - std::max(fa.z0, fb.z0);
+      if (w <= 0.f || h <= 0.f || w * h < p.stack_overlap * std::min(fa.area(), fb.area())) continue;
+      const std::uint32_t ra = findRoot(parent, static_cast<std::uint32_t>(fa.comp));
+      const std::uint32_t rb = findRoot(parent, static_cast<std::uint32_t>(fb.comp));
+      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+    }
+  std::map<std::uint32_t, std::vector<std::uint32_t>> groups;
+  for (std::uint32_t c = 0; c < comps.size(); ++c) {
+    auto& g = groups[findRoot(parent, c)];
+    g.insert(g.end(), comps[c].begin(), comps[c].end());
+  }
+  std::vector<std::vector<std::uint32_t>> out;
+  out.reserve(groups.size());
+  for (auto& [root, members] : groups) {
+    std::sort(members.begin(), members.end());
+    out.push_back(std::move(members));
+  }
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
+  return out;
+}
+
 PointCloud orientedSubset(const PointCloud& scan, std::span<const std::uint32_t> idx) {
   PointCloud c;
   c.positions.reserve(idx.size());
@@ -164,7 +218,7 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     std::vector<Vec3f> pts(unl.size());
     for (std::size_t k = 0; k < unl.size(); ++k) pts[k] = scan.positions[unl[k]];
     std::vector<std::vector<std::uint32_t>> found;
-    for (auto& comp : components(pts, p.component_radius)) {
+    for (auto& comp : stacked(components(pts, p.component_radius), pts, p)) {
       if (comp.size() < p.min_new_points) continue;
       for (auto& k : comp) k = unl[k];  // scan indices
       std::vector<Vec3f> cp(comp.size());

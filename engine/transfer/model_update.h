@@ -24,6 +24,11 @@ struct UpdateParams {
   float min_new_size = 0.15f;       // metres: the component's largest bounding-box side must reach this
   float max_new_size = 3.0f;        // metres: larger components are unexplained structure, not furniture
   float min_new_height = 0.08f;     // metres: flat components (floor patches) are not objects
+  // Components stacked over one another are one object (a table's top over its legs, which a 4 cm radius
+  // does not connect): their floor footprints (x-z boxes grown by component_radius) overlap by at least
+  // this fraction of the smaller one. 0 or less: no merging. Components under stack_min_points take no part.
+  float stack_overlap = 0.5f;
+  std::size_t stack_min_points = 20;
   std::size_t max_new_objects = 32; // at most this many per step (largest first)
   // Class of a new object: the class of the existing dynamic object whose sorted extents (footprint
   // long side, short side, height) are nearest, when that distance is below this; else fallback_class.

@@ -161,6 +161,45 @@ TEST(UpdateModel, AppendsFusesAndCreatesNewObjects) {
   EXPECT_LT(far, 0.02);
 }
 
+// A new table whose top (a flat slab at 0.7 m) the 4 cm component radius does not connect to its legs: the
+// stacked parts are one new object of the table's class; without the stacking the flat top alone is
+// rejected as a floor patch and the legs, too thin, are no objects either.
+TEST(UpdateModel, StackedPartsOfANewObjectAreOneObject) {
+  const Fixture f = makeFixture();
+  PointCloud scan;
+  auto add = [&](const PointCloud& c, std::int32_t cls, std::int32_t uid) {
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      scan.positions.push_back(c.positions[i]);
+      scan.normals.push_back(c.normals[i]);
+      scan.class_id.push_back(cls);
+      scan.instance_id.push_back(uid);
+    }
+  };
+  const float ss = 0.012f;
+  // The table of the fixture (0.8 x 0.8 m, 0.7 m high) at (3.5, 1.5): a 3 cm top 6 cm above 0.6 m legs.
+  const Vec3f c(3.5f, 0.f, 1.5f);
+  add(boxNoBottom(c + Vec3f(-0.4f, 0.67f, -0.4f), c + Vec3f(0.4f, 0.7f, 0.4f), ss), 0, kNoInstance);
+  for (const float dx : {-0.35f, 0.3f})
+    for (const float dz : {-0.35f, 0.3f})
+      add(boxNoBottom(c + Vec3f(dx, 0.f, dz), c + Vec3f(dx + 0.05f, 0.6f, dz + 0.05f), ss), 0, kNoInstance);
+  add(transformed(boxNoBottom(kChairMin, kChairMax, ss), f.chair1), 5, 1);
+  const Arrangement a{1, "s1", {{1, f.chair1, 0.8}}};
+
+  const UpdateResult r = updateModel(f.model, scan, a);
+  ASSERT_EQ(r.new_uids.size(), 1u);
+  const ObjectModel* table = r.model.find(r.new_uids[0]);
+  ASSERT_NE(table, nullptr);
+  EXPECT_EQ(table->class_id, 7);  // measures like the model's table
+  std::size_t unlabelled = 0;
+  for (std::size_t i = 0; i < scan.size(); ++i) unlabelled += r.instance_id[i] == kNoInstance;
+  EXPECT_EQ(unlabelled, 0u) << "every part of the table joins it";
+  EXPECT_NEAR(r.model.arrangements.back().find(table->uid)->pose.t.x(), 3.5, 0.1);
+
+  UpdateParams no_stack;
+  no_stack.stack_overlap = 0.f;
+  EXPECT_TRUE(updateModel(f.model, scan, a, no_stack).new_uids.empty());
+}
+
 TEST(UpdateModel, OptionsAndBadInput) {
   const Fixture f = makeFixture();
   UpdateParams p;
