@@ -5,9 +5,12 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numbers>
+#include <set>
 #include <string>
 
+#include "engine/core/assignment.h"
 #include "engine/core/error.h"
 #include "engine/core/log.h"
 #include "engine/core/random.h"
@@ -87,6 +90,28 @@ void place(Arrangement& a, std::int32_t uid, const Pose& pose, double score) {
   std::sort(a.placements.begin(), a.placements.end(), [](const Placement& x, const Placement& y) { return x.uid < y.uid; });
 }
 
+// The posed bounding box of an object's geometry, shrunk by `contact` per side (boxes that merely touch,
+// a lamp on a night stand, do not overlap).
+Aabb posedBox(const ObjectModel& o, const Pose& pose, double contact) {
+  Aabb b = bounds(transformed(o.geometry, pose));
+  const Vec3f c = Vec3f::Constant(static_cast<float>(contact));
+  b.min += c;
+  b.max -= c;
+  return b;
+}
+
+double boxVolume(const Aabb& b) {
+  const Vec3f s = (b.max - b.min).cwiseMax(Vec3f::Zero());
+  return static_cast<double>(s.x()) * s.y() * s.z();
+}
+
+// The volume two boxes share, as a fraction of the smaller one's.
+double boxOverlap(const Aabb& a, const Aabb& b) {
+  const double v = boxVolume({a.min.cwiseMax(b.min), a.max.cwiseMin(b.max)});
+  const double m = std::min(boxVolume(a), boxVolume(b));
+  return m > 0.0 ? v / m : (v > 0.0 ? 1.0 : 0.0);
+}
+
 }  // namespace
 
 std::vector<SupportRelation> inferSupports(const TemporalModel& model, const Arrangement& arrangement,
@@ -155,6 +180,7 @@ CarryResult carryOnSupports(const TemporalModel& model, const Arrangement& previ
   res.arrangement = chosen;
   if (!params.enabled) return res;
   res.relations = inferSupports(model, previous, params.support);
+  for (const SupportRelation& rel : res.relations) log::debug("carryOnSupports: uid ", rel.child, " rests on ", rel.support);
 
   for (const SupportRelation& rel : res.relations) {
     const Placement* s_old = previous.find(rel.support);
@@ -252,24 +278,7 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
   res.arrangement = chosen;
   if (!params.enabled) return res;
 
-  // Posed boxes of the placed dynamic objects, shrunk by the contact tolerance.
-  const auto boxOf = [&](const ObjectModel& o, const Pose& pose) {
-    Aabb b = bounds(transformed(o.geometry, pose));
-    const Vec3f c = Vec3f::Constant(static_cast<float>(params.contact));
-    b.min += c;
-    b.max -= c;
-    return b;
-  };
-  const auto volume = [](const Aabb& b) {
-    const Vec3f s = (b.max - b.min).cwiseMax(Vec3f::Zero());
-    return static_cast<double>(s.x()) * s.y() * s.z();
-  };
-  const auto overlap = [&](const Aabb& a, const Aabb& b) {
-    const Vec3f lo = a.min.cwiseMax(b.min), hi = a.max.cwiseMin(b.max);
-    const double v = volume({lo, hi});
-    const double m = std::min(volume(a), volume(b));
-    return m > 0.0 ? v / m : (v > 0.0 ? 1.0 : 0.0);
-  };
+  const auto boxOf = [&](const ObjectModel& o, const Pose& pose) { return posedBox(o, pose, params.contact); };
   // Boxes of the placed dynamic objects, by uid (kept up to date as placements change).
   std::vector<std::pair<std::int32_t, Aabb>> boxes;
   for (const Placement& p : res.arrangement.placements) {
@@ -292,7 +301,7 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
       if (pc.from_history) continue;
       const Aabb b = boxOf(obj, pc.pose);
       bool occupied = false;
-      for (const auto& ob : boxes) occupied = occupied || (ob.first != uid && overlap(b, ob.second) > params.max_overlap);
+      for (const auto& ob : boxes) occupied = occupied || (ob.first != uid && boxOverlap(b, ob.second) > params.max_overlap);
       if (occupied) continue;
       bool boxed = false;
       for (auto& ob : boxes)
@@ -307,6 +316,173 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
       break;
     }
   }
+  return res;
+}
+
+namespace {
+
+double motionOf(const Placement* before, const Pose& to, const LookalikeParams& p) {
+  if (!before) return p.unseen_motion;
+  const double unseen = before->score < p.slot_score ? p.unseen_motion : 0.0;
+  return unseen + before->pose.floorDistanceTo(to) + p.yaw_weight * std::abs(yawDelta(before->pose, to));
+}
+
+void checkLookalike(const LookalikeParams& p) {
+  const auto bad = [](const std::string& what) { throw InvalidArgument("assignLookalikes: " + what); };
+  const auto unit = [](double x) { return x >= 0.0 && x <= 1.0; };
+  if (!unit(p.slot_score) || !unit(p.proposal_score) || !unit(p.score_tolerance) || !unit(p.max_overlap))
+    bad("slot_score, proposal_score, score_tolerance and max_overlap must be in [0, 1]");
+  for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact})
+    if (!(m >= 0.0) || !std::isfinite(m)) bad("match_radius, yaw_weight, unseen_motion and contact must be finite and >= 0");
+}
+
+}  // namespace
+
+LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
+                                 const ProposalSet& proposals, const LookalikeParams& params) {
+  checkLookalike(params);
+  LookalikeResult res;
+  res.arrangement = chosen;
+  if (!params.enabled) return res;
+
+  // Members by class: the dynamic objects with geometry and proposals that either arrangement places.
+  std::map<std::int32_t, std::vector<std::int32_t>> groups;
+  std::set<std::int32_t> seen;
+  for (const Arrangement* a : {&previous, &chosen})
+    for (const Placement& p : a->placements) {
+      const ObjectModel& o = objectOf(model, p.uid, "assignLookalikes");
+      if (model.isStatic(o) || o.geometry.empty() || !proposals.find(o.uid)) continue;
+      if (seen.insert(o.uid).second) groups[o.class_id].push_back(o.uid);
+    }
+
+  constexpr double kFill = 1e4;        // per filled slot: fill as many as possible first
+  constexpr double kInfeasible = 1e8;  // a member that cannot fill that slot
+  constexpr double kSwitch = 1e-6;     // ties keep the arrangement's choice
+  for (auto& [cls, members] : groups) {
+    std::sort(members.begin(), members.end());
+    const auto isMember = [&](std::int32_t uid) { return std::binary_search(members.begin(), members.end(), uid); };
+    struct Slot {
+      Pose pose;
+      double score = 0.0;
+      std::int32_t occupant = 0;  // 0: an unoccupied proposal
+    };
+    std::vector<Slot> slots;
+    for (const std::int32_t uid : members)
+      if (const Placement* c = res.arrangement.find(uid); c && c->score >= params.slot_score) slots.push_back({c->pose, c->score, uid});
+    // What is occupied: every placed dynamic object but the members' poorly explained placements.
+    std::vector<Aabb> occupied;
+    for (const Placement& p : res.arrangement.placements) {
+      const ObjectModel& o = objectOf(model, p.uid, "assignLookalikes");
+      if (model.isStatic(o) || o.geometry.empty() || (isMember(p.uid) && p.score < params.slot_score)) continue;
+      occupied.push_back(posedBox(o, p.pose, params.contact));
+    }
+    for (const std::int32_t uid : members) {
+      const ObjectModel& o = objectOf(model, uid, "assignLookalikes");
+      for (const PoseCandidate& pc : proposals.find(uid)->candidates) {  // best first
+        if (pc.score < params.proposal_score) break;
+        const bool known = std::any_of(slots.begin(), slots.end(), [&](const Slot& s) {
+          return s.pose.floorDistanceTo(pc.pose) < params.match_radius;
+        });
+        if (known) continue;
+        const Aabb b = posedBox(o, pc.pose, params.contact);
+        if (std::any_of(occupied.begin(), occupied.end(), [&](const Aabb& ob) { return boxOverlap(b, ob) > params.max_overlap; }))
+          continue;
+        slots.push_back({pc.pose, pc.score, 0});
+      }
+    }
+    if (slots.empty()) continue;
+
+    // How member m fills slot s: its own placement there, or its best proposal near it that scores as well.
+    const std::size_t nm = members.size(), ns = slots.size(), n = nm + ns;
+    struct Fill {
+      bool ok = false;
+      Pose pose;
+      double score = 0.0;
+    };
+    const auto indexOf = [&](std::int32_t uid) {
+      return static_cast<std::size_t>(std::lower_bound(members.begin(), members.end(), uid) - members.begin());
+    };
+    std::vector<Fill> fill(nm * ns);
+    for (std::size_t m = 0; m < nm; ++m)
+      for (std::size_t s = 0; s < ns; ++s) {
+        Fill& f = fill[m * ns + s];
+        if (slots[s].occupant == members[m]) {
+          f = {true, slots[s].pose, slots[s].score};
+          continue;
+        }
+        for (const PoseCandidate& pc : proposals.find(members[m])->candidates)
+          if (pc.pose.floorDistanceTo(slots[s].pose) < params.match_radius &&
+              pc.score >= slots[s].score - params.score_tolerance && (!f.ok || pc.score > f.score))
+            f = {true, pc.pose, pc.score};
+      }
+    // Rows: members, then one dummy per slot (a slot left empty); columns: slots, then one dummy per member
+    // (a member left without a slot).
+    std::vector<double> cost(n * n, 0.0);
+    for (std::size_t m = 0; m < nm; ++m)
+      for (std::size_t s = 0; s < ns; ++s) {
+        const Fill& f = fill[m * ns + s];
+        cost[m * n + s] = f.ok ? motionOf(previous.find(members[m]), f.pose, params) - kFill +
+                                     (slots[s].occupant == members[m] ? 0.0 : kSwitch)
+                               : kInfeasible;
+      }
+    const std::vector<std::size_t> col_of = minCostAssignment(cost, n);
+
+    bool changes = false;
+    for (std::size_t m = 0; m < nm; ++m) {
+      const bool has_slot = col_of[m] < ns && fill[m * ns + col_of[m]].ok;
+      if (has_slot ? slots[col_of[m]].occupant != members[m] : [&] {
+            const Placement* c = res.arrangement.find(members[m]);
+            return c && c->score >= params.slot_score;  // its slot went to another member
+          }())
+        changes = true;
+    }
+    if (!changes) continue;
+
+    // Apply: members with a slot take it; a member without one keeps a placement that no slot took.
+    std::vector<Aabb> taken;
+    std::vector<std::pair<std::size_t, std::size_t>> assigned;  // (member, slot)
+    for (std::size_t m = 0; m < nm; ++m)
+      if (col_of[m] < ns && fill[m * ns + col_of[m]].ok) {
+        assigned.push_back({m, col_of[m]});
+        taken.push_back(posedBox(objectOf(model, members[m], "assignLookalikes"), fill[m * ns + col_of[m]].pose, params.contact));
+      }
+    const Arrangement before = res.arrangement;
+    std::vector<Placement> kept;
+    for (const Placement& p : before.placements) {
+      if (!isMember(p.uid)) {
+        kept.push_back(p);
+        continue;
+      }
+      const std::size_t m = indexOf(p.uid);
+      const bool has_slot = std::any_of(assigned.begin(), assigned.end(), [&](const auto& a) { return a.first == m; });
+      if (has_slot) continue;  // placed below
+      const Aabb b = posedBox(objectOf(model, p.uid, "assignLookalikes"), p.pose, params.contact);
+      const bool lost = p.score >= params.slot_score ||
+                        std::any_of(taken.begin(), taken.end(), [&](const Aabb& t) { return boxOverlap(b, t) > params.max_overlap; });
+      if (!lost) {
+        kept.push_back(p);
+        continue;
+      }
+      res.changed.push_back({p.uid, true, false, p.pose, 0.0, 0});
+      log::debug("assignLookalikes: uid ", p.uid, " left out (its place went to a lookalike)");
+    }
+    res.arrangement.placements = std::move(kept);
+    for (const auto& [m, s] : assigned) {
+      const Fill& f = fill[m * ns + s];
+      const std::int32_t uid = members[m];
+      if (slots[s].occupant == uid) {
+        res.arrangement.placements.push_back(*before.find(uid));  // where it was
+        continue;
+      }
+      res.changed.push_back({uid, chosen.find(uid) != nullptr, true, f.pose, f.score, slots[s].occupant});
+      log::debug("assignLookalikes: uid ", uid, " takes the place of ", slots[s].occupant ? std::to_string(slots[s].occupant) : std::string("a proposal"),
+                 " (score ", f.score, ", the slot's ", slots[s].score, ")");
+      res.arrangement.placements.push_back({uid, f.pose, f.score});
+    }
+    std::sort(res.arrangement.placements.begin(), res.arrangement.placements.end(),
+              [](const Placement& x, const Placement& y) { return x.uid < y.uid; });
+  }
+  std::sort(res.changed.begin(), res.changed.end(), [](const LookalikeDecision& a, const LookalikeDecision& b) { return a.uid < b.uid; });
   return res;
 }
 

@@ -182,6 +182,11 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     arranged.arrangement = std::move(rescued.arrangement);
     out.rescued = std::move(rescued.rescued);
   }
+  if (params.lookalike.enabled) {
+    LookalikeResult matched = assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, params.lookalike);
+    arranged.arrangement = std::move(matched.arrangement);
+    out.reassigned = std::move(matched.changed);
+  }
   if (params.carry.enabled && proposals.field) {
     CarryParams cp = params.carry;
     cp.seed = params.propose.seed;
@@ -252,7 +257,8 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   out.changes = changesBetween(model, previous, out.model, out.arrangement, params);
   out.seconds = since(t_all);
   const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const CarryDecision& d) { return d.applied; });
-  log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.rescued.size(), " re-identified, ", carried_n,
+  log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.rescued.size(), " re-identified, ",
+            out.reassigned.size(), " matched among lookalikes, ", carried_n,
             " carried on a moved support), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",
             out.seconds, " s");
   return out;

@@ -2,8 +2,9 @@
 // One inductive step of Rescan (paper section 3, BRIEF section 1): from the temporal model M_{i-1} and a new
 // scan S_i to a segmentation of S_i whose instance ids are the model's uids, and the updated model M_i.
 //   pose proposal -> static structure -> arrangement optimisation (then re-identification of poorly
-//   explained placements and objects carried on moved supports, carried.h) -> segmentation transfer ->
-//   graph-cut smoothing -> label fill (label_fill.h) -> geometry fusion and model update
+//   explained placements, lookalikes matched by least motion, objects carried on moved supports: carried.h)
+//   -> segmentation transfer -> graph-cut smoothing -> label fill (label_fill.h) -> geometry fusion and
+//   model update
 // No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed
 // through (nullptr = CPU reference kernels).
 //
@@ -54,6 +55,8 @@ struct StepParams {
   CarryParams carry;
   // Poorly explained placements re-identified from the proposals (carried.h), before the carried pass.
   RescueParams rescue;
+  // Lookalikes matched to the places the scan shows them by least motion (carried.h), after the rescue.
+  LookalikeParams lookalike;
   transfer::TransferParams transfer;
   transfer::SmoothParams smooth;
   bool smooth_enabled = true;       // graph-cut smoothing of the transferred labels
@@ -103,6 +106,7 @@ struct StepResult {
   std::size_t kept_points = 0;      // scan points labelled from the previous scan (unmoved objects, structure)
   FillResult fill;                  // points labelled by the static fill and by growth
   std::vector<RescueDecision> rescued; // placements replaced by a proposal (carried.h)
+  std::vector<LookalikeDecision> reassigned;  // lookalikes given another place or left out (carried.h)
   std::vector<CarryDecision> carried;  // objects on a moved support (carried.h), applied or not
   bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)
 };
