@@ -32,7 +32,7 @@ void addAblateCommand(CLI::App& app) {
   cmd->add_option("dataset", o->dataset, "Dataset root (scene_list.txt, <scene>/gt_segmentation/)")->required();
   cmd->add_option("--out", o->out, "Output folder: <out>/<row>/<scene>/..., ablation.md, ablation.json")->required();
   cmd->add_option("--row", o->rows,
-                  "Only this row (repeatable): no-coverage, no-geometry, no-intersection, no-hysteresis, full, pipeline");
+                  "Only this row (repeatable): no-coverage, no-geometry, no-intersection, no-hysteresis, full, arrangement");
   cmd->add_option("--scene", o->scenes, "Only this scene (repeatable)");
   cmd->add_option("--jobs", o->jobs, "Scenes processed at once (stages are parallel inside each)")
       ->check(CLI::Range(1, 256))

@@ -30,7 +30,7 @@ std::vector<AblationRow> paperAblationRows() {
           {"no-intersection", "no intersection term", terms(true, true, false, true)},
           {"no-hysteresis", "no hysteresis term", terms(true, true, true, false)},
           {"full", "full method", terms(true, true, true, true)},
-          {"pipeline", "full method + rescue and carry passes", terms(true, true, true, true), true}};
+          {"arrangement", "full method's arrangement alone (no passes)", terms(true, true, true, true), false}};
 }
 
 std::vector<AblationRow> ablationRowsByName(const std::vector<std::string>& names) {
@@ -45,7 +45,7 @@ std::vector<AblationRow> ablationRowsByName(const std::vector<std::string>& name
       }
     if (!found)
       throw InvalidArgument("unknown ablation row '" + n +
-                            "' (rows: no-coverage, no-geometry, no-intersection, no-hysteresis, full, pipeline)");
+                            "' (rows: no-coverage, no-geometry, no-intersection, no-hysteresis, full, arrangement)");
   }
   return rows;
 }
@@ -71,6 +71,7 @@ AblationResult runAblation(const store::Dataset& dataset, const std::filesystem:
     bp.scene.step.arrange.enabled = row.enabled;
     if (!row.passes) {
       bp.scene.step.rescue.enabled = false;
+      bp.scene.step.lookalike.enabled = false;
       bp.scene.step.carry.enabled = false;
     }
     bp.scene.pictures = false;
@@ -140,9 +141,9 @@ std::string ablationMarkdown(const AblationResult& result, const std::string& co
                   f3(c.ap50).c_str(), f3(c.it).c_str(), f3(c.moved).c_str());
     os << buf;
   }
-  os << "\nNYU40 variant (the paper's). The term rows and the full method are the paper's arrangement alone; the "
-        "last row adds the passes after it (re-identification, carried objects). The paper's Table 2, on its own "
-        "dataset, for reference:\n\n";
+  os << "\nNYU40 variant (the paper's). Each term row is the whole pipeline without that arrangement term; the "
+        "last row is the full method's arrangement without the passes after it (re-identification, lookalikes, "
+        "carried objects). The paper's Table 2, on its own dataset, for reference:\n\n";
   os << "| row | SL | AP50 | Instance Transfer |\n| --- | --- | --- | --- |\n";
   for (const auto& p : paperAblationNumbers()) {
     std::snprintf(buf, sizeof buf, "| %s | %.3f | %.3f | %.3f |\n", p.row, p.semantic_label, p.ap50, p.instance_transfer);

@@ -1,10 +1,12 @@
 #pragma once
 // The paper's Table 2 on any dataset (issue 9): the full method and one row per arrangement term left out
 // (coverage, geometry, intersection, hysteresis), each a complete batch run into its own folder and scored
-// like `rescan eval`, beside the no-motion baseline. These rows measure the paper's arrangement alone: the
-// passes after it (re-identification and carried objects, carried.h) are off in them, because they repair
-// what a missing term breaks; a last row, "pipeline", is the whole default pipeline with those passes. Rows resume like batches: a killed ablation run picks
-// up where it stopped.
+// like `rescan eval`, beside the no-motion baseline. Every row but the last is the whole pipeline, the
+// passes after the arrangement included (re-identification, lookalikes, carried objects: carried.h), with
+// the row's terms; "full" keeps them all. The passes score with the proposals, not with the arrangement's
+// terms, so a term row shows what the term adds to the method as it runs. The last row, "arrangement", is
+// the full method's arrangement alone (the passes off), the paper's method as it stands. Rows resume like
+// batches: a killed ablation run picks up where it stopped.
 //
 // Layout under <out>/: <row>/<scene>/... (scene_run.h, pictures off), baseline/, ablation.md, ablation.json.
 #include <filesystem>
@@ -23,11 +25,11 @@ struct AblationRow {
   std::string name;                // folder and key: "full", "no-coverage", ...
   std::string label;               // table text: "full method", "no coverage term", ...
   arrange::TermSwitches enabled;   // the arrangement terms this row keeps
-  bool passes = false;             // the rescue and carry passes after the arrangement (carried.h)
+  bool passes = true;              // the passes after the arrangement (rescue, lookalikes, carry: carried.h)
 };
 
 // The paper's rows in its order: no coverage, no geometry, no intersection, no hysteresis, full; then
-// "pipeline" (full, with the passes).
+// "arrangement" (full, without the passes).
 std::vector<AblationRow> paperAblationRows();
 // Those rows whose names are listed (any order kept as given). Throws InvalidArgument naming an unknown row.
 std::vector<AblationRow> ablationRowsByName(const std::vector<std::string>& names);

@@ -19,13 +19,14 @@ TEST(Ablation, PaperRowsLeaveOutOneTermEach) {
   const auto rows = paperAblationRows();
   ASSERT_EQ(rows.size(), 6u);
   EXPECT_EQ(rows[4].name, "full");
-  EXPECT_FALSE(rows[4].passes);
-  EXPECT_EQ(rows.back().name, "pipeline");
-  EXPECT_TRUE(rows.back().passes);
+  EXPECT_EQ(rows.back().name, "arrangement");
+  EXPECT_FALSE(rows.back().passes);
   for (std::size_t i = 0; i + 2 < rows.size(); ++i) {
     const auto& e = rows[i].enabled;
     EXPECT_EQ(int(e.coverage) + int(e.geometry) + int(e.intersection) + int(e.hysteresis), 3) << rows[i].name;
+    EXPECT_TRUE(rows[i].passes) << rows[i].name << ": the pipeline without one term";
   }
+  EXPECT_TRUE(rows[4].passes);
   EXPECT_FALSE(rows[0].enabled.coverage);
   EXPECT_FALSE(rows[3].enabled.hysteresis);
   const auto picked = ablationRowsByName({"full", "no-geometry"});
