@@ -322,6 +322,7 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
 namespace {
 
 double motionOf(const Placement* before, const Pose& to, const LookalikeParams& p) {
+  if (!p.least_motion) return 0.0;
   if (!before) return p.unseen_motion;
   const double unseen = before->score < p.slot_score ? p.unseen_motion : 0.0;
   return unseen + before->pose.floorDistanceTo(to) + p.yaw_weight * std::abs(yawDelta(before->pose, to));
@@ -446,38 +447,32 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
         assigned.push_back({m, col_of[m]});
         taken.push_back(posedBox(objectOf(model, members[m], "assignLookalikes"), fill[m * ns + col_of[m]].pose, params.contact));
       }
-    const Arrangement before = res.arrangement;
-    std::vector<Placement> kept;
-    for (const Placement& p : before.placements) {
-      if (!isMember(p.uid)) {
-        kept.push_back(p);
-        continue;
-      }
+    // A member without a slot loses its placement when that explained scan points (its slot went to
+    // another member) or overlaps a slot taken; otherwise it keeps it (a poorly explained one).
+    std::vector<std::int32_t> lost;
+    for (const Placement& p : res.arrangement.placements) {
+      if (!isMember(p.uid)) continue;
       const std::size_t m = indexOf(p.uid);
-      const bool has_slot = std::any_of(assigned.begin(), assigned.end(), [&](const auto& a) { return a.first == m; });
-      if (has_slot) continue;  // placed below
+      if (std::any_of(assigned.begin(), assigned.end(), [&](const auto& a) { return a.first == m; })) continue;
       const Aabb b = posedBox(objectOf(model, p.uid, "assignLookalikes"), p.pose, params.contact);
-      const bool lost = p.score >= params.slot_score ||
-                        std::any_of(taken.begin(), taken.end(), [&](const Aabb& t) { return boxOverlap(b, t) > params.max_overlap; });
-      if (!lost) {
-        kept.push_back(p);
+      if (p.score < params.slot_score &&
+          std::none_of(taken.begin(), taken.end(), [&](const Aabb& t) { return boxOverlap(b, t) > params.max_overlap; }))
         continue;
-      }
+      lost.push_back(p.uid);
       res.changed.push_back({p.uid, true, false, p.pose, 0.0, 0});
       log::debug("assignLookalikes: uid ", p.uid, " left out (its place went to a lookalike)");
     }
-    res.arrangement.placements = std::move(kept);
+    std::erase_if(res.arrangement.placements, [&](const Placement& p) {
+      return std::find(lost.begin(), lost.end(), p.uid) != lost.end();
+    });
     for (const auto& [m, s] : assigned) {
       const Fill& f = fill[m * ns + s];
       const std::int32_t uid = members[m];
-      if (slots[s].occupant == uid) {
-        res.arrangement.placements.push_back(*before.find(uid));  // where it was
-        continue;
-      }
+      if (slots[s].occupant == uid) continue;  // where it was
       res.changed.push_back({uid, chosen.find(uid) != nullptr, true, f.pose, f.score, slots[s].occupant});
       log::debug("assignLookalikes: uid ", uid, " takes the place of ", slots[s].occupant ? std::to_string(slots[s].occupant) : std::string("a proposal"),
                  " (score ", f.score, ", the slot's ", slots[s].score, ")");
-      res.arrangement.placements.push_back({uid, f.pose, f.score});
+      place(res.arrangement, uid, f.pose, f.score);
     }
     std::sort(res.arrangement.placements.begin(), res.arrangement.placements.end(),
               [](const Placement& x, const Placement& y) { return x.uid < y.uid; });

@@ -105,7 +105,8 @@ struct RescueParams {
   double poor_score = 0.60;     // score: placements scoring below this (and objects left out) are looked at
   double min_score = 0.60;      // score: the proposal taken scores above this
   double min_gain = 0.30;       // score: ... and at least this above the chosen placement's
-  double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side)
+  double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side);
+                                //   1: no occupancy check (the intersection idea off, as its ablation row)
   double contact = 0.02;        // metres: boxes that merely touch (a lamp on a night stand) do not overlap
 };
 
@@ -153,7 +154,10 @@ struct LookalikeParams {
   double unseen_motion = 3.0;       // metres charged on top to a member the previous scan did not show (left
                                     //   out, or placed scoring below slot_score: most likely taken away)
   double max_overlap = 0.25;        // as RescueParams: an unoccupied proposal's box overlaps no placed
-  double contact = 0.02;            //   object's by more than this (fraction; boxes shrunk by contact, metres)
+  double contact = 0.02;            //   object's by more than this (fraction; boxes shrunk by contact, metres;
+                                    //   1: no check)
+  bool least_motion = true;         // off: the matching fills as many slots as it can and keeps the
+                                    //   arrangement's choices otherwise (the hysteresis idea off)
 };
 
 struct LookalikeDecision {

@@ -177,13 +177,20 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   ain.previous = &previous;
   ain.step = step;
   arrange::ArrangeResult arranged = arrange::optimizeArrangement(ain, params.arrange);
+  // The passes apply two of the arrangement's terms again: the intersection term (a pass never puts an
+  // object where another is) and the hysteresis prior (lookalikes matched by least motion). A term switched
+  // off is off there too, so that an ablation row measures the idea, not only its place in the objective.
+  RescueParams rescue = params.rescue;
+  LookalikeParams lookalike = params.lookalike;
+  if (!params.arrange.enabled.intersection) rescue.max_overlap = lookalike.max_overlap = 1.0;
+  if (!params.arrange.enabled.hysteresis) lookalike.least_motion = false;
   if (params.rescue.enabled) {
-    RescueResult rescued = rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, params.rescue);
+    RescueResult rescued = rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue);
     arranged.arrangement = std::move(rescued.arrangement);
     out.rescued = std::move(rescued.rescued);
   }
   if (params.lookalike.enabled) {
-    LookalikeResult matched = assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, params.lookalike);
+    LookalikeResult matched = assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike);
     arranged.arrangement = std::move(matched.arrangement);
     out.reassigned = std::move(matched.changed);
   }

@@ -245,6 +245,12 @@ TEST(Rescue, APlaceAnotherObjectOccupiesIsNotTaken) {
   // The next proposal (0.7, free) is still 0.65 above the chosen pose's score: it is taken instead.
   ASSERT_EQ(r.rescued.size(), 1u);
   EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(Pose::floor(-2.0, 2.0, 0.0)));
+  // With the occupancy check off (the intersection idea off, as its ablation row runs) the best is taken.
+  RescueParams overlapping;
+  overlapping.max_overlap = 1.0;
+  const RescueResult r1 = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, overlapping);
+  ASSERT_EQ(r1.rescued.size(), 1u);
+  EXPECT_TRUE(r1.arrangement.find(kChair)->pose.isApprox(c.chair_new));
   RescueParams strict;
   strict.min_score = 0.75;
   const RescueResult r2 = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, strict);
@@ -330,6 +336,18 @@ TEST(Lookalikes, TheNearerChairTakesThePlaceAndTheFarOneIsLeftOut) {
     EXPECT_LT(r.arrangement.placements[i - 1].uid, r.arrangement.placements[i].uid);
 }
 
+TEST(Lookalikes, WithoutLeastMotionTheArrangementsChoiceStands) {
+  // The hysteresis idea off (as its ablation row runs): both matchings fill the two places the scan shows,
+  // so nothing prefers moving chair 11 over chair 12.
+  const LookalikeCase c;
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.D, 0.75}});
+  LookalikeParams no_motion;
+  no_motion.least_motion = false;
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals, no_motion);
+  EXPECT_TRUE(r.changed.empty());
+  expectSamePlacements(r.arrangement, chosen);
+}
+
 TEST(Lookalikes, AChairThePreviousScanDidNotShowIsChargedAsTakenAway) {
   LookalikeCase c;
   c.previous.placements[2].score = 0.1;  // chair 11 was not seen at B last time
@@ -369,6 +387,11 @@ TEST(Lookalikes, AMovedObjectTakesTheNearerOfTwoPlacesTheScanShowsIt) {
   Arrangement with_table = chosen;
   with_table.placements.push_back({20, near, 0.9});
   EXPECT_TRUE(assignLookalikes(occupied.model, c.previous, with_table, c.proposals).changed.empty());
+  LookalikeParams overlapping;  // the occupancy check off: the table's place is a slot too
+  overlapping.max_overlap = 1.0;
+  const LookalikeResult ro = assignLookalikes(occupied.model, c.previous, with_table, c.proposals, overlapping);
+  ASSERT_EQ(ro.changed.size(), 1u);
+  EXPECT_TRUE(ro.arrangement.find(kC10)->pose.isApprox(near));
   LookalikeParams strict;
   strict.proposal_score = 0.82;
   EXPECT_TRUE(assignLookalikes(c.model, c.previous, chosen, c.proposals, strict).changed.empty());
