@@ -48,8 +48,8 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
                 "Re-derive every label from the model (unmoved objects too), as the reference does");
   cmd->add_flag("--no-coverage", o.no_coverage, "Ablation: drop the coverage term");
   cmd->add_flag("--no-geometry", o.no_geometry, "Ablation: drop the geometry term");
-  cmd->add_flag("--no-intersection", o.no_intersection, "Ablation: drop the intersection term");
-  cmd->add_flag("--no-hysteresis", o.no_hysteresis, "Ablation: drop the hysteresis term");
+  cmd->add_flag("--no-intersection", o.no_intersection, "Ablation: drop the intersection term (and the passes' checks that a place is free)");
+  cmd->add_flag("--no-hysteresis", o.no_hysteresis, "Ablation: drop the hysteresis term (and the least-motion matching of lookalikes)");
 }
 
 void addPictureOptions(CLI::App* cmd, PictureOptions& o) {

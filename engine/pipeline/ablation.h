@@ -3,8 +3,10 @@
 // (coverage, geometry, intersection, hysteresis), each a complete batch run into its own folder and scored
 // like `rescan eval`, beside the no-motion baseline. Every row but the last is the whole pipeline, the
 // passes after the arrangement included (re-identification, lookalikes, carried objects: carried.h), with
-// the row's terms; "full" keeps them all. The passes score with the proposals, not with the arrangement's
-// terms, so a term row shows what the term adds to the method as it runs. The last row, "arrangement", is
+// the row's terms; "full" keeps them all. A term left out is left out of the passes too where they apply
+// its idea again (intersection: a pass puts no object where another is; hysteresis: lookalikes matched by
+// least motion; step.h), so a term row shows what the idea adds to the method as it runs. The passes'
+// scores are the proposals' (the geometry score), whatever the row. The last row, "arrangement", is
 // the full method's arrangement alone (the passes off), the paper's method as it stands. Rows resume like
 // batches: a killed ablation run picks up where it stopped.
 //

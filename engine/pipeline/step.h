@@ -43,7 +43,9 @@ struct StepParams {
   // arrangement left out scores the hysteresis of a long move (0.4, energy.h HysteresisParams::absent)
   // instead of not counting. A lighter hysteresis (0.3) was better without the passes after the
   // arrangement (rescue and carry, carried.h); with them the paper's weight is as good on the paper preset
-  // and better on the tiny preset (docs/arrangement.md "Weights").
+  // and better on the tiny preset (docs/arrangement.md "Weights"). A term that `arrange.enabled` switches
+  // off is off in the passes too: no intersection, no occupancy checks in the rescue and lookalike passes
+  // (max_overlap 1); no hysteresis, no least-motion matching of lookalikes (LookalikeParams::least_motion).
   arrange::ArrangeParams arrange = [] {
     arrange::ArrangeParams a;
     a.hysteresis.absent = 0.4;

@@ -336,16 +336,19 @@ TEST(Lookalikes, TheNearerChairTakesThePlaceAndTheFarOneIsLeftOut) {
     EXPECT_LT(r.arrangement.placements[i - 1].uid, r.arrangement.placements[i].uid);
 }
 
-TEST(Lookalikes, WithoutLeastMotionTheArrangementsChoiceStands) {
-  // The hysteresis idea off (as its ablation row runs): both matchings fill the two places the scan shows,
-  // so nothing prefers moving chair 11 over chair 12.
+TEST(Lookalikes, OffOrWithoutLeastMotionTheArrangementsChoiceStands) {
+  // Without least motion (the hysteresis idea off, as its ablation row runs) both matchings fill the two
+  // places the scan shows, so nothing prefers moving chair 11 over chair 12.
   const LookalikeCase c;
   const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.D, 0.75}});
-  LookalikeParams no_motion;
+  LookalikeParams off, no_motion;
+  off.enabled = false;
   no_motion.least_motion = false;
-  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals, no_motion);
-  EXPECT_TRUE(r.changed.empty());
-  expectSamePlacements(r.arrangement, chosen);
+  for (const LookalikeParams& p : {off, no_motion}) {
+    const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals, p);
+    EXPECT_TRUE(r.changed.empty());
+    expectSamePlacements(r.arrangement, chosen);
+  }
 }
 
 TEST(Lookalikes, AChairThePreviousScanDidNotShowIsChargedAsTakenAway) {
@@ -397,14 +400,9 @@ TEST(Lookalikes, AMovedObjectTakesTheNearerOfTwoPlacesTheScanShowsIt) {
   EXPECT_TRUE(assignLookalikes(c.model, c.previous, chosen, c.proposals, strict).changed.empty());
 }
 
-TEST(Lookalikes, OffAndBadInput) {
+TEST(Lookalikes, BadInputThrows) {
   const LookalikeCase c;
   const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.D, 0.75}});
-  LookalikeParams off;
-  off.enabled = false;
-  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals, off);
-  EXPECT_TRUE(r.changed.empty());
-  expectSamePlacements(r.arrangement, chosen);
   LookalikeParams bad;
   bad.match_radius = -1.0;
   EXPECT_THROW(assignLookalikes(c.model, c.previous, chosen, c.proposals, bad), InvalidArgument);
