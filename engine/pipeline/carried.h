@@ -148,7 +148,9 @@ struct LookalikeParams {
   bool enabled = true;              // off: the placements as they are
   double slot_score = 0.40;         // score: a placement scoring at least this explains scan points
   double proposal_score = 0.70;     // score: an unoccupied proposal scoring at least this is a slot too
-  double score_tolerance = 0.15;    // score: a member's proposal fills a slot scoring down to this below it
+  double score_tolerance = 0.05;    // score: a member's proposal fills a slot scoring down to this below it
+                                    //   (0.15 let a different lamp of the class, scoring 0.14 lower, take a
+                                    //   lamp's place: docs/arrangement.md "Lookalikes")
   double match_radius = 0.25;       // metres on the floor: a proposal this close to a slot is at that slot
   double yaw_weight = 0.2;          // metres of motion charged per radian of yaw
   double unseen_motion = 3.0;       // metres charged on top to a member the previous scan did not show (left
