@@ -44,6 +44,12 @@ jobs="$(nproc 2>/dev/null || echo 2)"
 type=Release
 flags=()
 if [ "$sanitize" = 1 ]; then type=RelWithDebInfo; flags+=(-DRESCAN_SANITIZE=ON -DRESCAN_BUILD_BENCH=OFF); fi
+# ccache (when installed) makes rebuilds, clean clones and sibling worktrees reuse earlier compiles;
+# CCACHE_BASEDIR keeps the cache keys free of the checkout's absolute path.
+if command -v ccache >/dev/null; then
+  flags+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$root}"
+fi
 echo "setup: configuring $type build in $build_dir" >&2
 cmake -S "$root" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE="$type" "${flags[@]}" "${extra[@]}" >&2
 echo "setup: building with $jobs jobs" >&2
