@@ -2,10 +2,15 @@ cmake_minimum_required(VERSION 3.25)
 project(rescan_engine VERSION 0.1.0 LANGUAGES CXX C)
 
 # Rescan engine: inductive instance segmentation of indoor rescans (Halber et al., ICCV 2019).
-# Modules (one library each, dependencies flow one way):
-#   core <- points <- io <- store <- {eval, synth, spatial}
-#   core <- gpu <- {kernels, render};  core <- vdb;  shaders (SPIR-V headers) -> {kernels, render}
-#   {kernels, vdb, spatial, store, points} <- pipeline <- cli
+# Modules, one library each; a module uses only modules on the floors below it (no cycles):
+#   0  core                                   (Eigen)
+#   1  points, io, spatial, gpu               each on core alone (spatial: Embree; gpu: Vulkan)
+#   2  store <- io;  synth <- spatial (points, io inside);  vdb <- points (OpenVDB);
+#      kernels <- gpu, points (+ shaders);  render <- gpu (+ shaders)
+#   3  eval <- store, points;  propose <- kernels, vdb field, store;  arrange <- kernels, vdb;
+#      transfer <- spatial, vdb surface, store
+#   4  pipeline <- propose, arrange, transfer, eval (render and gpu inside only)
+#   5  cli (the `rescan` tool) <- everything
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -1,6 +1,6 @@
 // Pose scoring and ICP kernels (Rescan section 3.3): poses scored per second, Vulkan (lavapipe here)
 // against the CPU reference, across object sizes and pose counts; and the NearestField build.
-// Counters: poses/s, point-poses/s, GFLOP/s (useful arithmetic, kernels/score_poses.h) and the fraction
+// Counters: poses/s, point-poses/s, GFLOP/s (useful arithmetic, kernels/propose/score_poses.h) and the fraction
 // of lavapipe's peak (~27 GFLOP/s on both cores of this machine, docs/propose.md). Label: the device.
 #include <benchmark/benchmark.h>
 
@@ -8,9 +8,9 @@
 
 #include "engine/core/random.h"
 #include "engine/gpu/context.h"
-#include "kernels/icp_step.h"
-#include "kernels/score_poses.h"
-#include "vdb/nearest_field.h"
+#include "kernels/propose/icp_step.h"
+#include "kernels/propose/score_poses.h"
+#include "vdb/propose/build_nearest_field.h"
 
 namespace rescan {
 namespace {

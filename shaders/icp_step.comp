@@ -3,7 +3,7 @@
 // the 16 numbers of rescan::IcpSystem (engine/core/icp_system.h) over correspondences (posed object point
 // -> field's nearest scan point within max_dist, normals within the cone). Sums in point
 // order (one invocation per pose): the same result on every run. The host solves
-// (solveIcpStep). CPU reference: kernels/icp_step_cpu.cpp.
+// (solveIcpStep). CPU reference: kernels/propose/icp_step_cpu.cpp.
 #extension GL_GOOGLE_include_directive : require
 #include "icp_step_layout.h"
 

@@ -2,7 +2,7 @@
 // Pose score (Rescan section 3.3, BRIEF section 4): for one pose per invocation, the sum over object points
 // of 0.05 exp(-theta^2 / (2 0.5^2)) + 0.95 exp(-d^2 / (2 0.10^2)) for the nearest scan point within
 // max_dist with normals within the cone (else 0), in fixed point (1/65536) so that the sum is exact and
-// independent of the order of the additions. CPU reference: kernels/score_poses_cpu.cpp.
+// independent of the order of the additions. CPU reference: kernels/propose/score_poses_cpu.cpp.
 #extension GL_GOOGLE_include_directive : require
 #include "score_poses_layout.h"
 

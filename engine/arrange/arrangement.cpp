@@ -12,7 +12,7 @@
 #include "engine/core/error.h"
 #include "engine/core/log.h"
 #include "engine/core/random.h"
-#include "vdb/occupancy.h"
+#include "vdb/arrange/occupancy.h"
 
 namespace rescan::arrange {
 namespace {

@@ -1,7 +1,7 @@
 #pragma once
 // The four terms of the arrangement objective (Rescan section 3.4, BRIEF section 4; docs/arrangement.md),
 // each in [0, 1], higher is better, and their weighted mean. Closed forms only; the voxel work lives in
-// vdb/occupancy.h and the incremental bookkeeping in arrangement.cpp.
+// vdb/arrange/occupancy.h and the incremental bookkeeping in arrangement.cpp.
 #include <cstddef>
 
 #include "engine/core/math.h"

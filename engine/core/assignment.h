@@ -1,7 +1,7 @@
 #pragma once
 // Minimum-cost assignment (Kuhn-Munkres with potentials, O(n^3)): the one-to-one matching of n rows to n
 // columns of a square cost matrix whose summed cost is smallest. Used where identities are matched, e.g.
-// lookalike objects to the places the scan shows them (engine/pipeline/carried.h).
+// lookalike objects to the places the scan shows them (engine/arrange/lookalikes.h).
 #include <cstddef>
 #include <vector>
 

@@ -1,9 +1,9 @@
 #pragma once
-// The paper's Table 2 on any dataset (issue 9): the full method and one row per arrangement term left out
+// The paper's Table 2 on any dataset: the full method and one row per arrangement term left out
 // (coverage, geometry, intersection, hysteresis), each a complete batch run into its own folder and scored
 // like `rescan eval`, beside the no-motion baseline. Every row but the last is the whole pipeline, the
-// passes after the arrangement included (re-identification, lookalikes, carried objects: carried.h), with
-// the row's terms; "full" keeps them all. A term left out is left out of the passes too where they apply
+// passes after the arrangement included (re-identification, lookalikes, carried objects:
+// engine/arrange/rescue.h, lookalikes.h, carry.h), with the row's terms; "full" keeps them all. A term left out is left out of the passes too where they apply
 // its idea again (intersection: a pass puts no object where another is; hysteresis: lookalikes matched by
 // least motion; step.h), so a term row shows what the idea adds to the method as it runs. The passes'
 // scores are the proposals' (the geometry score), whatever the row. The last row, "arrangement", is
@@ -27,7 +27,7 @@ struct AblationRow {
   std::string name;                // folder and key: "full", "no-coverage", ...
   std::string label;               // table text: "full method", "no coverage term", ...
   arrange::TermSwitches enabled;   // the arrangement terms this row keeps
-  bool passes = true;              // the passes after the arrangement (rescue, lookalikes, carry: carried.h)
+  bool passes = true;              // the passes after the arrangement (engine/arrange: rescue, lookalikes, carry)
 };
 
 // The paper's rows in its order: no coverage, no geometry, no intersection, no hysteresis, full; then

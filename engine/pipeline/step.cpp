@@ -180,29 +180,29 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   // The passes apply two of the arrangement's terms again: the intersection term (a pass never puts an
   // object where another is) and the hysteresis prior (lookalikes matched by least motion). A term switched
   // off is off there too, so that an ablation row measures the idea, not only its place in the objective.
-  RescueParams rescue = params.rescue;
-  LookalikeParams lookalike = params.lookalike;
+  arrange::RescueParams rescue = params.rescue;
+  arrange::LookalikeParams lookalike = params.lookalike;
   if (!params.arrange.enabled.intersection) rescue.max_overlap = lookalike.max_overlap = 1.0;
   if (!params.arrange.enabled.hysteresis) lookalike.least_motion = false;
   if (params.rescue.enabled) {
-    RescueResult rescued = rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue);
+    arrange::RescueResult rescued = arrange::rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue);
     arranged.arrangement = std::move(rescued.arrangement);
     out.rescued = std::move(rescued.rescued);
   }
   if (params.lookalike.enabled) {
-    LookalikeResult matched = assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike);
+    arrange::LookalikeResult matched = arrange::assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike);
     arranged.arrangement = std::move(matched.arrangement);
     out.reassigned = std::move(matched.changed);
   }
   if (params.carry.enabled && proposals.field) {
-    CarryParams cp = params.carry;
+    arrange::CarryParams cp = params.carry;
     cp.seed = params.propose.seed;
     cp.score = params.propose.score;
     cp.icp = params.propose.icp;
     cp.moved_distance = params.unmoved_distance;
     cp.moved_yaw = params.unmoved_yaw;
     const kernels::DeviceField dfield(ctx, *proposals.field);
-    CarryResult carried = carryOnSupports(model, previous, arranged.arrangement, dfield, &proposals.proposals, cp);
+    arrange::CarryResult carried = arrange::carryOnSupports(model, previous, arranged.arrangement, dfield, &proposals.proposals, cp);
     arranged.arrangement = std::move(carried.arrangement);
     out.carried = std::move(carried.decisions);
   }
@@ -238,7 +238,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     for (std::size_t i = 0; i < scan.size(); ++i)
       if (kept_point[i]) instance[i] = transferred.instance_id[i];
   }
-  out.fill = fillLabels(scan, statics.is_static, model, arranged.arrangement, instance, params.fill);
+  out.fill = transfer::fillLabels(scan, statics.is_static, model, arranged.arrangement, instance, params.fill);
   out.times.push_back({"smooth", since(t0)});
 
   out.segmented = *input.scan;
@@ -263,7 +263,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   for (const std::int32_t id : out.segmented.instance_id) out.labelled_points += id != kNoInstance;
   out.changes = changesBetween(model, previous, out.model, out.arrangement, params);
   out.seconds = since(t_all);
-  const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const CarryDecision& d) { return d.applied; });
+  const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const arrange::CarryDecision& d) { return d.applied; });
   log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.rescued.size(), " re-identified, ",
             out.reassigned.size(), " matched among lookalikes, ", carried_n,
             " carried on a moved support), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",

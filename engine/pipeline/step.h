@@ -1,15 +1,14 @@
 #pragma once
-// One inductive step of Rescan (paper section 3, BRIEF section 1): from the temporal model M_{i-1} and a new
+// One inductive step of Rescan (paper section 3, docs/stages.md): from the temporal model M_{i-1} and a new
 // scan S_i to a segmentation of S_i whose instance ids are the model's uids, and the updated model M_i.
-//   pose proposal -> static structure -> arrangement optimisation (then re-identification of poorly
-//   explained placements, lookalikes matched by least motion, objects carried on moved supports: carried.h)
-//   -> segmentation transfer -> graph-cut smoothing -> label fill (label_fill.h) -> geometry fusion and
-//   model update
+//   pose proposal -> static structure -> arrangement optimisation (then the passes that finish it:
+//   engine/arrange/rescue.h, lookalikes.h, carry.h) -> segmentation transfer -> graph-cut smoothing ->
+//   label fill (engine/transfer/label_fill.h) -> geometry fusion and model update
 // No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed
 // through (nullptr = CPU reference kernels).
 //
-// Unmoved objects keep their labels exactly (BRIEF section 6: the reference re-derives every label and falls
-// below a no-motion baseline). When the previous step's segmented scan is given, every object placed where
+// Unmoved objects keep their labels exactly (the authors' code re-derives every label and falls below a
+// no-motion baseline: docs/reference.md). When the previous step's segmented scan is given, every object placed where
 // it was (within `unmoved_distance` / `unmoved_yaw`) and all static structure transfer their labels from
 // their own points in that scan (static structure: also from its model geometry), as the no-motion baseline
 // would; only objects that moved, appeared or changed transfer from their model geometry at the new pose.
@@ -20,12 +19,14 @@
 #include <vector>
 
 #include "engine/arrange/arrangement.h"
+#include "engine/arrange/carry.h"
+#include "engine/arrange/lookalikes.h"
+#include "engine/arrange/rescue.h"
 #include "engine/arrange/static_structure.h"
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
-#include "engine/pipeline/carried.h"
-#include "engine/pipeline/label_fill.h"
 #include "engine/propose/propose.h"
+#include "engine/transfer/label_fill.h"
 #include "engine/transfer/model_update.h"
 #include "engine/transfer/smoothing.h"
 #include "engine/transfer/transfer.h"
@@ -41,28 +42,29 @@ struct StepParams {
   arrange::StaticParams statics;    // statics.oracle_from_labels: ORACLE mask from the scan's GT (comparison only)
   // The paper's arrangement (weights {2.0, 0.3, 1.0, 1.8}), except that an object of the previous
   // arrangement left out scores the hysteresis of a long move (0.4, energy.h HysteresisParams::absent)
-  // instead of not counting. A lighter hysteresis (0.3) was better without the passes after the
-  // arrangement (rescue and carry, carried.h); with them the paper's weight is as good on the paper preset
-  // and better on the tiny preset (docs/arrangement.md "Weights"). A term that `arrange.enabled` switches
-  // off is off in the passes too: no intersection, no occupancy checks in the rescue and lookalike passes
-  // (max_overlap 1); no hysteresis, no least-motion matching of lookalikes (LookalikeParams::least_motion).
+  // instead of not counting (docs/arrangement.md "Weights" has the measurements). A term that
+  // `arrange.enabled` switches off is off in the passes too: no intersection, no occupancy checks in the
+  // rescue and lookalike passes (max_overlap 1); no hysteresis, no least-motion matching of lookalikes
+  // (LookalikeParams::least_motion).
   arrange::ArrangeParams arrange = [] {
     arrange::ArrangeParams a;
     a.hysteresis.absent = 0.4;
     return a;
   }();
-  // Objects resting on a support that moved (carried.h), after the arrangement; its seed, score and icp
+  // Objects resting on a support that moved (engine/arrange/carry.h), after the arrangement; its seed, score and icp
   // are taken from `propose` and its moved_distance / moved_yaw from unmoved_distance / unmoved_yaw, so
   // its scores compare with the proposals'. carry.enabled = false: the arrangement's placements as they are.
-  CarryParams carry;
-  // Poorly explained placements re-identified from the proposals (carried.h), before the carried pass.
-  RescueParams rescue;
-  // Lookalikes matched to the places the scan shows them by least motion (carried.h), after the rescue.
-  LookalikeParams lookalike;
+  arrange::CarryParams carry;
+  // Poorly explained placements re-identified from the proposals (engine/arrange/rescue.h), before the
+  // carried pass.
+  arrange::RescueParams rescue;
+  // Lookalikes matched to the places the scan shows them by least motion (engine/arrange/lookalikes.h),
+  // after the rescue.
+  arrange::LookalikeParams lookalike;
   transfer::TransferParams transfer;
   transfer::SmoothParams smooth;
   bool smooth_enabled = true;       // graph-cut smoothing of the transferred labels
-  FillParams fill;                  // static fill and growth of the labels transfer leaves out (label_fill.h)
+  transfer::FillParams fill;        // static fill and growth of the labels transfer leaves out (label_fill.h)
   transfer::UpdateParams update;
   bool update_enabled = true;       // geometry fusion and new objects (off: the model keeps its geometry)
   bool keep_unmoved_labels = true;  // see the header comment; needs StepInput::previous_scan
@@ -106,10 +108,10 @@ struct StepResult {
   std::size_t static_points = 0;    // scan points found to be static structure
   std::size_t labelled_points = 0;  // scan points with an instance after smoothing
   std::size_t kept_points = 0;      // scan points labelled from the previous scan (unmoved objects, structure)
-  FillResult fill;                  // points labelled by the static fill and by growth
-  std::vector<RescueDecision> rescued; // placements replaced by a proposal (carried.h)
-  std::vector<LookalikeDecision> reassigned;  // lookalikes given another place or left out (carried.h)
-  std::vector<CarryDecision> carried;  // objects on a moved support (carried.h), applied or not
+  transfer::FillResult fill;        // points labelled by the static fill and by growth
+  std::vector<arrange::RescueDecision> rescued;        // placements replaced by a proposal (rescue.h)
+  std::vector<arrange::LookalikeDecision> reassigned;  // lookalikes given another place or left out
+  std::vector<arrange::CarryDecision> carried;         // objects on a moved support (carry.h), applied or not
   bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)
 };
 

@@ -15,7 +15,7 @@
 #include "engine/core/random.h"
 #include "engine/points/normals.h"
 #include "engine/points/sampling.h"
-#include "kernels/device_field.h"
+#include "kernels/propose/device_field.h"
 
 namespace rescan::propose {
 namespace {
@@ -66,7 +66,7 @@ double overlapOf(const std::vector<std::uint64_t>& a, const std::vector<std::uin
   return static_cast<double>(common) / static_cast<double>(std::min(a.size(), b.size()));
 }
 
-constexpr std::size_t kMaxScorePoints = 65535;  // kernels/score_poses.h limit
+constexpr std::size_t kMaxScorePoints = 65535;  // kernels/propose/score_poses.h limit
 
 bool byScore(const PoseCandidate& a, const PoseCandidate& b) { return a.score > b.score; }
 

@@ -13,9 +13,9 @@
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
 #include "engine/core/proposal.h"
-#include "kernels/icp_step.h"
-#include "kernels/score_poses.h"
-#include "vdb/nearest_field.h"
+#include "kernels/propose/icp_step.h"
+#include "kernels/propose/score_poses.h"
+#include "vdb/propose/build_nearest_field.h"
 
 namespace rescan::gpu {
 class Context;
@@ -67,7 +67,7 @@ struct ProposeResult {
   std::size_t point_pose_evaluations = 0;  // sum of poses x object points over every score and ICP call
   double field_seconds = 0.0;       // building and uploading the scan's NearestField
   // The scan's NearestField (scan frame, params.field), kept so later stages can score further poses
-  // against the same scan (pipeline/carried.h) without building it again.
+  // against the same scan (engine/arrange/carry.h) without building it again.
   std::shared_ptr<const NearestField> field;
   double seconds = 0.0;             // whole stage, wall time
   std::string device;               // "cpu" or the Vulkan device name

@@ -1,4 +1,4 @@
-# rescan_transfer: segmentation transfer, graph-cut smoothing, geometry fusion, model update
+# rescan_transfer: segmentation transfer, graph-cut smoothing, label fill, geometry fusion, model update
 # (Rescan sections 3.5 and 3.6).
 rescan_glob_library(rescan_transfer
   GLOBS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp

@@ -9,7 +9,7 @@
 
 #include "engine/core/icp_system.h"
 #include "engine/core/point_cloud.h"
-#include "vdb/surface.h"
+#include "vdb/transfer/surface.h"
 
 namespace rescan::transfer {
 

@@ -1,4 +1,4 @@
-// icp_step.comp <-> kernels/icp_step_gpu.cpp (gravity-constrained point-to-plane ICP, engine/core/icp_system.h).
+// icp_step.comp <-> kernels/propose/icp_step_gpu.cpp (gravity-constrained point-to-plane ICP, engine/core/icp_system.h).
 // Bindings: 0 block_table int[], 1 leaf_voxels int[], 2 scan PointNormal[], 3 object PointNormal[],
 //           4 poses PoseRows[] (with pivot), 5 out IcpPartial[] (one per pose).
 // One invocation per pose (ICP_WORKGROUP poses per workgroup), pose = gl_GlobalInvocationID.x +

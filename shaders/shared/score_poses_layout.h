@@ -1,4 +1,4 @@
-// score_poses.comp <-> kernels/score_poses_gpu.cpp (Rescan section 3.3 pose score, BRIEF section 4).
+// score_poses.comp <-> kernels/propose/score_poses_gpu.cpp (Rescan section 3.3 pose score, BRIEF section 4).
 // Bindings: 0 block_table int[], 1 leaf_voxels int[], 2 scan PointNormal[], 3 object PointNormal[],
 //           4 poses PoseRows[], 5 out uint[] (per pose: sum of per-point scores in 1/65536 units).
 // One invocation per pose (SCORE_WORKGROUP poses per workgroup); invocation (x, y) scores pose

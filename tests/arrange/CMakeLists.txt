@@ -1,1 +1,1 @@
-rescan_test_folder(DEPS rescan_arrange rescan_synth rescan_store rescan_io)
+rescan_test_folder(DEPS rescan_arrange rescan_vdb_field rescan_synth rescan_store rescan_io)

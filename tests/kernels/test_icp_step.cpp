@@ -11,10 +11,10 @@
 #include "engine/core/error.h"
 #include "engine/core/random.h"
 #include "engine/gpu/context.h"
-#include "kernels/icp_step.h"
+#include "kernels/propose/icp_step.h"
 #include "tests/support/fixtures.h"
 #include "tests/support/gpu_context.h"
-#include "vdb/nearest_field.h"
+#include "vdb/propose/build_nearest_field.h"
 
 namespace rescan {
 namespace {

@@ -12,10 +12,10 @@
 #include "engine/core/error.h"
 #include "engine/core/random.h"
 #include "engine/gpu/context.h"
-#include "kernels/score_poses.h"
+#include "kernels/propose/score_poses.h"
 #include "tests/support/fixtures.h"
 #include "tests/support/gpu_context.h"
-#include "vdb/nearest_field.h"
+#include "vdb/propose/build_nearest_field.h"
 
 namespace rescan {
 namespace {

@@ -68,6 +68,17 @@ PointCloud boxSurface(const Vec3f& mn, const Vec3f& mx, float spacing, std::int3
   return c;
 }
 
+PointCloud floorGrid(float half, float spacing) {
+  PointCloud f;
+  const int n = static_cast<int>(std::lround(2.f * half / spacing));
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) {
+      f.positions.push_back({-half + spacing * i, 0.f, -half + spacing * j});
+      f.normals.push_back({0.f, 1.f, 0.f});
+    }
+  return f;
+}
+
 TriangleMesh boxMesh(const Vec3f& mn, const Vec3f& mx) {
   TriangleMesh m;
   for (int i = 0; i < 8; ++i)

@@ -22,6 +22,10 @@ std::filesystem::path freshDir(const std::string& tag = "");
 PointCloud boxSurface(const Vec3f& min, const Vec3f& max, float spacing, std::int32_t class_id = -1,
                       std::int32_t instance = kNoInstance);
 
+// A square floor at y = 0 from -half to +half metres in x and z, a point every `spacing` metres (the
+// last row short of +half), normals up.
+PointCloud floorGrid(float half = 3.f, float spacing = 0.05f);
+
 // A closed box mesh (12 triangles, outward winding).
 TriangleMesh boxMesh(const Vec3f& min, const Vec3f& max);
 

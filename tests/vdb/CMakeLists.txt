@@ -2,7 +2,7 @@
 file(GLOB tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src ${tests})
   get_filename_component(stem ${src} NAME_WE)
-  if(stem MATCHES "^test_nearest_field")
+  if(stem MATCHES "^test_build_nearest_field")
     set(lib rescan_vdb_field)
   elseif(stem MATCHES "^test_surface")
     set(lib rescan_vdb_surface)

@@ -1,5 +1,5 @@
-// VoxelSet and pairwiseOverlaps (vdb/occupancy.h) against closed forms on box fixtures.
-#include "vdb/occupancy.h"
+// VoxelSet and pairwiseOverlaps (vdb/arrange/occupancy.h) against closed forms on box fixtures.
+#include "vdb/arrange/occupancy.h"
 
 #include <gtest/gtest.h>
 

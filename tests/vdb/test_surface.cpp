@@ -1,5 +1,5 @@
 // fitSurface: the mean surface of noisy oriented points, resampled uniformly; fallback when it fails.
-#include "vdb/surface.h"
+#include "vdb/transfer/surface.h"
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "kernels/kernel_inputs.h"
-#include "kernels/score_poses.h"
+#include "kernels/propose/kernel_inputs.h"
+#include "kernels/propose/score_poses.h"
 #include "shaders/shared/score_poses_layout.h"
 
 namespace rescan::kernels {

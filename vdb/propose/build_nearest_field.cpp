@@ -6,7 +6,7 @@
 //    between 26-neighbours (Jacobi sweeps into a second buffer, so the result does not depend on thread
 //    count or scheduling), as many sweeps as the dilation radius. Finally drop entries farther than
 //    `band` from their voxel centre.
-#include "vdb/nearest_field.h"
+#include "vdb/propose/build_nearest_field.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Morphology.h>

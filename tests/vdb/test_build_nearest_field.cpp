@@ -9,7 +9,7 @@
 #include "engine/core/nearest_field.h"
 #include "engine/core/random.h"
 #include "tests/support/fixtures.h"
-#include "vdb/nearest_field.h"
+#include "vdb/propose/build_nearest_field.h"
 
 namespace rescan {
 namespace {

@@ -6,7 +6,7 @@
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/compute_pipeline.h"
 #include "engine/gpu/context.h"
-#include "kernels/device_field.h"
+#include "kernels/propose/device_field.h"
 #include "shaders/shared/nearest_field_layout.h"
 
 namespace rescan::kernels {

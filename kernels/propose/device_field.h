@@ -14,7 +14,7 @@ class Context;
 
 namespace rescan::kernels {
 
-struct DeviceFieldGpu;  // Vulkan state (kernels/device_field_gpu.h), internal to kernels/
+struct DeviceFieldGpu;  // Vulkan state (kernels/propose/device_field_gpu.h), internal to kernels/
 
 // "cpu" for nullptr, else the Vulkan device name (for logs and benchmark labels).
 std::string deviceName(const gpu::Context* ctx);

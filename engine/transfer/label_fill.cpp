@@ -1,5 +1,5 @@
 // fillLabels (see label_fill.h).
-#include "engine/pipeline/label_fill.h"
+#include "engine/transfer/label_fill.h"
 
 #include <tbb/parallel_for.h>
 
@@ -11,7 +11,7 @@
 #include "engine/core/error.h"
 #include "engine/points/grid_index.h"
 
-namespace rescan::pipeline {
+namespace rescan::transfer {
 
 namespace {
 
@@ -29,20 +29,20 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
                       const Arrangement& arrangement, std::vector<std::int32_t>& instance, const FillParams& p) {
   const std::size_t n = scan.size();
   if (instance.size() != n)
-    throw InvalidArgument("pipeline::fillLabels: " + std::to_string(instance.size()) + " labels for " +
+    throw InvalidArgument("transfer::fillLabels: " + std::to_string(instance.size()) + " labels for " +
                           std::to_string(n) + " points");
   if (!is_static.empty() && is_static.size() != n)
-    throw InvalidArgument("pipeline::fillLabels: static mask of " + std::to_string(is_static.size()) + " for " +
+    throw InvalidArgument("transfer::fillLabels: static mask of " + std::to_string(is_static.size()) + " for " +
                           std::to_string(n) + " points");
   if (!(p.static_radius > 0.f) || !(p.grow_link > 0.f) || !(p.grow_margin >= 0.f) || !(p.grow_below >= 0.f) ||
       !(p.grow_inside >= 0.f && p.grow_inside <= 1.f))
-    throw InvalidArgument("pipeline::fillLabels: radii must be positive, margins >= 0, grow_inside in [0, 1]");
+    throw InvalidArgument("transfer::fillLabels: radii must be positive, margins >= 0, grow_inside in [0, 1]");
   FillResult out;
   std::unordered_map<std::int32_t, const ObjectModel*> placed;
   std::unordered_map<std::int32_t, Pose> pose_of;
   for (const Placement& pl : arrangement.placements) {
     const ObjectModel* o = model.find(pl.uid);
-    if (!o) throw InvalidArgument("pipeline::fillLabels: unknown uid " + std::to_string(pl.uid));
+    if (!o) throw InvalidArgument("transfer::fillLabels: unknown uid " + std::to_string(pl.uid));
     placed[pl.uid] = o;
     pose_of[pl.uid] = pl.pose;
   }
@@ -148,4 +148,4 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
   return out;
 }
 
-}  // namespace rescan::pipeline
+}  // namespace rescan::transfer

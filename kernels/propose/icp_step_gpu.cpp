@@ -4,9 +4,9 @@
 #include <numbers>
 #include <string>
 
-#include "kernels/device_field_gpu.h"
-#include "kernels/icp_step.h"
-#include "kernels/kernel_inputs.h"
+#include "kernels/propose/device_field_gpu.h"
+#include "kernels/propose/icp_step.h"
+#include "kernels/propose/kernel_inputs.h"
 #include "shaders/icp_step.comp.spv.h"
 #include "shaders/shared/icp_step_layout.h"
 

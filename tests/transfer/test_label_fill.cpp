@@ -2,10 +2,10 @@
 // it, and a separate new thing on the floor stays unlabelled for the new-object pass.
 #include <gtest/gtest.h>
 
-#include "engine/pipeline/label_fill.h"
+#include "engine/transfer/label_fill.h"
 #include "tests/support/fixtures.h"
 
-namespace rescan::pipeline {
+namespace rescan::transfer {
 namespace {
 
 struct Scene {
@@ -96,5 +96,45 @@ TEST(LabelFill, RejectsMismatchedSizes) {
   EXPECT_THROW(fillLabels(s.scan, short_mask, s.model, s.arrangement, s.labels), InvalidArgument);
 }
 
+// A re-identified chair whose model (cut from a view that hid its legs) holds only the seat and back: the
+// legs in the new scan, below the model's box, join it through the label fill's growth.
+TEST(LabelFill, LegsBelowAModelThatLacksThemJoinIt) {
+  TemporalModel model;
+  model.objects = {{.uid = 0, .class_id = 2, .geometry = {}},
+                   {.uid = 7, .class_id = 5, .geometry = fixtures::boxSurface({-0.25f, 0.45f, -0.25f}, {0.25f, 0.9f, 0.25f}, 0.03f)}};
+  model.objects[0].geometry.positions = {{0.f, 0.f, 0.f}};
+  Arrangement arrangement;
+  const Pose at = Pose::floor(0.5, -0.5, 0.3);
+  arrangement.placements = {{.uid = 0, .pose = Pose::identity(), .score = 1.0}, {.uid = 7, .pose = at, .score = 0.8}};
+  PointCloud scan = fixtures::floorGrid(3.f, 0.05f);
+  const std::size_t floor_n = scan.size();
+  const PointCloud seat = transformed(model.objects[1].geometry, at);
+  scan = concatenate(scan, seat);
+  const std::size_t seat_end = scan.size();
+  for (const float x : {-0.22f, 0.22f})
+    for (const float z : {-0.22f, 0.22f})
+      for (int k = 0; k < 22; ++k) {
+        scan.positions.push_back(at.apply(Vec3f(x, 0.02f + 0.02f * k, z)));
+        scan.normals.push_back({1.f, 0.f, 0.f});
+      }
+  std::vector<std::uint8_t> is_static(scan.size(), 0);
+  std::vector<std::int32_t> labels(scan.size(), kNoInstance);
+  for (std::size_t i = 0; i < floor_n; ++i) {
+    is_static[i] = 1;
+    labels[i] = 0;
+  }
+  for (std::size_t i = floor_n; i < seat_end; ++i) labels[i] = 7;
+  std::vector<std::int32_t> grown = labels;
+  const FillResult r = fillLabels(scan, is_static, model, arrangement, grown);
+  EXPECT_EQ(r.grown, scan.size() - seat_end);
+  for (std::size_t i = seat_end; i < scan.size(); ++i) EXPECT_EQ(grown[i], 7) << "leg point " << i;
+  FillParams old;
+  old.grow_below = 0.f;
+  std::vector<std::int32_t> kept = labels;
+  EXPECT_EQ(fillLabels(scan, is_static, model, arrangement, kept, old).grown, 0u);
+  old.grow_below = -1.f;
+  EXPECT_THROW(fillLabels(scan, is_static, model, arrangement, kept, old), InvalidArgument);
+}
+
 }  // namespace
-}  // namespace rescan::pipeline
+}  // namespace rescan::transfer

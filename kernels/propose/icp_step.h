@@ -12,7 +12,7 @@
 #include "engine/core/icp_system.h"
 #include "engine/core/math.h"
 #include "engine/core/point_cloud.h"
-#include "kernels/device_field.h"
+#include "kernels/propose/device_field.h"
 
 namespace rescan::kernels {
 

@@ -4,7 +4,7 @@
 // (an MLS-style implicit: d(x) = sum w_p n_p.(x - p) / sum w_p over nearby points with agreeing normals),
 // stored on the sparse OpenVDB topology around the points; the input points are moved onto its zero set
 // and resampled, so it never invents surface away from data, and a failed fit falls back to the points.
-#include "vdb/surface.h"
+#include "vdb/transfer/surface.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Morphology.h>

@@ -1,5 +1,5 @@
 // The only translation unit of rescan_vdb with OpenVDB headers (see occupancy.h).
-#include "vdb/occupancy.h"
+#include "vdb/arrange/occupancy.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Morphology.h>

@@ -4,7 +4,7 @@
 // points holds the Gaussian-weighted mean of n_p . (x - p) over the points p around it whose normals
 // agree, and their mean normal) -> the zero level set sampled by moving every input point onto it along
 // the interpolated mean normal -> Poisson-disk resampling with normals. Samples stay where data is: holes
-// are not filled, open borders neither grow nor erode when a model is re-fitted step after step. OpenVDB stays in vdb/surface*.cpp; this header speaks core types only.
+// are not filled, open borders neither grow nor erode when a model is re-fitted step after step. OpenVDB stays in vdb/transfer/surface*.cpp; this header speaks core types only.
 #include <cstdint>
 #include <string>
 

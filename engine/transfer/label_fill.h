@@ -1,5 +1,5 @@
 #pragma once
-// Filling the gaps transfer leaves (issue 9): scan points that no posed object explains within the transfer
+// Filling the gaps transfer leaves: scan points that no posed object explains within the transfer
 // radius, although they plainly belong to something known.
 //   static fill: a point the static-structure pass (RANSAC, never labels) found to be floor, wall or ceiling
 //     takes the label of the nearest point labelled with a static object, within `static_radius`. Covers
@@ -17,7 +17,7 @@
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
 
-namespace rescan::pipeline {
+namespace rescan::transfer {
 
 struct FillParams {
   bool static_fill = true;
@@ -44,4 +44,4 @@ struct FillResult {
 FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_static, const TemporalModel& model,
                       const Arrangement& arrangement, std::vector<std::int32_t>& instance, const FillParams& params = {});
 
-}  // namespace rescan::pipeline
+}  // namespace rescan::transfer

@@ -14,7 +14,7 @@
 
 #include "engine/core/math.h"
 #include "engine/core/point_cloud.h"
-#include "kernels/device_field.h"
+#include "kernels/propose/device_field.h"
 
 namespace rescan::kernels {
 

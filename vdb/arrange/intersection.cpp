@@ -6,7 +6,7 @@
 #include <utility>
 
 #include "engine/core/error.h"
-#include "vdb/occupancy.h"
+#include "vdb/arrange/occupancy.h"
 
 namespace rescan::vdb {
 

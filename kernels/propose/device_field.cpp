@@ -1,9 +1,9 @@
-#include "kernels/device_field.h"
+#include "kernels/propose/device_field.h"
 
 #include <span>
 #include <vector>
 
-#include "kernels/device_field_gpu.h"
+#include "kernels/propose/device_field_gpu.h"
 
 namespace rescan::kernels {
 

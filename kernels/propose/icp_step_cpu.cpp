@@ -6,8 +6,8 @@
 #include <numbers>
 #include <string>
 
-#include "kernels/icp_step.h"
-#include "kernels/kernel_inputs.h"
+#include "kernels/propose/icp_step.h"
+#include "kernels/propose/kernel_inputs.h"
 
 namespace rescan::kernels {
 

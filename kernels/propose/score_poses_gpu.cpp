@@ -3,9 +3,9 @@
 #include <cmath>
 #include <numbers>
 
-#include "kernels/device_field_gpu.h"
-#include "kernels/kernel_inputs.h"
-#include "kernels/score_poses.h"
+#include "kernels/propose/device_field_gpu.h"
+#include "kernels/propose/kernel_inputs.h"
+#include "kernels/propose/score_poses.h"
 #include "shaders/score_poses.comp.spv.h"
 #include "shaders/shared/score_poses_layout.h"
 

@@ -1,0 +1,179 @@
+// Lookalikes matched by least motion; see lookalikes.h.
+#include "engine/arrange/lookalikes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <string>
+
+#include "engine/arrange/placements.h"
+#include "engine/core/assignment.h"
+#include "engine/core/error.h"
+#include "engine/core/log.h"
+
+namespace rescan::arrange {
+namespace {
+
+double motionOf(const Placement* before, const Pose& to, const LookalikeParams& p) {
+  if (!p.least_motion) return 0.0;
+  if (!before) return p.unseen_motion;
+  const double unseen = before->score < p.slot_score ? p.unseen_motion : 0.0;
+  return unseen + before->pose.floorDistanceTo(to) + p.yaw_weight * std::abs(yawDelta(before->pose, to));
+}
+
+void checkLookalike(const LookalikeParams& p) {
+  const auto bad = [](const std::string& what) { throw InvalidArgument("assignLookalikes: " + what); };
+  const auto unit = [](double x) { return x >= 0.0 && x <= 1.0; };
+  if (!unit(p.slot_score) || !unit(p.proposal_score) || !unit(p.score_tolerance) || !unit(p.max_overlap))
+    bad("slot_score, proposal_score, score_tolerance and max_overlap must be in [0, 1]");
+  for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact})
+    if (!(m >= 0.0) || !std::isfinite(m)) bad("match_radius, yaw_weight, unseen_motion and contact must be finite and >= 0");
+}
+
+}  // namespace
+
+LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
+                                 const ProposalSet& proposals, const LookalikeParams& params) {
+  checkLookalike(params);
+  LookalikeResult res;
+  res.arrangement = chosen;
+  if (!params.enabled) return res;
+
+  // Members by class: the dynamic objects with geometry and proposals that either arrangement places.
+  std::map<std::int32_t, std::vector<std::int32_t>> groups;
+  std::set<std::int32_t> seen;
+  for (const Arrangement* a : {&previous, &chosen})
+    for (const Placement& p : a->placements) {
+      const ObjectModel& o = objectOf(model, p.uid, "assignLookalikes");
+      if (model.isStatic(o) || o.geometry.empty() || !proposals.find(o.uid)) continue;
+      if (seen.insert(o.uid).second) groups[o.class_id].push_back(o.uid);
+    }
+
+  constexpr double kFill = 1e4;        // per filled slot: fill as many as possible first
+  constexpr double kInfeasible = 1e8;  // a member that cannot fill that slot
+  constexpr double kSwitch = 1e-6;     // ties keep the arrangement's choice
+  for (auto& [cls, members] : groups) {
+    std::sort(members.begin(), members.end());
+    const auto isMember = [&](std::int32_t uid) { return std::binary_search(members.begin(), members.end(), uid); };
+    struct Slot {
+      Pose pose;
+      double score = 0.0;
+      std::int32_t occupant = 0;  // 0: an unoccupied proposal
+    };
+    std::vector<Slot> slots;
+    for (const std::int32_t uid : members)
+      if (const Placement* c = res.arrangement.find(uid); c && c->score >= params.slot_score) slots.push_back({c->pose, c->score, uid});
+    // What is occupied: every placed dynamic object but the members' poorly explained placements.
+    std::vector<Aabb> occupied;
+    for (const Placement& p : res.arrangement.placements) {
+      const ObjectModel& o = objectOf(model, p.uid, "assignLookalikes");
+      if (model.isStatic(o) || o.geometry.empty() || (isMember(p.uid) && p.score < params.slot_score)) continue;
+      occupied.push_back(posedBox(o, p.pose, params.contact));
+    }
+    for (const std::int32_t uid : members) {
+      const ObjectModel& o = objectOf(model, uid, "assignLookalikes");
+      for (const PoseCandidate& pc : proposals.find(uid)->candidates) {  // best first
+        if (pc.score < params.proposal_score) break;
+        const bool known = std::any_of(slots.begin(), slots.end(), [&](const Slot& s) {
+          return s.pose.floorDistanceTo(pc.pose) < params.match_radius;
+        });
+        if (known) continue;
+        const Aabb b = posedBox(o, pc.pose, params.contact);
+        if (std::any_of(occupied.begin(), occupied.end(), [&](const Aabb& ob) { return boxOverlap(b, ob) > params.max_overlap; }))
+          continue;
+        slots.push_back({pc.pose, pc.score, 0});
+      }
+    }
+    if (slots.empty()) continue;
+
+    // How member m fills slot s: its own placement there, or its best proposal near it that scores as well.
+    const std::size_t nm = members.size(), ns = slots.size(), n = nm + ns;
+    struct Fill {
+      bool ok = false;
+      Pose pose;
+      double score = 0.0;
+    };
+    const auto indexOf = [&](std::int32_t uid) {
+      return static_cast<std::size_t>(std::lower_bound(members.begin(), members.end(), uid) - members.begin());
+    };
+    std::vector<Fill> fill(nm * ns);
+    for (std::size_t m = 0; m < nm; ++m)
+      for (std::size_t s = 0; s < ns; ++s) {
+        Fill& f = fill[m * ns + s];
+        if (slots[s].occupant == members[m]) {
+          f = {true, slots[s].pose, slots[s].score};
+          continue;
+        }
+        for (const PoseCandidate& pc : proposals.find(members[m])->candidates)
+          if (pc.pose.floorDistanceTo(slots[s].pose) < params.match_radius &&
+              pc.score >= slots[s].score - params.score_tolerance && (!f.ok || pc.score > f.score))
+            f = {true, pc.pose, pc.score};
+      }
+    // Rows: members, then one dummy per slot (a slot left empty); columns: slots, then one dummy per member
+    // (a member left without a slot).
+    std::vector<double> cost(n * n, 0.0);
+    for (std::size_t m = 0; m < nm; ++m)
+      for (std::size_t s = 0; s < ns; ++s) {
+        const Fill& f = fill[m * ns + s];
+        cost[m * n + s] = f.ok ? motionOf(previous.find(members[m]), f.pose, params) - kFill +
+                                     (slots[s].occupant == members[m] ? 0.0 : kSwitch)
+                               : kInfeasible;
+      }
+    const std::vector<std::size_t> col_of = minCostAssignment(cost, n);
+
+    bool changes = false;
+    for (std::size_t m = 0; m < nm; ++m) {
+      const bool has_slot = col_of[m] < ns && fill[m * ns + col_of[m]].ok;
+      if (has_slot ? slots[col_of[m]].occupant != members[m] : [&] {
+            const Placement* c = res.arrangement.find(members[m]);
+            return c && c->score >= params.slot_score;  // its slot went to another member
+          }())
+        changes = true;
+    }
+    if (!changes) continue;
+
+    // Apply: members with a slot take it; a member without one keeps a placement that no slot took.
+    std::vector<Aabb> taken;
+    std::vector<std::pair<std::size_t, std::size_t>> assigned;  // (member, slot)
+    for (std::size_t m = 0; m < nm; ++m)
+      if (col_of[m] < ns && fill[m * ns + col_of[m]].ok) {
+        assigned.push_back({m, col_of[m]});
+        taken.push_back(posedBox(objectOf(model, members[m], "assignLookalikes"), fill[m * ns + col_of[m]].pose, params.contact));
+      }
+    // A member without a slot loses its placement when that explained scan points (its slot went to
+    // another member) or overlaps a slot taken; otherwise it keeps it (a poorly explained one).
+    std::vector<std::int32_t> lost;
+    for (const Placement& p : res.arrangement.placements) {
+      if (!isMember(p.uid)) continue;
+      const std::size_t m = indexOf(p.uid);
+      if (std::any_of(assigned.begin(), assigned.end(), [&](const auto& a) { return a.first == m; })) continue;
+      const Aabb b = posedBox(objectOf(model, p.uid, "assignLookalikes"), p.pose, params.contact);
+      if (p.score < params.slot_score &&
+          std::none_of(taken.begin(), taken.end(), [&](const Aabb& t) { return boxOverlap(b, t) > params.max_overlap; }))
+        continue;
+      lost.push_back(p.uid);
+      res.changed.push_back({p.uid, true, false, p.pose, 0.0, 0});
+      log::debug("assignLookalikes: uid ", p.uid, " left out (its place went to a lookalike)");
+    }
+    std::erase_if(res.arrangement.placements, [&](const Placement& p) {
+      return std::find(lost.begin(), lost.end(), p.uid) != lost.end();
+    });
+    for (const auto& [m, s] : assigned) {
+      const Fill& f = fill[m * ns + s];
+      const std::int32_t uid = members[m];
+      if (slots[s].occupant == uid) continue;  // where it was
+      res.changed.push_back({uid, chosen.find(uid) != nullptr, true, f.pose, f.score, slots[s].occupant});
+      log::debug("assignLookalikes: uid ", uid, " takes the place of ", slots[s].occupant ? std::to_string(slots[s].occupant) : std::string("a proposal"),
+                 " (score ", f.score, ", the slot's ", slots[s].score, ")");
+      place(res.arrangement, uid, f.pose, f.score);
+    }
+    std::sort(res.arrangement.placements.begin(), res.arrangement.placements.end(),
+              [](const Placement& x, const Placement& y) { return x.uid < y.uid; });
+  }
+  std::sort(res.changed.begin(), res.changed.end(), [](const LookalikeDecision& a, const LookalikeDecision& b) { return a.uid < b.uid; });
+  return res;
+}
+
+}  // namespace rescan::arrange

@@ -1,0 +1,64 @@
+// Operations on placements shared by the passes after the arrangement; see placements.h.
+#include "engine/arrange/placements.h"
+
+#include <algorithm>
+#include <numbers>
+#include <string>
+
+#include "engine/core/error.h"
+
+namespace rescan::arrange {
+
+double yawDelta(const Pose& a, const Pose& b) {
+  double d = b.yaw() - a.yaw();
+  while (d > std::numbers::pi) d -= 2 * std::numbers::pi;
+  while (d <= -std::numbers::pi) d += 2 * std::numbers::pi;
+  return d;
+}
+
+const ObjectModel& objectOf(const TemporalModel& model, std::int32_t uid, const char* fn) {
+  const ObjectModel* o = model.find(uid);
+  if (!o) throw InvalidArgument(std::string(fn) + ": the arrangement places uid " + std::to_string(uid) +
+                                " which the model lacks");
+  return *o;
+}
+
+// Sets uid's placement in `a`: replaces it, or appends it and sorts the placements by uid.
+void place(Arrangement& a, std::int32_t uid, const Pose& pose, double score) {
+  for (Placement& p : a.placements)
+    if (p.uid == uid) {
+      p.pose = pose;
+      p.score = score;
+      return;
+    }
+  a.placements.push_back({uid, pose, score});
+  std::sort(a.placements.begin(), a.placements.end(), [](const Placement& x, const Placement& y) { return x.uid < y.uid; });
+}
+
+// The posed bounding box of an object's geometry, shrunk by `contact` per side (boxes that merely touch,
+// a lamp on a night stand, do not overlap).
+Aabb posedBox(const ObjectModel& o, const Pose& pose, double contact) {
+  Aabb b = bounds(transformed(o.geometry, pose));
+  const Vec3f c = Vec3f::Constant(static_cast<float>(contact));
+  b.min += c;
+  b.max -= c;
+  return b;
+}
+
+namespace {
+
+double boxVolume(const Aabb& b) {
+  const Vec3f s = (b.max - b.min).cwiseMax(Vec3f::Zero());
+  return static_cast<double>(s.x()) * s.y() * s.z();
+}
+
+}  // namespace
+
+// The volume two boxes share, as a fraction of the smaller one's.
+double boxOverlap(const Aabb& a, const Aabb& b) {
+  const double v = boxVolume({a.min.cwiseMax(b.min), a.max.cwiseMin(b.max)});
+  const double m = std::min(boxVolume(a), boxVolume(b));
+  return m > 0.0 ? v / m : (v > 0.0 ? 1.0 : 0.0);
+}
+
+}  // namespace rescan::arrange

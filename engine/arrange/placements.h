@@ -1,0 +1,28 @@
+#pragma once
+// Small operations on placements shared by the passes that finish the arrangement (rescue.h, lookalikes.h,
+// carry.h): setting a uid's placement, posed bounding boxes and their overlap, yaw differences.
+#include <cstdint>
+
+#include "engine/core/math.h"
+#include "engine/core/model.h"
+
+namespace rescan::arrange {
+
+// b's yaw minus a's, wrapped to (-pi, pi], radians.
+double yawDelta(const Pose& a, const Pose& b);
+
+// The model's object `uid`; InvalidArgument naming `fn` when the model lacks it.
+const ObjectModel& objectOf(const TemporalModel& model, std::int32_t uid, const char* fn);
+
+// Sets uid's placement in `a`: replaces it, or appends it and sorts the placements by uid.
+void place(Arrangement& a, std::int32_t uid, const Pose& pose, double score);
+
+// The posed bounding box of an object's geometry, shrunk by `contact` metres per side (boxes that merely
+// touch, a lamp on a night stand, do not overlap).
+Aabb posedBox(const ObjectModel& o, const Pose& pose, double contact);
+
+// The volume two boxes share, as a fraction of the smaller one's (1 when the smaller is empty and they share
+// volume, 0 when they share none).
+double boxOverlap(const Aabb& a, const Aabb& b);
+
+}  // namespace rescan::arrange

@@ -1,0 +1,46 @@
+#pragma once
+// Poorly explained placements (re-identification): an object of the previous arrangement that the
+// arrangement put at a pose the scan hardly supports (score below `poor_score`: typically its old, now empty
+// place, kept by hysteresis) or left out, while one of its own proposals scores well elsewhere. Taking that
+// proposal instead is what a person would do; without it the object's real points become a "new" object of
+// the same class. A proposal is taken only when it scores above `min_score` and `min_gain` above the chosen
+// pose, and when no other placed dynamic object already occupies it (posed bounding boxes overlapping by
+// more than `max_overlap` of the smaller one), so lookalikes that are placed keep their points.
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/model.h"
+#include "engine/core/proposal.h"
+
+namespace rescan::arrange {
+
+struct RescueParams {
+  bool enabled = true;          // off: the arrangement's placements are used as they are
+  double poor_score = 0.60;     // score: placements scoring below this (and objects left out) are looked at
+  double min_score = 0.60;      // score: the proposal taken scores above this
+  double min_gain = 0.30;       // score: ... and at least this above the chosen placement's
+  double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side);
+                                //   1: no occupancy check (the intersection idea off, as its ablation row)
+  double contact = 0.02;        // metres: boxes that merely touch (a lamp on a night stand) do not overlap
+};
+
+struct RescueDecision {
+  std::int32_t uid = 0;
+  Pose pose;                    // the proposal taken
+  double score = 0.0;           // its score
+  double chosen_score = 0.0;    // the arrangement's placement's score (0 when left out)
+  bool was_placed = false;
+};
+
+struct RescueResult {
+  Arrangement arrangement;      // `chosen` with the rescued placements, sorted by uid
+  std::vector<RescueDecision> rescued;  // by uid
+};
+
+// `previous`: A_{i-1}; `chosen`: the arrangement's A_i; `proposals`: the step's proposal set (scores as the
+// placements'). Objects are looked at in uid order, each against the placements as they are by then.
+// Throws InvalidArgument for uids the model lacks or bad parameters.
+RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
+                                  const ProposalSet& proposals, const RescueParams& params = {});
+
+}  // namespace rescan::arrange

@@ -1,0 +1,159 @@
+// Lookalikes matched by least motion (lookalikes.h): identical chairs fill the places the scan shows them,
+// moving as little as possible.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "engine/core/error.h"
+#include "engine/arrange/lookalikes.h"
+#include "tests/arrange/passes_fixtures.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::arrange {
+namespace {
+
+using namespace rescan::passes_fixtures;
+
+void expectSamePlacements(const Arrangement& a, const Arrangement& b) {
+  ASSERT_EQ(a.placements.size(), b.placements.size());
+  for (std::size_t i = 0; i < a.placements.size(); ++i) {
+    EXPECT_EQ(a.placements[i].uid, b.placements[i].uid);
+    EXPECT_TRUE(a.placements[i].pose.isApprox(b.placements[i].pose));
+    EXPECT_DOUBLE_EQ(a.placements[i].score, b.placements[i].score);
+  }
+}
+
+// Lookalikes: three identical chairs (uids 10, 11, 12) in a row at A, B, C. In the new scan chair 12 is
+// gone and chair 11 moved to D, 1.44 m from B and 1.70 m from C.
+constexpr std::int32_t kC10 = 10, kC11 = 11, kC12 = 12;
+struct LookalikeCase {
+  TemporalModel model;
+  Arrangement previous;
+  Pose A = Pose::floor(-2.0, 0.0, 0.0), B = Pose::floor(0.0, 0.0, 0.0), C = Pose::floor(2.0, 0.0, 0.0),
+       D = Pose::floor(0.8, 1.2, 0.3);
+  ProposalSet proposals;
+  LookalikeCase() {
+    const PointCloud chair = fixtures::boxSurface({-0.25f, 0.f, -0.25f}, {0.25f, 0.9f, 0.25f}, 0.05f);
+    model.objects = {{.uid = kFloor, .class_id = 2, .geometry = {}},
+                     {.uid = kC10, .class_id = 5, .geometry = chair},
+                     {.uid = kC11, .class_id = 5, .geometry = chair},
+                     {.uid = kC12, .class_id = 5, .geometry = chair}};
+    model.objects[0].geometry.positions = {{0.f, 0.f, 0.f}};
+    previous.step = 0;
+    previous.placements = {{kFloor, Pose::identity(), 1.0}, {kC10, A, 0.9}, {kC11, B, 0.9}, {kC12, C, 0.9}};
+    model.arrangements = {previous};
+    // Every chair's proposals: A and D score well (a chair stands there), B and C are empty.
+    for (const std::int32_t uid : {kC10, kC11, kC12})
+      proposals.objects.push_back({.uid = uid, .class_id = 5, .candidates = {{A, 0.9, uid == kC10}, {D, 0.8, false}}});
+  }
+  Arrangement chosen(std::vector<Placement> chairs) const {
+    Arrangement a;
+    a.step = 1;
+    a.placements = {{kFloor, Pose::identity(), 1.0}};
+    for (auto& p : chairs) a.placements.push_back(p);
+    return a;
+  }
+};
+
+TEST(Lookalikes, TheNearerChairTakesThePlaceAndTheFarOneIsLeftOut) {
+  const LookalikeCase c;
+  // The arrangement moved the far chair 12 to D and kept chair 11 on its empty place.
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.D, 0.75}});
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  ASSERT_NE(r.arrangement.find(kC11), nullptr);
+  EXPECT_TRUE(r.arrangement.find(kC11)->pose.isApprox(c.D));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(kC11)->score, 0.8);
+  EXPECT_EQ(r.arrangement.find(kC12), nullptr) << "its place went to chair 11";
+  EXPECT_TRUE(r.arrangement.find(kC10)->pose.isApprox(c.A));
+  ASSERT_EQ(r.changed.size(), 2u);
+  EXPECT_EQ(r.changed[0].uid, kC11);
+  EXPECT_TRUE(r.changed[0].placed);
+  EXPECT_EQ(r.changed[0].slot_of, kC12);
+  EXPECT_EQ(r.changed[1].uid, kC12);
+  EXPECT_FALSE(r.changed[1].placed);
+  // Placements stay sorted by uid.
+  for (std::size_t i = 1; i < r.arrangement.placements.size(); ++i)
+    EXPECT_LT(r.arrangement.placements[i - 1].uid, r.arrangement.placements[i].uid);
+}
+
+TEST(Lookalikes, OffOrWithoutLeastMotionTheArrangementsChoiceStands) {
+  // Without least motion (the hysteresis idea off, as its ablation row runs) both matchings fill the two
+  // places the scan shows, so nothing prefers moving chair 11 over chair 12.
+  const LookalikeCase c;
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.D, 0.75}});
+  LookalikeParams off, no_motion;
+  off.enabled = false;
+  no_motion.least_motion = false;
+  for (const LookalikeParams& p : {off, no_motion}) {
+    const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals, p);
+    EXPECT_TRUE(r.changed.empty());
+    expectSamePlacements(r.arrangement, chosen);
+  }
+}
+
+TEST(Lookalikes, AChairThePreviousScanDidNotShowIsChargedAsTakenAway) {
+  LookalikeCase c;
+  c.previous.placements[2].score = 0.1;  // chair 11 was not seen at B last time
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.D, 0.75}});
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  EXPECT_TRUE(r.changed.empty());
+  EXPECT_TRUE(r.arrangement.find(kC12)->pose.isApprox(c.D));
+}
+
+TEST(Lookalikes, UnmovedObjectsKeepTheirPlaces) {
+  LookalikeCase c;
+  // Nothing moved; every chair's proposals hold all three places equally well.
+  for (auto& op : c.proposals.objects) op.candidates = {{c.A, 0.9, false}, {c.B, 0.9, false}, {c.C, 0.9, false}};
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.9}, {kC12, c.C, 0.9}});
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  EXPECT_TRUE(r.changed.empty());
+  expectSamePlacements(r.arrangement, chosen);
+}
+
+TEST(Lookalikes, AMovedObjectTakesTheNearerOfTwoPlacesTheScanShowsIt) {
+  // One table moved: the arrangement put it 2.6 m away, where a lookalike appeared; an unoccupied
+  // proposal 1.7 m away explains it as well, so it goes there (the far one becomes a new object).
+  LookalikeCase c;
+  c.model.objects.resize(2);  // floor and chair 10 only
+  c.previous.placements.resize(2);
+  c.model.arrangements = {c.previous};
+  const Pose near = Pose::floor(-2.0, 1.7, 0.0), far = Pose::floor(0.6, 0.0, 0.0);
+  c.proposals.objects = {{.uid = kC10, .class_id = 5, .candidates = {{far, 0.85, false}, {near, 0.8, false}}}};
+  const Arrangement chosen = c.chosen({{kC10, far, 0.85}});
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  ASSERT_EQ(r.changed.size(), 1u);
+  EXPECT_TRUE(r.arrangement.find(kC10)->pose.isApprox(near));
+  EXPECT_EQ(r.changed[0].slot_of, 0);  // an unoccupied proposal
+  // Occupied by another object there, or scoring under proposal_score: the arrangement's choice stays.
+  LookalikeCase occupied = c;
+  occupied.model.objects.push_back({.uid = 20, .class_id = 7, .geometry = fixtures::boxSurface({-0.5f, 0.f, -0.5f}, {0.5f, 0.7f, 0.5f}, 0.05f)});
+  Arrangement with_table = chosen;
+  with_table.placements.push_back({20, near, 0.9});
+  EXPECT_TRUE(assignLookalikes(occupied.model, c.previous, with_table, c.proposals).changed.empty());
+  LookalikeParams overlapping;  // the occupancy check off: the table's place is a slot too
+  overlapping.max_overlap = 1.0;
+  const LookalikeResult ro = assignLookalikes(occupied.model, c.previous, with_table, c.proposals, overlapping);
+  ASSERT_EQ(ro.changed.size(), 1u);
+  EXPECT_TRUE(ro.arrangement.find(kC10)->pose.isApprox(near));
+  LookalikeParams strict;
+  strict.proposal_score = 0.82;
+  EXPECT_TRUE(assignLookalikes(c.model, c.previous, chosen, c.proposals, strict).changed.empty());
+}
+
+TEST(Lookalikes, BadInputThrows) {
+  const LookalikeCase c;
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.D, 0.75}});
+  LookalikeParams bad;
+  bad.match_radius = -1.0;
+  EXPECT_THROW(assignLookalikes(c.model, c.previous, chosen, c.proposals, bad), InvalidArgument);
+  bad = {};
+  bad.slot_score = 1.5;
+  EXPECT_THROW(assignLookalikes(c.model, c.previous, chosen, c.proposals, bad), InvalidArgument);
+  Arrangement unknown = chosen;
+  unknown.placements.push_back({99, c.A, 0.9});
+  EXPECT_THROW(assignLookalikes(c.model, c.previous, unknown, c.proposals), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescan::arrange

@@ -1,0 +1,98 @@
+// Re-identification (rescue.h): an object the arrangement left at its empty old place, or left out, takes
+// its own well-scored proposal unless another placed object occupies it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "engine/core/error.h"
+#include "engine/arrange/rescue.h"
+#include "tests/arrange/passes_fixtures.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::arrange {
+namespace {
+
+using namespace rescan::passes_fixtures;
+
+// The chair (uid 7) moved to (1.5, -1.5): the arrangement left it at its old, now empty place (score
+// 0.05, or left it out); its proposals hold the new place at 0.9 and a worse pose at 0.7.
+struct RescueCase {
+  Fixture f = fixture();
+  Pose chair_new = Pose::floor(1.5, -1.5, 0.7);
+  ProposalSet proposals;
+  Arrangement chosen;
+  RescueCase() {
+    proposals.objects = {{.uid = kTable, .class_id = 7, .candidates = {{f.previous.find(kTable)->pose, 0.9, true}}},
+                         {.uid = kChair, .class_id = 5, .candidates = {{chair_new, 0.9, false},
+                                                                       {Pose::floor(-2.0, 2.0, 0.0), 0.7, false},
+                                                                       {f.previous.find(kChair)->pose, 0.05, true}}}};
+    chosen = f.previous;
+    chosen.step = 1;
+    chosen.placements[3].score = 0.05;  // the chair at its old place
+  }
+};
+
+TEST(Rescue, AnObjectLeftAtItsEmptyOldPlaceTakesItsWellScoredProposal) {
+  const RescueCase c;
+  const RescueResult r = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.rescued.size(), 1u);
+  EXPECT_EQ(r.rescued[0].uid, kChair);
+  EXPECT_TRUE(r.rescued[0].was_placed);
+  EXPECT_DOUBLE_EQ(r.rescued[0].chosen_score, 0.05);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_new));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(kChair)->score, 0.9);
+  // The others as they were.
+  EXPECT_TRUE(r.arrangement.find(kTable)->pose.isApprox(c.f.previous.find(kTable)->pose));
+  EXPECT_TRUE(r.arrangement.find(kBooks)->pose.isApprox(c.f.previous.find(kBooks)->pose));
+}
+
+TEST(Rescue, AnObjectLeftOutIsAddedAtItsProposal) {
+  RescueCase c;
+  c.chosen.placements.erase(c.chosen.placements.begin() + 3);
+  const RescueResult r = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.rescued.size(), 1u);
+  EXPECT_FALSE(r.rescued[0].was_placed);
+  ASSERT_NE(r.arrangement.find(kChair), nullptr);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_new));
+  EXPECT_EQ(r.arrangement.placements.back().uid, kChair);  // sorted by uid
+}
+
+TEST(Rescue, APlaceAnotherObjectOccupiesIsNotTaken) {
+  RescueCase c;
+  c.chosen.placements[1].pose = Pose::floor(1.5, -1.4, 0.0);  // the table stands there
+  const RescueResult r = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals);
+  // The next proposal (0.7, free) is still 0.65 above the chosen pose's score: it is taken instead.
+  ASSERT_EQ(r.rescued.size(), 1u);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(Pose::floor(-2.0, 2.0, 0.0)));
+  // With the occupancy check off (the intersection idea off, as its ablation row runs) the best is taken.
+  RescueParams overlapping;
+  overlapping.max_overlap = 1.0;
+  const RescueResult r1 = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, overlapping);
+  ASSERT_EQ(r1.rescued.size(), 1u);
+  EXPECT_TRUE(r1.arrangement.find(kChair)->pose.isApprox(c.chair_new));
+  RescueParams strict;
+  strict.min_score = 0.75;
+  const RescueResult r2 = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, strict);
+  EXPECT_TRUE(r2.rescued.empty());
+  EXPECT_TRUE(r2.arrangement.find(kChair)->pose.isApprox(c.f.previous.find(kChair)->pose));
+}
+
+TEST(Rescue, WellExplainedPlacementsAndWeakProposalsAreLeftAlone) {
+  RescueCase c;
+  c.chosen.placements[3].score = 0.85;  // the chair is where the scan shows it
+  EXPECT_TRUE(rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals).rescued.empty());
+  c.chosen.placements[3].score = 0.05;
+  c.proposals.objects[1].candidates = {{c.chair_new, 0.3, false}};  // nothing scores well elsewhere
+  EXPECT_TRUE(rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals).rescued.empty());
+  RescueParams off;
+  off.enabled = false;
+  c.proposals = RescueCase().proposals;
+  EXPECT_TRUE(rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, off).rescued.empty());
+  RescueParams bad;
+  bad.min_gain = -0.1;
+  EXPECT_THROW(rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, bad), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescan::arrange
