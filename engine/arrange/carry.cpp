@@ -5,9 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <map>
-#include <numbers>
-#include <set>
+#include <span>
 #include <string>
 
 #include "engine/arrange/placements.h"
@@ -21,7 +19,7 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr std::size_t kMaxScorePoints = 65535;  // kernels/score_poses.h limit
+constexpr std::size_t kMaxScorePoints = 65535;  // kernels/propose/score_poses.h limit
 
 void checkSupport(const SupportParams& p) {
   if (!(p.contact >= 0.0) || !std::isfinite(p.contact)) throw InvalidArgument("inferSupports: contact must be >= 0");
