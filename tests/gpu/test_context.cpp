@@ -11,18 +11,14 @@
 #include "engine/gpu/compute_pipeline.h"
 #include "engine/gpu/context.h"
 #include "shaders/gpu_selftest.comp.spv.h"
+#include "tests/support/gpu_context.h"
 
 namespace rescan::gpu {
 namespace {
 
-std::unique_ptr<Context>& shared() {
-  static std::unique_ptr<Context> ctx = openContext(DeviceKind::kAuto);
-  return ctx;
-}
-
-#define REQUIRE_DEVICE()                                           \
-  if (!shared()) GTEST_SKIP() << "no Vulkan device on this machine"; \
-  Context& ctx = *shared()
+#define REQUIRE_DEVICE()                                                                   \
+  RESCAN_SKIP_UNLESS_VULKAN(fixtures::sharedContext(), "no Vulkan device on this machine"); \
+  Context& ctx = *fixtures::sharedContext()
 
 TEST(GpuContext, ParsesDeviceKinds) {
   EXPECT_EQ(parseDeviceKind("auto"), DeviceKind::kAuto);
@@ -33,6 +29,8 @@ TEST(GpuContext, ParsesDeviceKinds) {
 }
 
 TEST(GpuContext, UnknownDeviceNameIsAClearError) {
+  // Without any device the error says so instead of naming the device asked for.
+  RESCAN_SKIP_UNLESS_VULKAN(fixtures::sharedContext(), "no Vulkan device on this machine");
   try {
     Context c(ContextParams{.device = "no-such-device-xyz"});
     FAIL() << "expected GpuError";

@@ -94,7 +94,7 @@ TEST(IcpStep, FarFromTheSurfaceTheSystemIsRejectedNotDiverged) {
 // partials vs double), and refined poses within 2 mm and 0.1 degree.
 TEST(IcpStepGpu, AgreesWithCpuReference) {
   gpu::Context* ctx = fixtures::sharedContext();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  RESCAN_SKIP_UNLESS_VULKAN(ctx, "no Vulkan device");
   const Scene& s = scene();
   const kernels::DeviceField fc(nullptr, s.field);
   const kernels::DeviceField fg(ctx, s.field);

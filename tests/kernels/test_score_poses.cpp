@@ -1,5 +1,5 @@
 // kernels::scorePoses: the Vulkan kernel (lavapipe here) against the CPU reference, and the score's
-// analytic properties (BRIEF section 4).
+// analytic properties (the formula of kernels/propose/score_poses.h).
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -129,7 +129,7 @@ TEST(ScorePoses, BadInputThrows) {
 // score by at most 0.002), mean difference <= 1e-4.
 TEST(ScorePosesGpu, AgreesWithCpuReferenceOnRandomPosesAndClouds) {
   gpu::Context* ctx = fixtures::sharedContext();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  RESCAN_SKIP_UNLESS_VULKAN(ctx, "no Vulkan device");
   for (const auto variant : {kernels::ScoreVariant::kPointDistance, kernels::ScoreVariant::kPointToPlane}) {
     for (std::uint64_t seed = 1; seed <= 2; ++seed) {
       Rng rng(seed);
@@ -171,7 +171,7 @@ TEST(ScorePosesGpu, AgreesWithCpuReferenceOnRandomPosesAndClouds) {
 
 TEST(ScorePosesGpu, ManyPosesUseTwoDimensionalDispatch) {
   gpu::Context* ctx = fixtures::sharedContext();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  RESCAN_SKIP_UNLESS_VULKAN(ctx, "no Vulkan device");
   const Pose at = Pose::floor(0.1, 0.2, 0.3);
   const Scene s = makeScene(at);
   const kernels::DeviceField fc(nullptr, s.field);

@@ -9,6 +9,7 @@
 #include "engine/store/dataset.h"
 #include "engine/synth/dataset_writer.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/gpu_context.h"
 
 namespace rescan::pipeline {
 namespace {
@@ -16,7 +17,7 @@ namespace {
 namespace stdfs = std::filesystem;
 
 TEST(ScenePictures, EveryStepAndTheContactSheet) {
-  if (!gpu::openContext(gpu::DeviceKind::kAuto)) GTEST_SKIP() << "no Vulkan device on this machine";
+  RESCAN_SKIP_UNLESS_VULKAN(fixtures::sharedContext(), "no Vulkan device on this machine");
   const stdfs::path dir = fixtures::freshDir();
   synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
   const store::Dataset ds = store::openDataset(dir / "data");

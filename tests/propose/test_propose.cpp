@@ -164,7 +164,7 @@ TEST(Propose, BadInputThrows) {
 
 TEST(ProposeGpu, VulkanAndCpuReferenceGiveTheSameProposals) {
   gpu::Context* ctx = fixtures::sharedContext();
-  if (!ctx) GTEST_SKIP() << "no Vulkan device";
+  RESCAN_SKIP_UNLESS_VULKAN(ctx, "no Vulkan device");
   const Pose at0 = Pose::floor(0.6, 0.5, 0.0);
   const Pose truth = Pose::floor(-0.55, 0.27, 2.0);
   const PointCloud scan = scanWith(truth, 0.002, false);

@@ -9,6 +9,7 @@
 #include "engine/gpu/context.h"
 #include "render/png.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/gpu_context.h"
 
 namespace rescan::render {
 namespace {
@@ -26,7 +27,7 @@ class RendererTest : public ::testing::Test {
     ctx_ = nullptr;
   }
   void SetUp() override {
-    if (renderer_ == nullptr) GTEST_SKIP() << "no Vulkan device with graphics";
+    RESCAN_SKIP_UNLESS_VULKAN(renderer_, "no Vulkan device with graphics");
   }
   static RenderParams flat(int w = 160, int h = 120) {
     RenderParams p;

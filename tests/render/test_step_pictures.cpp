@@ -9,6 +9,7 @@
 #include "engine/gpu/context.h"
 #include "render/png.h"
 #include "tests/support/fixtures.h"
+#include "tests/support/gpu_context.h"
 
 namespace rescan::render {
 namespace {
@@ -69,7 +70,7 @@ TEST(StepPictures, PlacedModelMapsGeometryAndLabels) {
 
 TEST(StepPictures, AllPicturesOfAStepAndTheSheet) {
   const auto ctx = gpu::openContext(gpu::DeviceKind::kAuto);
-  if (!ctx || !ctx->supportsGraphics()) GTEST_SKIP() << "no Vulkan device with graphics";
+  RESCAN_SKIP_UNLESS_VULKAN(ctx && ctx->supportsGraphics(), "no Vulkan device with graphics");
   OffscreenRenderer renderer(*ctx);
   const PointCloud room = fixtures::segmentedRoom(0.04f);
   const TemporalModel model = roomModel(room);
