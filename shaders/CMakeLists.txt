@@ -1,7 +1,9 @@
 # Every shaders/*.{comp,vert,frag} is compiled by glslangValidator at build time (errors fail the build)
 # and embedded as `inline constexpr std::uint32_t k<Name>Spv[]` in <build>/generated/shaders/<file>.spv.h,
 # e.g. shaders/score_poses.comp -> #include "shaders/score_poses.comp.spv.h", array kScorePosesCompSpv.
-# Host and GLSL share shaders/shared/layout.h-style headers (included with -I shaders/shared).
+# Host and GLSL share the headers in shaders/shared/ (bindings, workgroup sizes, structs; written as
+# shaders/shared/glsl_shim.h describes), included by GLSL with -I shaders/shared; every shader is
+# recompiled when any of them changes.
 # The binary never loads SPIR-V from a path at run time.
 file(GLOB shader_sources CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/*.comp ${CMAKE_CURRENT_SOURCE_DIR}/*.vert ${CMAKE_CURRENT_SOURCE_DIR}/*.frag)

@@ -9,16 +9,14 @@
 
 layout(local_size_x = ICP_WORKGROUP) in;
 
-layout(std430, binding = 0) readonly buffer BlockTable { int block_table[]; };
-layout(std430, binding = 1) readonly buffer LeafVoxels { int leaf_voxels[]; };
-layout(std430, binding = 2) readonly buffer ScanPoints { PointNormal scan[]; };
-layout(std430, binding = 3) readonly buffer ObjectPoints { PointNormal object[]; };
-layout(std430, binding = 4) readonly buffer Poses { PoseRows poses[]; };
-layout(std430, binding = 5) writeonly buffer Out { IcpPartial out_sys[]; };
+// The field: block_table, leaf_voxels, scan and fieldLookup.
+#include "nearest_field_lookup.h"
+
+layout(std430, binding = ICP_BINDING_OBJECT) readonly buffer ObjectPoints { PointNormal object[]; };
+layout(std430, binding = ICP_BINDING_POSES) readonly buffer Poses { PoseRows poses[]; };
+layout(std430, binding = ICP_BINDING_OUT) writeonly buffer Out { IcpPartial out_sys[]; };
 
 layout(push_constant) uniform Push { IcpPush pc; };
-
-#include "nearest_field_lookup.h"
 
 void main() {
   // One invocation per pose, points in order: a fixed summation order, so the same result on every run.

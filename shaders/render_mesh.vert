@@ -1,5 +1,5 @@
 #version 450
-// Triangle meshes (issue 8): world position passed on for flat shading from screen-space derivatives.
+// Triangle meshes: world position passed on for flat shading from screen-space derivatives.
 #extension GL_GOOGLE_include_directive : require
 #include "render_layout.h"
 

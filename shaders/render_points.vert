@@ -1,5 +1,5 @@
 #version 450
-// Point splats as quads (issue 8): each point's vertex 4 times (corner = gl_VertexIndex & 3, two indexed
+// Point splats as quads: each point's vertex 4 times (corner = gl_VertexIndex & 3, two indexed
 // triangles), expanded in screen space to a square of
 // the point's projected radius (clamped to [splat.y, splat.z] pixels); the fragment shader cuts the disc.
 #extension GL_GOOGLE_include_directive : require

@@ -1,5 +1,5 @@
 #version 450
-// Point splats as point sprites (issue 8): one vertex per point, gl_PointSize the projected diameter
+// Point splats as point sprites: one vertex per point, gl_PointSize the projected diameter
 // (clamped to [2 splat.y, 2 splat.z] pixels); the fragment shader cuts the disc. Used when the device has
 // largePoints; render_points.vert (instanced quads) otherwise.
 #extension GL_GOOGLE_include_directive : require

@@ -1,23 +1,22 @@
 #version 450
-// Pose score (Rescan section 3.3, BRIEF section 4): for one pose per invocation, the sum over object points
-// of 0.05 exp(-theta^2 / (2 0.5^2)) + 0.95 exp(-d^2 / (2 0.10^2)) for the nearest scan point within
-// max_dist with normals within the cone (else 0), in fixed point (1/65536) so that the sum is exact and
+// Pose score (Rescan section 3.3; kernels/propose/score_poses.h): for one pose per invocation, the sum
+// over object points of weight_normal exp(-theta^2 / (2 sigma_normal^2)) + weight_dist exp(-d^2 /
+// (2 sigma_dist^2)) (defaults 0.05, 0.5 rad, 0.95, 0.10 m) for the nearest scan point within max_dist
+// with normals within the cone (else 0), in fixed point (1/65536) so that the sum is exact and
 // independent of the order of the additions. CPU reference: kernels/propose/score_poses_cpu.cpp.
 #extension GL_GOOGLE_include_directive : require
 #include "score_poses_layout.h"
 
 layout(local_size_x = SCORE_WORKGROUP) in;
 
-layout(std430, binding = 0) readonly buffer BlockTable { int block_table[]; };
-layout(std430, binding = 1) readonly buffer LeafVoxels { int leaf_voxels[]; };
-layout(std430, binding = 2) readonly buffer ScanPoints { PointNormal scan[]; };
-layout(std430, binding = 3) readonly buffer ObjectPoints { PointNormal object[]; };
-layout(std430, binding = 4) readonly buffer Poses { PoseRows poses[]; };
-layout(std430, binding = 5) writeonly buffer Out { uint out_sum[]; };
+// The field: block_table, leaf_voxels, scan and fieldLookup.
+#include "nearest_field_lookup.h"
+
+layout(std430, binding = SCORE_BINDING_OBJECT) readonly buffer ObjectPoints { PointNormal object[]; };
+layout(std430, binding = SCORE_BINDING_POSES) readonly buffer Poses { PoseRows poses[]; };
+layout(std430, binding = SCORE_BINDING_OUT) writeonly buffer Out { uint out_sum[]; };
 
 layout(push_constant) uniform Push { ScorePush pc; };
-
-#include "nearest_field_lookup.h"
 
 void main() {
   // One invocation per pose: the object points are read in the same order by every invocation of a

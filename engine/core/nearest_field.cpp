@@ -18,7 +18,8 @@ void NearestField::validate() const {
     throw InvalidArgument("NearestField::validate: block_table has " + std::to_string(block_table.size()) +
                           " entries, dims give " + std::to_string(cells));
   if (leaf_voxels.size() % kNearestFieldLeafVoxels != 0)
-    throw InvalidArgument("NearestField::validate: leaf_voxels size is not a multiple of 512");
+    throw InvalidArgument("NearestField::validate: leaf_voxels size is not a multiple of " +
+                          std::to_string(kNearestFieldLeafVoxels));
   if (normals.size() != points.size())
     throw InvalidArgument("NearestField::validate: " + std::to_string(normals.size()) + " normals for " +
                           std::to_string(points.size()) + " points");

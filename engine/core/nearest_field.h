@@ -3,24 +3,28 @@
 // centre (Rescan section 3.3: the lookup that makes pose scoring and ICP constant time per point).
 // A plain-value, flattened sparse grid that a compute shader reads as four arrays:
 //   block_table   dims[0]*dims[1]*dims[2] int32, block (bx, by, bz) at (bx*dims[1] + by)*dims[2] + bz:
-//                 -1 (no voxel of this 8^3 block is near the surface) or a leaf number
-//   leaf_voxels   512 int32 per leaf, voxel (i, j, k) of the block at (i*8 + j)*8 + k: -1 or a point index
+//                 -1 (no voxel of this L^3 block is near the surface) or a leaf number
+//   leaf_voxels   L^3 int32 per leaf, voxel (i, j, k) of the block at (i*L + j)*L + k: -1 or a point index
 //   points        scan positions (x, y, z, 0), metres, scan frame
 //   normals       scan normals (x, y, z, 0), unit length
 // Voxel (cx, cy, cz) covers origin + voxel * [c, c + 1). Built by vdb::buildNearestField (OpenVDB);
 // consumed by kernels/ (score_poses, icp_step) on the CPU and on Vulkan. The stored point is the nearest
 // to the voxel centre (within half a voxel diagonal of the nearest to any point inside the voxel): callers
 // compute the exact distance to it and reject it beyond their own maximum distance.
+// L = kNearestFieldLeafDim (8, an OpenVDB leaf), defined with the shaders in shaders/shared/nearest_field_grid.h
+// (plain numbers, no Vulkan), so the C++ and GLSL lookups cannot disagree on the block layout.
 #include <array>
 #include <cstdint>
 #include <vector>
 
 #include "engine/core/math.h"
+#include "shaders/shared/nearest_field_grid.h"
 
 namespace rescan {
 
-inline constexpr int kNearestFieldLeafDim = 8;      // voxels per block side (OpenVDB leaf)
-inline constexpr int kNearestFieldLeafVoxels = 512;  // 8^3
+inline constexpr int kNearestFieldLeafLog2 = NEAREST_FIELD_LEAF_LOG2;      // log2 of the block side
+inline constexpr int kNearestFieldLeafDim = NEAREST_FIELD_LEAF_DIM;        // voxels per block side (8)
+inline constexpr int kNearestFieldLeafVoxels = NEAREST_FIELD_LEAF_VOXELS;  // voxels per block (512)
 
 struct NearestField {
   float voxel = 0.02f;                          // voxel side, metres
@@ -28,7 +32,7 @@ struct NearestField {
   Vec3f origin = Vec3f::Zero();                 // corner of block (0, 0, 0), scan frame, metres
   std::array<std::int32_t, 3> dims{0, 0, 0};    // blocks per axis
   std::vector<std::int32_t> block_table;        // see the file comment
-  std::vector<std::int32_t> leaf_voxels;        // 512 per leaf
+  std::vector<std::int32_t> leaf_voxels;        // kNearestFieldLeafVoxels per leaf
   std::vector<std::array<float, 4>> points;     // xyz0
   std::vector<std::array<float, 4>> normals;    // xyz0
 
@@ -45,9 +49,10 @@ struct NearestField {
       if (!(g[a] >= 0.0f && g[a] < static_cast<float>(dims[a] * kNearestFieldLeafDim))) return -1;
       c[a] = static_cast<std::int32_t>(g[a]);
     }
-    const std::int32_t leaf = block_table[(static_cast<std::size_t>(c[0] >> 3) * dims[1] + (c[1] >> 3)) * dims[2] + (c[2] >> 3)];
+    constexpr int s = kNearestFieldLeafLog2, m = kNearestFieldLeafDim - 1, L = kNearestFieldLeafDim;
+    const std::int32_t leaf = block_table[(static_cast<std::size_t>(c[0] >> s) * dims[1] + (c[1] >> s)) * dims[2] + (c[2] >> s)];
     if (leaf < 0) return -1;
-    return leaf_voxels[static_cast<std::size_t>(leaf) * kNearestFieldLeafVoxels + ((c[0] & 7) * 8 + (c[1] & 7)) * 8 + (c[2] & 7)];
+    return leaf_voxels[static_cast<std::size_t>(leaf) * kNearestFieldLeafVoxels + ((c[0] & m) * L + (c[1] & m)) * L + (c[2] & m)];
   }
   // Throws InvalidArgument naming the problem when the arrays are inconsistent (sizes, indices out of
   // range, non-positive voxel).

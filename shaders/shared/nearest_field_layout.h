@@ -1,23 +1,18 @@
-// Shared by C++ (kernels/) and GLSL (score_poses.comp, icp_step.comp): the NearestField arrays as SSBO
-// elements (std430, vec4-padded) and the field header in push constants. Include from GLSL after
-// `#extension GL_GOOGLE_include_directive : require`; from C++ as "shaders/shared/nearest_field_layout.h".
+// The NearestField (engine/core/nearest_field.h) as the field kernels (score_poses.comp, icp_step.comp)
+// see it: SSBO element types (std430, vec4-padded), the field header passed in push constants, and the
+// bindings of the three arrays a DeviceField keeps resident (kernels/propose/device_field_gpu.h). Every
+// field kernel binds them at these numbers; its own buffers follow from FIELD_BINDING_FIRST_FREE.
 #ifndef RESCAN_NEAREST_FIELD_LAYOUT_H
 #define RESCAN_NEAREST_FIELD_LAYOUT_H
+#include "glsl_shim.h"
+#include "nearest_field_grid.h"
 
-#ifdef __cplusplus
-#include <cstdint>
-namespace rescan::shaders {
-struct vec4 {
-  float x, y, z, w;
-};
-struct ivec4 {
-  std::int32_t x, y, z, w;
-};
-using uint = std::uint32_t;
-#define RESCAN_LAYOUT_END }
-#else
-#define RESCAN_LAYOUT_END
-#endif
+#define FIELD_BINDING_BLOCK_TABLE 0  // int[]: NearestField::block_table
+#define FIELD_BINDING_LEAF_VOXELS 1  // int[]: NearestField::leaf_voxels
+#define FIELD_BINDING_SCAN 2         // PointNormal[]: NearestField::points and normals
+#define FIELD_BINDING_FIRST_FREE 3   // the first binding a kernel uses for its own buffers
+
+RESCAN_SHARED_BEGIN
 
 // A point with its unit normal (scan frame or object frame); .w unused (0).
 struct PointNormal {
@@ -39,13 +34,11 @@ struct FieldHeader {
   ivec4 dims;
 };
 
-RESCAN_LAYOUT_END
+RESCAN_SHARED_END
 
 #ifdef __cplusplus
 static_assert(sizeof(rescan::shaders::PointNormal) == 32);
 static_assert(sizeof(rescan::shaders::PoseRows) == 64);
 static_assert(sizeof(rescan::shaders::FieldHeader) == 32);
 #endif
-
-#undef RESCAN_LAYOUT_END
 #endif

@@ -1,4 +1,5 @@
-// Shared between the C++ host (render/renderer.cpp) and the render_* GLSL shaders (issue 8).
+// Shared between the C++ host (render/renderer.cpp) and the render_* GLSL shaders (the offscreen
+// renderer of the step pictures).
 // Push constants only (no descriptor sets): one block of 112 bytes (<= the 128 every device offers).
 // Vertex layout (both pipelines, binding 0): RenderVertex, 32 bytes, tightly packed:
 //   location 0: vec3 position (world, metres)   offset 0,  R32G32B32_SFLOAT
@@ -10,48 +11,44 @@
 // Meshes: binding 0 advances per vertex, indexed uint32 triangles.
 #ifndef RESCAN_SHADERS_SHARED_RENDER_LAYOUT_H
 #define RESCAN_SHADERS_SHARED_RENDER_LAYOUT_H
+#include "glsl_shim.h"
 
 #define RENDER_LOC_POSITION 0
 #define RENDER_LOC_NORMAL 1
 #define RENDER_LOC_COLOR 2
 #define RENDER_LOC_RADIUS 3
 
-#ifdef __cplusplus
-#include <cstdint>
-namespace rescan::render::layout {
-struct alignas(16) Vec4 {
-  float x, y, z, w;
-};
-struct alignas(16) Mat4 {
-  float m[16];  // column-major, as GLSL mat4
-};
-#define RENDER_VEC4 Vec4
-#define RENDER_MAT4 Mat4
-#else
-#define RENDER_VEC4 vec4
-#define RENDER_MAT4 mat4
-#endif
+RESCAN_SHARED_BEGIN
 
 struct RenderPush {
-  RENDER_MAT4 view_proj;  // world -> clip (Vulkan: y down, depth 0..1)
-  RENDER_VEC4 light;      // xyz: unit direction towards the light (world); w: ambient share in [0, 1]
-  RENDER_VEC4 splat;      // x: pixels per metre at clip w = 1; y, z: min, max splat radius in pixels;
-                          // w: 1 when normals are valid (shaded), 0 for flat colour
-  RENDER_VEC4 viewport;   // x: 2 / width, y: 2 / height (pixels -> NDC); z, w unused
+  mat4 view_proj;  // world -> clip (Vulkan: y down, depth 0..1)
+  vec4 light;      // xyz: unit direction towards the light (world); w: ambient share in [0, 1]
+  vec4 splat;      // x: pixels per metre at clip w = 1; y, z: min, max splat radius in pixels;
+                   // w: 1 when normals are valid (shaded), 0 for flat colour
+  vec4 viewport;   // x: 2 / width, y: 2 / height (pixels -> NDC); z, w unused
 };
 
+RESCAN_SHARED_END
+
 #ifdef __cplusplus
+namespace rescan::shaders {
+// Host side of the vertex attributes above (GLSL sees them as separate `in` variables).
 struct RenderVertex {
   float position[3];
   float normal[3];
   std::uint8_t rgba[4];
   float radius;
 };
-static_assert(sizeof(RenderPush) == 112, "RenderPush must match the GLSL push-constant block");
-static_assert(sizeof(RenderVertex) == 32, "RenderVertex must be 32 bytes");
+}  // namespace rescan::shaders
+static_assert(sizeof(rescan::shaders::RenderPush) == 112, "RenderPush must match the GLSL push-constant block");
+static_assert(sizeof(rescan::shaders::RenderVertex) == 32, "RenderVertex must be 32 bytes");
+
+// The names render/renderer.cpp uses for these types.
+namespace rescan::render::layout {
+using shaders::RenderPush;
+using shaders::RenderVertex;
+using Mat4 = shaders::mat4;
+using Vec4 = shaders::vec4;
 }  // namespace rescan::render::layout
 #endif
-
-#undef RENDER_VEC4
-#undef RENDER_MAT4
 #endif

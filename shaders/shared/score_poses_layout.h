@@ -1,19 +1,22 @@
-// score_poses.comp <-> kernels/propose/score_poses_gpu.cpp (Rescan section 3.3 pose score, BRIEF section 4).
-// Bindings: 0 block_table int[], 1 leaf_voxels int[], 2 scan PointNormal[], 3 object PointNormal[],
-//           4 poses PoseRows[], 5 out uint[] (per pose: sum of per-point scores in 1/65536 units).
+// score_poses.comp <-> kernels/propose/score_poses_gpu.cpp: the pose score of kernels/propose/score_poses.h.
+// Bindings: the field's three (nearest_field_layout.h), then the SCORE_BINDING_* below.
 // One invocation per pose (SCORE_WORKGROUP poses per workgroup); invocation (x, y) scores pose
 // gl_GlobalInvocationID.x + gl_WorkGroupID.y * groups_x * SCORE_WORKGROUP.
 #ifndef RESCAN_SCORE_POSES_LAYOUT_H
 #define RESCAN_SCORE_POSES_LAYOUT_H
+#include "glsl_shim.h"
 #include "nearest_field_layout.h"
+
+#define SCORE_BINDING_OBJECT 3  // PointNormal[]: the object's points (object frame)
+#define SCORE_BINDING_POSES 4   // PoseRows[]: one per pose (pivot unused)
+#define SCORE_BINDING_OUT 5     // uint[]: per pose, the sum of per-point scores in 1/SCORE_FIXED_SCALE units
+#define SCORE_BINDING_COUNT 6
 
 #define SCORE_WORKGROUP 64
 #define SCORE_FIXED_SCALE 65536.0
 #define SCORE_MAX_POINTS 65535
 
-#ifdef __cplusplus
-namespace rescan::shaders {
-#endif
+RESCAN_SHARED_BEGIN
 
 struct ScorePush {
   FieldHeader field;
@@ -25,8 +28,10 @@ struct ScorePush {
   uint pad;
 };
 
+RESCAN_SHARED_END
+
 #ifdef __cplusplus
-}  // namespace rescan::shaders
 static_assert(sizeof(rescan::shaders::ScorePush) == 80);
+static_assert(SCORE_BINDING_OBJECT == FIELD_BINDING_FIRST_FREE);
 #endif
 #endif
