@@ -1,5 +1,5 @@
 #pragma once
-// The one RAII Vulkan context (STYLE 4): instance, physical device, logical device, one queue family with
+// The one RAII Vulkan context of the process: instance, physical device, logical device, one queue family with
 // compute (and graphics where the device has it, for render/), a command pool and a pipeline cache.
 // Not copyable or movable; Buffer and ComputePipeline borrow it and must be destroyed first.
 // Every Vulkan failure throws GpuError naming the call and the VkResult (VK_CHECK in vk_check.h).

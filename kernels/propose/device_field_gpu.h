@@ -1,11 +1,12 @@
 #pragma once
-// Internal to kernels/: the Vulkan side of a DeviceField (buffers and lazily created pipelines).
-#include <memory>
-#include <mutex>
+// Internal to kernels/: the Vulkan side of a DeviceField (the field's resident buffers and one launcher
+// per field kernel).
+#include <array>
 
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/compute_pipeline.h"
 #include "engine/gpu/context.h"
+#include "engine/gpu/kernel_launch.h"
 #include "kernels/propose/device_field.h"
 #include "shaders/shared/nearest_field_layout.h"
 
@@ -17,27 +18,31 @@ struct DeviceFieldGpu {
   gpu::Buffer leaf_voxels;  // int32
   gpu::Buffer scan;         // PointNormal
   shaders::FieldHeader header{};
-  std::mutex mutex;         // one dispatch at a time through this field's pipelines
-  std::unique_ptr<gpu::ComputePipeline> score;
-  std::unique_ptr<gpu::ComputePipeline> icp;
+  // Pipelines and scratch buffers of score_poses and icp_step, created on first use and reused.
+  gpu::KernelLauncher score;
+  gpu::KernelLauncher icp;
 
-  // Per-kernel inputs and outputs reused across calls (grow-only). ComputePipeline caches descriptor
-  // sets by VkBuffer handle, and a destroyed buffer's handle can be recycled for a new one (lavapipe
-  // handles are pointers) while the cached set still holds the old range: so buffers are kept alive,
-  // and whenever one must grow the pipeline (and with it its cache) is recreated.
-  struct Scratch {
-    gpu::Buffer object, poses, result;
-  };
-  Scratch score_io, icp_io;
+  // The bindings every field kernel starts with (FIELD_BINDING_*, nearest_field_layout.h).
+  std::array<gpu::KernelBinding, 3> fieldBindings() const {
+    return {gpu::KernelBinding::bound(FIELD_BINDING_BLOCK_TABLE, block_table),
+            gpu::KernelBinding::bound(FIELD_BINDING_LEAF_VOXELS, leaf_voxels),
+            gpu::KernelBinding::bound(FIELD_BINDING_SCAN, scan)};
+  }
 };
 
-// Makes `b` at least `bytes` large (host-visible); true when it was (re)allocated.
-inline bool ensureCapacity(gpu::Context& ctx, gpu::Buffer& b, std::size_t bytes) {
-  if (b.valid() && b.size() >= bytes) return false;
-  std::size_t cap = b.valid() ? static_cast<std::size_t>(b.size()) * 2 : 4096;
-  while (cap < bytes) cap *= 2;
-  b = gpu::Buffer(ctx, cap, gpu::Memory::kHostVisible);
-  return true;
+namespace detail {
+
+// Workgroups of one invocation per pose, `group` poses a workgroup, laid out in two dimensions (x at
+// most 65535 groups); the shaders recover the pose as gl_GlobalInvocationID.x + gl_WorkGroupID.y * gx * group.
+struct PoseDispatch {
+  std::uint32_t gx = 1, gy = 1;
+};
+inline PoseDispatch poseDispatch(std::size_t poses, std::uint32_t group) {
+  const std::uint32_t n = gpu::groupsFor(poses, group);  // at least 1
+  const std::uint32_t x = n < 65535u ? n : 65535u;
+  return {x, (n + x - 1) / x};
 }
+
+}  // namespace detail
 
 }  // namespace rescan::kernels

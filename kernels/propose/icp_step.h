@@ -1,9 +1,12 @@
 #pragma once
-// Gravity-constrained point-to-plane ICP at many poses at once (Rescan section 3.3; BRIEF sections 4 and 6).
+// Gravity-constrained point-to-plane ICP at many poses at once (Rescan section 3.3). Unlike the reference
+// implementation, which centres source and target on their own centroids (so a translation offset is
+// never corrected) and solves without a check, the linearisation is about a per-pose pivot in the scan
+// frame and every solve is guarded (docs/reference.md, "ICP").
 // icpSystems accumulates, per pose, rescan::IcpSystem (engine/core/icp_system.h) over the correspondences
 // posed object point p -> the field's nearest scan point q (|p - q| <= max_dist, posed object normal within
 // max_normal_deg of the scan normal n_q), pivot = the given per-pose point. The Vulkan kernel
-// (icp_step.comp) sums in float per workgroup in a fixed order, the CPU reference in double in point
+// (icp_step.comp) sums in float, one invocation per pose, the CPU reference in double, both in point
 // order; both are deterministic. refinePoses iterates: systems -> solveIcpStep (degenerate-system guard)
 // -> new pose = delta * pose, so ICP can run at every grid location or on the survivors of a pass.
 #include <span>

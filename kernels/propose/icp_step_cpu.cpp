@@ -3,29 +3,22 @@
 #include <tbb/parallel_for.h>
 
 #include <cmath>
-#include <numbers>
 #include <string>
 
 #include "kernels/propose/icp_step.h"
 #include "kernels/propose/kernel_inputs.h"
+#include "shaders/shared/icp_step_layout.h"
 
 namespace rescan::kernels {
 
-namespace {
-constexpr std::size_t kMaxIcpPoints = std::size_t{1} << 24;
-}
-
 std::vector<IcpSystem> icpSystemsCpu(const DeviceField& dfield, const PointCloud& object, std::span<const Pose> poses,
                                      std::span<const Vec3d> pivots, const IcpCorrespondenceParams& params) {
-  detail::checkObject("icpSystems", object, kMaxIcpPoints);
-  detail::checkPoses("icpSystems", poses);
-  if (pivots.size() != poses.size())
-    throw InvalidArgument("icpSystems: " + std::to_string(pivots.size()) + " pivots for " + std::to_string(poses.size()) + " poses");
+  detail::checkIcpInputs(object, poses, pivots, ICP_MAX_POINTS);
   std::vector<IcpSystem> out(poses.size());
   if (object.empty()) return out;
   const NearestField& f = dfield.field();
   const float max_d2 = params.max_dist * params.max_dist;
-  const float cos_max = std::cos(params.max_normal_deg * std::numbers::pi_v<float> / 180.0f);
+  const float cos_max = detail::cosDegrees(params.max_normal_deg);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, poses.size(), 4), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t k = r.begin(); k != r.end(); ++k) {
       const detail::PoseF P = detail::toPoseF(poses[k]);

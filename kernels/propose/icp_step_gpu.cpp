@@ -1,9 +1,5 @@
 // Host wrapper of icp_step.comp: one invocation per pose, per-pose float partials read back and widened to
 // rescan::IcpSystem.
-#include <cmath>
-#include <numbers>
-#include <string>
-
 #include "kernels/propose/device_field_gpu.h"
 #include "kernels/propose/icp_step.h"
 #include "kernels/propose/kernel_inputs.h"
@@ -12,47 +8,37 @@
 
 namespace rescan::kernels {
 
+namespace {
+const gpu::KernelSpec kIcpKernel{kIcpStepCompSpv, ICP_BINDING_COUNT, sizeof(shaders::IcpPush), "icp_step"};
+}
+
 std::vector<IcpSystem> icpSystemsGpu(const DeviceField& dfield, const PointCloud& object, std::span<const Pose> poses,
                                      std::span<const Vec3d> pivots, const IcpCorrespondenceParams& params) {
   DeviceFieldGpu* g = dfield.gpuState();
   if (!g) throw InvalidArgument("icpSystemsGpu: the field was not uploaded to a Vulkan context");
-  detail::checkObject("icpSystems", object, std::size_t{1} << 24);
-  detail::checkPoses("icpSystems", poses);
-  if (pivots.size() != poses.size())
-    throw InvalidArgument("icpSystems: " + std::to_string(pivots.size()) + " pivots for " + std::to_string(poses.size()) + " poses");
+  detail::checkIcpInputs(object, poses, pivots, ICP_MAX_POINTS);
   std::vector<IcpSystem> out(poses.size());
   if (object.empty() || poses.empty()) return out;
-  gpu::Context& ctx = *g->ctx;
+
   const std::vector<shaders::PointNormal> pts = detail::toPointNormals(object);
   std::vector<shaders::PoseRows> rows(poses.size());
   for (std::size_t i = 0; i < poses.size(); ++i) rows[i] = detail::toPoseRows(poses[i], pivots[i]);
 
+  const detail::PoseDispatch d = detail::poseDispatch(poses.size(), ICP_WORKGROUP);
   shaders::IcpPush push{};
   push.field = g->header;
-  push.params0 = {params.max_dist, std::cos(params.max_normal_deg * std::numbers::pi_v<float> / 180.0f),
-                  params.unsigned_normals ? 1.0f : 0.0f, 0.f};
+  push.params0 = {params.max_dist, detail::cosDegrees(params.max_normal_deg), params.unsigned_normals ? 1.0f : 0.0f, 0.f};
   push.pose_count = static_cast<std::uint32_t>(poses.size());
   push.point_count = static_cast<std::uint32_t>(object.size());
-  std::uint32_t gx = 1, gy = 1;
-  detail::dispatchShape(gpu::groupsFor(poses.size(), ICP_WORKGROUP), gx, gy);
-  push.groups_x = gx;
-  std::vector<shaders::IcpPartial> parts;
-  {
-    std::lock_guard<std::mutex> lock(g->mutex);
-    auto& io = g->icp_io;
-    bool grown = ensureCapacity(ctx, io.object, pts.size() * sizeof(pts[0]));
-    grown = ensureCapacity(ctx, io.poses, rows.size() * sizeof(rows[0])) || grown;
-    grown = ensureCapacity(ctx, io.result, poses.size() * sizeof(shaders::IcpPartial)) || grown;
-    if (grown) g->icp.reset();
-    io.object.upload(pts.data(), pts.size() * sizeof(pts[0]));
-    io.poses.upload(rows.data(), rows.size() * sizeof(rows[0]));
-    if (!g->icp)
-      g->icp = std::make_unique<gpu::ComputePipeline>(ctx, std::span<const std::uint32_t>(kIcpStepCompSpv), 6,
-                                                      static_cast<std::uint32_t>(sizeof(push)), "icp_step");
-    const gpu::Buffer* bufs[6] = {&g->block_table, &g->leaf_voxels, &g->scan, &io.object, &io.poses, &io.result};
-    g->icp->run(bufs, &push, gx, gy);
-    parts = io.result.download<shaders::IcpPartial>(poses.size());
-  }
+  push.groups_x = d.gx;
+
+  std::vector<shaders::IcpPartial> parts(poses.size());
+  const auto field = g->fieldBindings();
+  const gpu::KernelBinding bindings[] = {field[0], field[1], field[2],
+                                         gpu::KernelBinding::in<shaders::PointNormal>(ICP_BINDING_OBJECT, pts),
+                                         gpu::KernelBinding::in<shaders::PoseRows>(ICP_BINDING_POSES, rows),
+                                         gpu::KernelBinding::out<shaders::IcpPartial>(ICP_BINDING_OUT, parts)};
+  g->icp.launch(*g->ctx, kIcpKernel, bindings, &push, d.gx, d.gy);
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const shaders::vec4* a = parts[i].a;
     for (int k = 0; k < 4; ++k) {

@@ -1,6 +1,7 @@
 #pragma once
 // Internal to kernels/: argument checks and conversion of core types to the shared SSBO layouts.
 #include <cmath>
+#include <numbers>
 #include <span>
 #include <string>
 #include <vector>
@@ -69,12 +70,18 @@ inline std::vector<shaders::PointNormal> toPointNormals(const PointCloud& c) {
   return out;
 }
 
-// Two-dimensional dispatch for `n` workgroups (x at most 65535).
-inline void dispatchShape(std::size_t n, std::uint32_t& gx, std::uint32_t& gy) {
-  const std::size_t x = n < 65535 ? (n == 0 ? 1 : n) : 65535;
-  gx = static_cast<std::uint32_t>(x);
-  gy = static_cast<std::uint32_t>((n + x - 1) / x);
-  if (gy == 0) gy = 1;
+// Arguments of icpSystems (both implementations): `object` as checkObject, poses as checkPoses, one pivot
+// per pose.
+inline void checkIcpInputs(const PointCloud& object, std::span<const Pose> poses, std::span<const Vec3d> pivots,
+                           std::size_t max_points) {
+  checkObject("icpSystems", object, max_points);
+  checkPoses("icpSystems", poses);
+  if (pivots.size() != poses.size())
+    throw InvalidArgument("icpSystems: " + std::to_string(pivots.size()) + " pivots for " + std::to_string(poses.size()) +
+                          " poses");
 }
+
+// cos of an angle in degrees, in float as both implementations compare it.
+inline float cosDegrees(float degrees) { return std::cos(degrees * std::numbers::pi_v<float> / 180.0f); }
 
 }  // namespace rescan::kernels::detail

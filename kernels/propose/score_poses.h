@@ -1,5 +1,5 @@
 #pragma once
-// Pose scoring (Rescan section 3.3, BRIEF section 4): how well an object, placed at each of many poses,
+// Pose scoring (Rescan section 3.3; the defaults are the reference implementation's): how well an object, placed at each of many poses,
 // explains the scan. For each pose, the mean over object points of
 //   weight_normal * exp(-theta^2 / (2 sigma_normal^2)) + weight_dist * exp(-d^2 / (2 sigma_dist^2))
 // using the field's nearest scan point q to the posed point p when |p - q| <= max_dist and the angle

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include "kernels/propose/kernel_inputs.h"
 #include "kernels/propose/score_poses.h"
@@ -20,7 +19,7 @@ std::vector<double> scorePosesCpu(const DeviceField& dfield, const PointCloud& o
   if (object.empty() || poses.empty()) return out;
   const NearestField& f = dfield.field();
   const float max_d2 = params.max_dist * params.max_dist;
-  const float cos_max = std::cos(params.max_normal_deg * std::numbers::pi_v<float> / 180.0f);
+  const float cos_max = detail::cosDegrees(params.max_normal_deg);
   const float kd = 1.0f / (2.0f * params.sigma_dist * params.sigma_dist);
   const float kt = 1.0f / (2.0f * params.sigma_normal * params.sigma_normal);
   const bool plane = params.variant == ScoreVariant::kPointToPlane;

@@ -10,7 +10,9 @@
 #include "engine/gpu/buffer.h"
 #include "engine/gpu/compute_pipeline.h"
 #include "engine/gpu/context.h"
+#include "engine/gpu/kernel_launch.h"
 #include "shaders/gpu_selftest.comp.spv.h"
+#include "shaders/shared/gpu_selftest_layout.h"
 #include "tests/support/gpu_context.h"
 
 namespace rescan::gpu {
@@ -75,14 +77,11 @@ TEST(GpuBuffer, OutOfRangeIsRejected) {
   EXPECT_THROW(Buffer(ctx, 0), InvalidArgument);
 }
 
-struct Push {
-  float scale, offset;
-  std::uint32_t count, pad;
-};
+using Push = shaders::SelftestPush;
 
 TEST(GpuComputePipeline, DispatchComputesEveryElement) {
   REQUIRE_DEVICE();
-  ComputePipeline p(ctx, kGpuSelftestCompSpv, 2, sizeof(Push), "gpu_selftest");
+  ComputePipeline p(ctx, kGpuSelftestCompSpv, SELFTEST_BINDING_COUNT, sizeof(Push), "gpu_selftest");
   const std::uint32_t n = 1000;  // not a multiple of the workgroup size
   std::vector<float> in(n);
   for (std::uint32_t i = 0; i < n; ++i) in[i] = static_cast<float>(i) * 0.5f;
@@ -91,14 +90,14 @@ TEST(GpuComputePipeline, DispatchComputesEveryElement) {
   out.fill(0);
   const Push push{2.f, 1.f, n, 0};
   const Buffer* bufs[] = {&a, &out};
-  p.run(bufs, &push, groupsFor(n, 64));
+  p.run(bufs, &push, groupsFor(n, SELFTEST_WORKGROUP));
   const auto got = out.download<float>(n + 1);
   for (std::uint32_t i = 0; i < n; ++i) ASSERT_EQ(got[i], in[i] * 2.f + 1.f) << i;
   EXPECT_EQ(got[n], 0.f);  // nothing written past count
   // Reuse with the same buffers (cached descriptor set) and a second dispatch in one submission.
   const Push push2{1.f, -1.f, n, 0};
   ctx.submit([&](VkCommandBuffer cmd) {
-    p.record(cmd, bufs, &push2, groupsFor(n, 64));
+    p.record(cmd, bufs, &push2, groupsFor(n, SELFTEST_WORKGROUP));
     computeBarrier(cmd);
   });
   EXPECT_EQ(out.download<float>(1, 10)[0], in[10] - 1.f);
@@ -108,7 +107,7 @@ TEST(GpuComputePipeline, FreshBuffersNeverMeetStaleDescriptorSets) {
   // Buffers destroyed and recreated with other sizes (drivers recycle VkBuffer handles), more buffer
   // combinations than the descriptor-set cache holds: every dispatch must see its own buffers.
   REQUIRE_DEVICE();
-  ComputePipeline p(ctx, kGpuSelftestCompSpv, 2, sizeof(Push), "gpu_selftest");
+  ComputePipeline p(ctx, kGpuSelftestCompSpv, SELFTEST_BINDING_COUNT, sizeof(Push), "gpu_selftest");
   for (std::uint32_t round = 0; round < 150; ++round) {
     const std::uint32_t n = 16 + (round * 37) % 500;
     std::vector<float> in(n, static_cast<float>(round));
@@ -116,7 +115,7 @@ TEST(GpuComputePipeline, FreshBuffersNeverMeetStaleDescriptorSets) {
     Buffer out(ctx, n * 4);
     const Push push{1.f, 0.5f, n, 0};
     const Buffer* bufs[] = {&a, &out};
-    p.run(bufs, &push, groupsFor(n, 64));
+    p.run(bufs, &push, groupsFor(n, SELFTEST_WORKGROUP));
     const auto got = out.download<float>(n);
     ASSERT_EQ(got.front(), static_cast<float>(round) + 0.5f) << round;
     ASSERT_EQ(got.back(), static_cast<float>(round) + 0.5f) << round;
@@ -125,7 +124,7 @@ TEST(GpuComputePipeline, FreshBuffersNeverMeetStaleDescriptorSets) {
 
 TEST(GpuComputePipeline, WrongBindingsAndDispatchAreRejected) {
   REQUIRE_DEVICE();
-  ComputePipeline p(ctx, kGpuSelftestCompSpv, 2, sizeof(Push), "gpu_selftest");
+  ComputePipeline p(ctx, kGpuSelftestCompSpv, SELFTEST_BINDING_COUNT, sizeof(Push), "gpu_selftest");
   Buffer a(ctx, 64);
   const Push push{1, 0, 1, 0};
   const Buffer* one[] = {&a};
@@ -134,6 +133,42 @@ TEST(GpuComputePipeline, WrongBindingsAndDispatchAreRejected) {
   EXPECT_THROW(p.run(two, &push, 0), InvalidArgument);
   const std::uint32_t bad_spirv[] = {0x12345678u, 0u, 0u, 0u, 0u};
   EXPECT_THROW(ComputePipeline(ctx, bad_spirv, 1, 0, "garbage"), InvalidArgument);
+}
+
+const KernelSpec kSelftest{kGpuSelftestCompSpv, SELFTEST_BINDING_COUNT, sizeof(Push), "gpu_selftest"};
+
+TEST(GpuKernelLauncher, GrowsScratchAndReadsBackEveryLaunch) {
+  // Sizes that grow past the first 4 KiB scratch buffer and shrink again: every launch sees its own data.
+  REQUIRE_DEVICE();
+  KernelLauncher launcher;
+  for (const std::uint32_t n : {10u, 1000u, 5000u, 37u, 20000u}) {
+    std::vector<float> in(n), out(n, -1.f);
+    for (std::uint32_t i = 0; i < n; ++i) in[i] = static_cast<float>(i + n);
+    const Push push{2.f, 0.5f, n, 0};
+    const KernelBinding b[] = {KernelBinding::out<float>(SELFTEST_BINDING_OUT, out),
+                               KernelBinding::in<float>(SELFTEST_BINDING_IN, in)};
+    launcher.launch(ctx, kSelftest, b, &push, groupsFor(n, SELFTEST_WORKGROUP));
+    for (std::uint32_t i = 0; i < n; ++i) ASSERT_EQ(out[i], in[i] * 2.f + 0.5f) << n << " " << i;
+  }
+}
+
+TEST(GpuKernelLauncher, ResidentBuffersAndWrongBindingsAreChecked) {
+  REQUIRE_DEVICE();
+  KernelLauncher launcher;
+  const std::vector<float> in = {1.f, 2.f, 3.f};
+  const Buffer resident = Buffer::fromSpan<float>(ctx, in);
+  std::vector<float> out(3);
+  const Push push{1.f, 1.f, 3, 0};
+  const KernelBinding ok[] = {KernelBinding::bound(SELFTEST_BINDING_IN, resident),
+                              KernelBinding::out<float>(SELFTEST_BINDING_OUT, out)};
+  launcher.launch(ctx, kSelftest, ok, &push, 1);
+  EXPECT_EQ(out, (std::vector<float>{2.f, 3.f, 4.f}));
+  const KernelBinding twice[] = {KernelBinding::bound(SELFTEST_BINDING_IN, resident),
+                                 KernelBinding::bound(SELFTEST_BINDING_IN, resident)};
+  EXPECT_THROW(launcher.launch(ctx, kSelftest, twice, &push, 1), InvalidArgument);
+  EXPECT_THROW(launcher.launch(ctx, kSelftest, std::span(ok).first(1), &push, 1), InvalidArgument);
+  const KernelSpec other{kGpuSelftestCompSpv, SELFTEST_BINDING_COUNT, sizeof(Push), "another_kernel"};
+  EXPECT_THROW(launcher.launch(ctx, other, ok, &push, 1), InvalidArgument);
 }
 
 }  // namespace
