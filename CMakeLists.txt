@@ -3,7 +3,7 @@ project(rescan_engine VERSION 0.1.0 LANGUAGES CXX C)
 
 # Rescan engine: inductive instance segmentation of indoor rescans (Halber et al., ICCV 2019).
 # Modules, one library each; a module uses only modules on the floors below it (no cycles):
-#   0  core                                   (Eigen)
+#   0  core                                   (Eigen; the numbers GLSL shares, shaders/shared/*_grid.h)
 #   1  points, io, spatial, gpu               each on core alone (spatial: Embree; gpu: Vulkan)
 #   2  store <- io;  synth <- spatial (points, io inside);  vdb <- points (OpenVDB);
 #      kernels <- gpu, points (+ shaders);  render <- gpu (+ shaders)
