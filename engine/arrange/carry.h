@@ -1,21 +1,11 @@
 #pragma once
-// Objects carried on moved furniture (books on a desk, a lamp on a night stand): a pass between the
-// arrangement and transfer of the inductive step (step.h).
-//
-// The arrangement scores every object on its own, so a small object whose support moved far keeps its old
-// (now empty) place: staying scores hysteresis 1 against about h = 0.4 after a long move, and its few
-// coverage voxels and its geometry score at the right place do not make up for it. This pass infers which
-// objects rest on which (from the previous arrangement and the model geometry only, never the scan's
-// labels) and, for every support whose chosen pose differs from its previous one, proposes its children the
-// pose the support's motion carries them to,
-//   T_child_new = T_support_new * T_support_old^-1 * T_child_old,
-// refined by gravity-constrained ICP against the scan, plus the child's own proposals that rest on the
-// support's new footprint. The best of these replaces the child's chosen placement (or adds it, when the
-// arrangement left the child out) only when the scan agrees: its 1 cm score (of the child's points above
-// its base) is above `min_score` and at least `min_gain` above the chosen pose's score. An applied
-// placement's score is the 1 cm score of all its points, as the proposals'. A child taken off its support therefore stays where the
-// arrangement put it (or absent): nothing is invented on an empty support top.
-// Deterministic for its inputs; chains (a box on a box on a desk) are handled bottom up.
+// Objects carried on moved furniture (books on a desk, a lamp on a night stand), a pass after the arrangement
+// (docs/arrangement.md, "Carry"). Which object rests on which comes from the previous arrangement and the model
+// geometry only (never the scan's labels). A child of a support that moved is tried at the pose the support's
+// motion carries it to, T_child_new = T_support_new * T_support_old^-1 * T_child_old, refined by ICP, and at
+// its own proposals on the support's new footprint; the best replaces (or adds) its placement only when its
+// 1 cm score is above `min_score` and `min_gain` above the chosen pose's. Nothing is invented on an empty
+// support top. Deterministic; chains of supports are handled bottom up.
 #include <cstdint>
 #include <vector>
 

@@ -1,5 +1,5 @@
 #pragma once
-// The four terms of the arrangement objective (Rescan section 3.4, BRIEF section 4; docs/arrangement.md),
+// The four terms of the arrangement objective (Rescan section 3.4; docs/arrangement.md "Terms"),
 // each in [0, 1], higher is better, and their weighted mean. Closed forms only; the voxel work lives in
 // vdb/arrange/occupancy.h and the incremental bookkeeping in arrangement.cpp.
 #include <cstddef>
@@ -43,10 +43,8 @@ struct HysteresisParams {
   HysteresisVariant variant = HysteresisVariant::kFixedWidth;
   double reference_k = 7.0;  // m^2, kReference only: sigma = reference_k / diagonal
   // Score of an object of the previous arrangement that the new one leaves out; < 0: such objects are not
-  // counted (the paper: the term is the mean over placed objects only). With the paper's mean, placing a
-  // far-moved object (score ~h) lowers the term while leaving it out costs nothing, so small objects that
-  // moved far are dropped (the paper's own failure mode, section 5). Counting a disappearance at `absent`
-  // (= h) makes "moved far" and "gone" cost the same and lets coverage and geometry decide.
+  // counted (the paper's mean over placed objects). At h, "moved far" and "gone" cost the same
+  // (docs/arrangement.md, "Terms").
   double absent = -1.0;
 };
 

@@ -1,19 +1,10 @@
 #pragma once
-// Lookalikes (identity by least motion): objects of one class that the scan cannot tell apart, a set of
-// identical chairs, are matched to the places the scan shows them so that they move as little as possible
-// in all. The arrangement scores each object on its own, so when one chair moved and another was taken
-// away it may move the far one and leave the near one on its old, now empty place; and when a table moved
-// and a lookalike table appeared, it may move the old table to the new one's place, leaving its own points
-// to become a "new" object. Places (slots): the class's placements that explain scan points (score at least
-// `slot_score`) and its members' proposals that score at least `proposal_score` where no placed object is
-// (boxes as RescueParams). A member fills a slot with its own placement there, or with its own proposal
-// within `match_radius` of it scoring at least the slot's score less `score_tolerance` (the scan explains
-// it about as well there: that is what "alike" means here; the models' extents are no test, as models cut
-// from one view of identical chairs differ by 0.2 m). The matching fills as many slots as it can and, among those matchings, moves the
-// members least (floor distance plus `yaw_weight` per radian from their previous poses, plus
-// `unseen_motion` for a member the previous scan did not show). A member left
-// without a slot keeps a placement no slot took (a poorly explained one) and is left out otherwise.
-// Unmoved members keep their places: staying costs nothing.
+// Lookalikes, identity by least motion (docs/arrangement.md, "Lookalikes"): the dynamic objects of one class
+// are matched to the places (slots) the scan shows that class at, their placements that explain scan points
+// and their unoccupied well-scoring proposals, so that as many slots as possible are filled and, among those
+// matchings, the members move least from their previous poses. A member fills a slot with its placement there
+// or with its own proposal near it scoring within `score_tolerance` of the slot's score. Unmoved members keep
+// their places; a member left without a slot keeps a placement no slot took, or is left out.
 #include <cstdint>
 #include <vector>
 

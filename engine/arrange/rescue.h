@@ -1,11 +1,8 @@
 #pragma once
-// Poorly explained placements (re-identification): an object of the previous arrangement that the
-// arrangement put at a pose the scan hardly supports (score below `poor_score`: typically its old, now empty
-// place, kept by hysteresis) or left out, while one of its own proposals scores well elsewhere. Taking that
-// proposal instead is what a person would do; without it the object's real points become a "new" object of
-// the same class. A proposal is taken only when it scores above `min_score` and `min_gain` above the chosen
-// pose, and when no other placed dynamic object already occupies it (posed bounding boxes overlapping by
-// more than `max_overlap` of the smaller one), so lookalikes that are placed keep their points.
+// Re-identification of poorly explained placements, a pass after the arrangement (docs/arrangement.md,
+// "Rescue"): an object of the previous arrangement placed with a score below `poor_score`, or left out, takes
+// its own best proposal instead when that scores above `min_score`, at least `min_gain` above the chosen
+// pose, and no other placed dynamic object occupies it (posed boxes overlapping by more than `max_overlap`).
 #include <cstdint>
 #include <vector>
 

@@ -1,14 +1,10 @@
 #pragma once
-// The paper's Table 2 on any dataset: the full method and one row per arrangement term left out
-// (coverage, geometry, intersection, hysteresis), each a complete batch run into its own folder and scored
-// like `rescan eval`, beside the no-motion baseline. Every row but the last is the whole pipeline, the
-// passes after the arrangement included (re-identification, lookalikes, carried objects:
-// engine/arrange/rescue.h, lookalikes.h, carry.h), with the row's terms; "full" keeps them all. A term left out is left out of the passes too where they apply
-// its idea again (intersection: a pass puts no object where another is; hysteresis: lookalikes matched by
-// least motion; step.h), so a term row shows what the idea adds to the method as it runs. The passes'
-// scores are the proposals' (the geometry score), whatever the row. The last row, "arrangement", is
-// the full method's arrangement alone (the passes off), the paper's method as it stands. Rows resume like
-// batches: a killed ablation run picks up where it stopped.
+// The paper's Table 2 on any dataset (docs/run_format.md, "rescan ablate"): the full method and one row per
+// arrangement term left out, each a complete batch run into its own folder and scored like `rescan eval`,
+// beside the no-motion baseline. Every row but the last is the whole pipeline with the row's terms; a term
+// left out is also left out of the passes after the arrangement where they apply its idea (step.h,
+// StepParams). The last row, "arrangement", is the full method's arrangement alone (passes off). Rows resume
+// like batches.
 //
 // Layout under <out>/: <row>/<scene>/... (scene_run.h, pictures off), baseline/, ablation.md, ablation.json.
 #include <filesystem>

@@ -1,17 +1,15 @@
 #pragma once
 // One inductive step of Rescan (paper section 3, docs/stages.md): from the temporal model M_{i-1} and a new
 // scan S_i to a segmentation of S_i whose instance ids are the model's uids, and the updated model M_i.
-//   pose proposal -> static structure -> arrangement optimisation (then the passes that finish it:
-//   engine/arrange/rescue.h, lookalikes.h, carry.h) -> segmentation transfer -> graph-cut smoothing ->
-//   label fill (engine/transfer/label_fill.h) -> geometry fusion and model update
-// No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed
-// through (nullptr = CPU reference kernels).
+//   pose proposal -> static structure -> arrangement optimisation -> rescue, lookalikes, carry (the passes
+//   that finish it) -> segmentation transfer -> graph-cut smoothing -> label fill -> fusion and model update
+// No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed through
+// (nullptr = CPU reference kernels).
 //
-// Unmoved objects keep their labels exactly (the authors' code re-derives every label and falls below a
-// no-motion baseline: docs/reference.md). When the previous step's segmented scan is given, every object placed where
-// it was (within `unmoved_distance` / `unmoved_yaw`) and all static structure transfer their labels from
-// their own points in that scan (static structure: also from its model geometry), as the no-motion baseline
-// would; only objects that moved, appeared or changed transfer from their model geometry at the new pose.
+// Unmoved objects keep their labels exactly (docs/transfer.md, "Unmoved objects"): given the previous step's
+// segmented scan, every object placed within `unmoved_distance` / `unmoved_yaw` of its previous pose, and all
+// static structure, transfer their labels from their own points in that scan (static structure also from its
+// model geometry); only objects that moved, appeared or changed transfer from their model geometry.
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -55,8 +53,8 @@ struct StepParams {
   // are taken from `propose` and its moved_distance / moved_yaw from unmoved_distance / unmoved_yaw, so
   // its scores compare with the proposals'. carry.enabled = false: the arrangement's placements as they are.
   arrange::CarryParams carry;
-  // Poorly explained placements re-identified from the proposals (engine/arrange/rescue.h), before the
-  // carried pass.
+  // Poorly explained placements re-identified from the proposals (engine/arrange/rescue.h), the first pass
+  // after the arrangement.
   arrange::RescueParams rescue;
   // Lookalikes matched to the places the scan shows them by least motion (engine/arrange/lookalikes.h),
   // after the rescue.
@@ -93,7 +91,8 @@ struct ObjectChange {
 };
 
 struct StageTime {
-  std::string stage;       // "propose", "static", "arrange" (with the carried pass), "transfer", "smooth", "update"
+  std::string stage;       // "propose", "static", "arrange" (with the passes after it), "transfer", "smooth",
+                           // "update"
   double seconds = 0.0;
 };
 

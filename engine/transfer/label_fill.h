@@ -1,14 +1,11 @@
 #pragma once
-// Filling the gaps transfer leaves: scan points that no posed object explains within the transfer
-// radius, although they plainly belong to something known.
-//   static fill: a point the static-structure pass (RANSAC, never labels) found to be floor, wall or ceiling
-//     takes the label of the nearest point labelled with a static object, within `static_radius`. Covers
-//     parts of the room seen for the first time (the model's static geometry and the previous scan only
-//     hold what was seen before); without it they would become spurious "new objects".
-//   growth: a connected piece of unlabelled, non-static points that touches exactly one placed dynamic
-//     object and lies (mostly) inside that object's posed bounding box (plus a margin) takes its label:
-//     the sides of a moved desk that its model, cut from an earlier view, did not contain; the box reaches
-//     `grow_below` further down, so the legs of a chair whose model holds only its seat and back join it.
+// Filling the gaps transfer leaves (docs/transfer.md, "Label fill"): scan points no posed object explains
+// within the transfer radius although they belong to something known.
+//   static fill: a point the static-structure pass found to be floor, wall or ceiling takes the label of the
+//     nearest point labelled with a static object, within `static_radius`.
+//   growth: a connected piece of unlabelled, non-static points that touches exactly one placed dynamic object
+//     and lies mostly inside its posed bounding box (grown by `grow_margin`, and by `grow_below` downwards)
+//     takes its label.
 // Deterministic: every decision reads the labels as they were before the pass.
 #include <cstdint>
 #include <span>
