@@ -2,7 +2,7 @@
 // at steps 0 and 1 (engine/synth, 1 cm), the model from step 0 (store::initModel), the static structure of
 // step 1 by RANSAC, and ~32 candidate poses per dynamic object: its true step-1 pose (when present), its
 // step-0 pose (history), the true poses of same-class objects, and random floor poses, each scored by a
-// simplified BRIEF score (0.95 exp(-d^2 / 2 (0.1)^2) of the nearest scan point within 0.1 m, mean over at
+// simplified proposal score (0.95 exp(-d^2 / 2 (0.1)^2) of the nearest scan point within 0.1 m, mean over at
 // most 400 object points; normals ignored). Counters: objects, candidates, dynamic voxels, placed objects,
 // correct (objects placed within 10 cm of the truth or rightly absent), annealing iterations per second and
 // the seconds of each phase.

@@ -1,4 +1,4 @@
-// Offscreen rendering (issue 8): frame time for 1 M points and 1 M triangles at 1280x960, and all the
+// Offscreen rendering (docs/render.md): frame time for 1 M points and 1 M triangles at 1280x960, and all the
 // pictures of one step of a paper-preset-sized scene (~500 k points). Prints the Vulkan device.
 #include <benchmark/benchmark.h>
 

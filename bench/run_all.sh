@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Produces every number quoted in the README's accuracy and performance sections, and checks issue 9's
-# targets against them.
+# Produces every number quoted in the README's accuracy and performance sections, and checks the targets
+# README "Accuracy" lists against them.
 #   bench/run_all.sh [--quick] [OUT_DIR]    (default out/bench; needs a Release build in build/, or in
 #                                            the folder RESCAN_BUILD names)
 #   --quick   leave out the ablation (five more batches) and the Vulkan-kernel batch
@@ -79,7 +79,7 @@ if [ "$quick" = 0 ]; then
   sed -n '/^| row | SL | AP50 | Instance Transfer | moved/,/^$/p' "$out/ablation/ablation.md"
 fi
 
-echo "== targets (issue 9; paper preset, seed $seed, CPU kernels)"
+echo "== targets (README Accuracy; paper preset, seed $seed, CPU kernels)"
 rep="$out/run_paper_cpu/report.md"
 o=$(row "$rep" "**Rescan engine**"); b=$(row "$rep" "no-motion baseline")
 check() {  # check LABEL VALUE OP BOUND

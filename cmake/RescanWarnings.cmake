@@ -1,6 +1,6 @@
 # rescan_warnings(<target>): our warning set, applied to our own targets only (never to third-party code).
 function(rescan_warnings target)
-  # -Wno-missing-field-initializers: Vulkan structs use C++20 designated initialisers (STYLE 15) whose
+  # -Wno-missing-field-initializers: Vulkan structs use C++20 designated initialisers whose
   # omitted members are zero by definition; GCC 12 still warns about every one of them.
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wshadow -Wpedantic -Wno-missing-field-initializers)
   if(RESCAN_WERROR)

@@ -1,5 +1,5 @@
 # rescan_render: offscreen Vulkan rendering of clouds and meshes to PNG, text with stb_truetype,
-# contact sheets (issue 8).
+# contact sheets (docs/render.md).
 rescan_glob_library(rescan_render
   GLOBS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
   DEPS rescan_gpu rescan_core

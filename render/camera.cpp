@@ -1,5 +1,5 @@
 // Camera fitting: top-down orthographic and three-quarter perspective views of a room, with the ceiling and
-// the near walls cut away so the furniture is visible (issue 8).
+// the near walls cut away so the furniture is visible (docs/render.md, "Views").
 #include "render/camera.h"
 
 #include <algorithm>

@@ -1,7 +1,8 @@
 #pragma once
-// Cameras for pictures of a room (issue 8), fitted automatically to its bounds (+Y up, metres). CPU only.
-// Projection follows Vulkan conventions: clip = proj * view * world, NDC y points down (row 0 of the
-// image is the top), depth 0 (near) .. 1 (far). View space is right-handed, the camera looks along -Z.
+// Cameras for pictures of a room (docs/render.md, "Views"), fitted automatically to its bounds (+Y up,
+// metres). CPU only. Projection follows Vulkan conventions: clip = proj * view * world, NDC y points down
+// (row 0 of the image is the top), depth 0 (near) .. 1 (far). View space is right-handed, the camera looks
+// along -Z.
 #include <span>
 #include <string_view>
 #include <vector>

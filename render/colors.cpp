@@ -1,4 +1,4 @@
-// Colour modes (issue 8): stable instance palette by uid hash, NYU40 legend colours, errors against
+// Colour modes (docs/render.md): stable instance palette by uid hash, NYU40 legend colours, errors against
 // ground truth, and changes between arrangements of the temporal model.
 #include "render/colors.h"
 

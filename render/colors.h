@@ -1,5 +1,5 @@
 #pragma once
-// Colour modes for pictures (issue 8). CPU only. Every function returns one colour per point of the cloud
+// Colour modes for pictures (docs/render.md). CPU only. Every function returns one colour per point of the cloud
 // (index aligned) or a legend; nothing depends on the order in which uids appear, so the same uid has the
 // same colour in every step and every picture of a scene.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// Contact sheets (issue 8): one row per step, the pictures of that step side by side, labelled, with a
+// Contact sheets: one row per step, the pictures of that step side by side, labelled, with a
 // title and legends. CPU only.
 #include <filesystem>
 #include <span>

@@ -1,4 +1,4 @@
-// Per-step pictures and the per-scene contact sheet (issue 8).
+// Per-step pictures and the per-scene contact sheet (docs/render.md).
 #include "render/step_pictures.h"
 
 #include <algorithm>

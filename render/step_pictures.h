@@ -1,5 +1,5 @@
 #pragma once
-// The pictures a run leaves per scene and step (issue 8): input colours, predicted instances, ground-truth
+// The pictures a run leaves per scene and step (docs/render.md): input colours, predicted instances, ground-truth
 // instances, errors against ground truth, the model completion (each object's geometry at its pose in the
 // step's arrangement) and the changes since the previous arrangement; and one contact sheet per scene with
 // a row per step. The end-to-end pipeline calls renderStepPictures per step, then writeStepPictures and

@@ -1,5 +1,5 @@
 #pragma once
-// Text on images with stb_truetype (issue 8), CPU only. The default font is DejaVu Sans
+// Text on images with stb_truetype, CPU only. The default font is DejaVu Sans
 // (/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf, Debian fonts-dejavu-core). Without it, text is not
 // drawn and one warning is logged; nothing fails.
 #include <filesystem>

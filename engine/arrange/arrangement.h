@@ -1,5 +1,5 @@
 #pragma once
-// Arrangement optimisation (Rescan section 3.4, BRIEF section 4; docs/arrangement.md): chooses which dynamic
+// Arrangement optimisation (Rescan section 3.4; docs/arrangement.md): chooses which dynamic
 // objects are in the new scan and at which of their proposed poses, by a greedy start and simulated
 // annealing on the weighted mean of the coverage, geometry, intersection and hysteresis terms
 // (engine/arrange/energy.h). Static objects are carried over from the previous arrangement unchanged.

@@ -1,5 +1,5 @@
 // rescan render <ply or model store> --mode <mode> --view <view> --out x.png [--size WxH]: one picture
-// (issue 8), rendered offscreen with Vulkan. A PLY: modes rgb, instance, semantic, error (with --truth).
+// (docs/render.md), rendered offscreen with Vulkan. A PLY: modes rgb, instance, semantic, error (with --truth).
 // A model store: the model completion of one arrangement (each object's geometry at its pose), modes
 // rgb, instance, semantic, changes.
 #include <cstdio>

@@ -25,8 +25,8 @@ void addEvalCommand(CLI::App& app);        // cmd_eval.cpp: rescan eval
 void addExportEvalCommand(CLI::App& app);  // cmd_eval.cpp: rescan export-eval
 void addBaselineCommand(CLI::App& app);    // cmd_baseline.cpp: rescan baseline static
 void addSynthCommand(CLI::App& app);
-void addProposeCommand(CLI::App& app);     // cmd_propose.cpp: rescan propose (issue 5)
-void addRenderCommand(CLI::App& app);      // cmd_render.cpp: rescan render (issue 8)
+void addProposeCommand(CLI::App& app);     // cmd_propose.cpp: rescan propose
+void addRenderCommand(CLI::App& app);      // cmd_render.cpp: rescan render
 void addStepCommand(CLI::App& app);        // cmd_step.cpp: rescan step
 void addRunCommand(CLI::App& app);         // cmd_run.cpp: rescan run
 void addBatchCommand(CLI::App& app);       // cmd_batch.cpp: rescan batch

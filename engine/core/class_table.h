@@ -1,5 +1,5 @@
 #pragma once
-// Class ids and names (NYU40 by default, BRIEF section 2), legend colours, and the static-class set.
+// Class ids and names (NYU40 by default, docs/stages.md "Conventions"), legend colours, and the static-class set.
 #include <cstdint>
 #include <optional>
 #include <set>
@@ -43,7 +43,7 @@ class ClassTable {
   std::vector<ClassInfo> entries_;
 };
 
-// Classes treated as static structure: carried over, never searched (BRIEF section 2).
+// Classes treated as static structure: carried over, never searched (docs/stages.md, "Conventions").
 using StaticClassSet = std::set<std::int32_t>;
 // The reference's default: unlabelled, wall, floor, cabinet, door, window, bookshelf, picture, counter,
 // shelves, ceiling.

@@ -1,6 +1,6 @@
 #pragma once
-// The linear system of one gravity-constrained point-to-plane ICP step (Rescan section 3.3 and 3.6, BRIEF
-// sections 4 and 6). Unknowns: floor translation (dx, dz), yaw dtheta about +Y through a pivot, and
+// The linear system of one gravity-constrained point-to-plane ICP step (Rescan section 3.3 and 3.6;
+// docs/reference.md, "ICP"). Unknowns: floor translation (dx, dz), yaw dtheta about +Y through a pivot, and
 // optionally dy. The source is already posed in the target frame; source and target are never centred on
 // their own centroids (the reference's defect): the pivot is one point used for both, so the update is a
 // single rigid motion. Shared by the CPU reference, the GPU kernel (which accumulates the same 16 numbers

@@ -1,6 +1,6 @@
 #pragma once
 // Linear-algebra aliases, axis-aligned boxes and rigid poses.
-// Conventions (BRIEF section 2): metres, +Y up, floor near y = 0; objects move on the floor
+// Conventions (docs/stages.md, "Conventions"): metres, +Y up, floor near y = 0; objects move on the floor
 // (x, z) and turn about +Y (yaw, radians, right-handed: yaw > 0 turns +X towards -Z).
 #include <Eigen/Core>
 #include <Eigen/Geometry>

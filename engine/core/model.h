@@ -1,6 +1,7 @@
 #pragma once
-// The temporal model M = {O, A} of Rescan section 3 (BRIEF section 1): objects with geometry in their own
-// frame, and one arrangement (placements of objects in that step's scan) per time step.
+// The temporal model M = {O, A} of Rescan section 3 (docs/stages.md, "Scene representation and the first
+// model"): objects with geometry in their own frame, and one arrangement (placements of objects in that
+// step's scan) per time step.
 #include <cstdint>
 #include <string>
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// Pose proposals (Rescan section 3.3, BRIEF section 4): for each dynamic object of the model, a ranked
+// Pose proposals (Rescan section 3.3; docs/propose.md): for each dynamic object of the model, a ranked
 // list of candidate poses in the new scan. Produced by the pose-proposal stage (engine/propose), consumed by
 // the arrangement optimisation (engine/arrange). Plain values, no stage types.
 #include <cstdint>
@@ -11,7 +11,8 @@ namespace rescan {
 
 struct PoseCandidate {
   Pose pose;                  // object frame -> scan frame
-  double score = 0.0;         // BRIEF section 4 score of the posed object against the scan, in [0, 1]
+  double score = 0.0;         // the proposal score of the posed object against the scan, in [0, 1]
+                              // (docs/propose.md, "Kernels")
   bool from_history = false;  // one of the object's poses in a past arrangement (always proposed)
   bool operator==(const PoseCandidate&) const = default;
 };

@@ -1,7 +1,7 @@
 #pragma once
-// The no-motion baseline (issue 4; BRIEF section 6): every point of the next scan takes the labels of its
-// nearest point in the previous labelled scan, as if nothing had moved. The floor a real pipeline must
-// beat by far, and a way to run `rescan eval` end to end without one.
+// The no-motion baseline (docs/reference.md, "Labels of unmoved objects"): every point of the next scan takes
+// the labels of its nearest point in the previous labelled scan, as if nothing had moved. The floor a real
+// pipeline must beat by far, and a way to run `rescan eval` end to end without one.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>

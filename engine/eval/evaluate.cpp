@@ -1,5 +1,5 @@
 // Dataset-level evaluation: reads each step's GT scan and prediction, reduces it with countStep, and
-// pools the counts into the report (BRIEF section 5). One step is in memory at a time.
+// pools the counts into the report (docs/eval_format.md). One step is in memory at a time.
 #include "engine/eval/evaluate.h"
 
 #include <nlohmann/json.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// Evaluating a folder of predictions against a dataset's ground truth (BRIEF section 5; docs/eval_format.md).
+// Evaluating a folder of predictions against a dataset's ground truth (docs/eval_format.md).
 // Every step k >= 1 of every (selected) scene is evaluated; step 0 is the given input and never read
 // from the predictions. A prediction is <predictions>/<scene>_<k>.ply, or
 // <predictions>/<scene>/<scene>_<k>.ply, or <predictions>/<scene>/predictions/<scene>_<k>.ply, with one point per GT point in GT order (reference layout:

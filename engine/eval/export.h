@@ -1,5 +1,5 @@
 #pragma once
-// Export of GT and predictions in the ScanNet evaluation text layout (BRIEF section 3, "Evaluation
+// Export of GT and predictions in the ScanNet evaluation text layout (docs/eval_format.md, "ScanNet
 // export"), so that outside scripts (ScanNet's evaluate_semantic_label.py / evaluate_semantic_instance.py,
 // the Rescan authors' evaluate_instance_transfer.py) score exactly the data `rescan eval` scores.
 // The layout is documented in docs/eval_format.md.

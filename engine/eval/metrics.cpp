@@ -1,7 +1,7 @@
-// Rescan evaluation metrics (paper section 5; BRIEF section 5).
+// Rescan evaluation metrics (paper section 5; docs/eval_format.md).
 // Semantic Label and Semantic Instance follow the ScanNet benchmark scripts as the Rescan authors ran
 // them (evaluate_semantic_label.py, evaluate_semantic_instance.py, 40 NYU classes); Instance Transfer
-// follows their evaluate_instance_transfer.py with the equivalence swap as BRIEF section 5 states it
+// follows their evaluate_instance_transfer.py with the equivalence swap as docs/eval_format.md states it
 // (the base itself is a candidate, so a correct id is never swapped away) and without its limits
 // (instance ids of any size, no 256 cap).
 #include "engine/eval/metrics.h"
@@ -76,7 +76,7 @@ double nanMean(const std::vector<double>& v) {
   return n ? s / static_cast<double>(n) : kUndefined;
 }
 
-// Instance Transfer of one scan (evaluate_instance_transfer.py, BRIEF section 5).
+// Instance Transfer of one scan (evaluate_instance_transfer.py; docs/eval_format.md, "Metrics").
 // rows[g][p]: points with GT value g and predicted value p, values = instance + 1 (0 = none).
 std::vector<InstanceIoU> instanceTransfer(std::map<std::int64_t, std::map<std::int64_t, std::uint64_t>> rows,
                                           const std::map<std::int64_t, std::int32_t>& gt_class,

@@ -1,5 +1,5 @@
 #pragma once
-// Rescan's evaluation metrics (paper section 5 "Metrics", BRIEF section 5) over plain per-point label
+// Rescan's evaluation metrics (paper section 5 "Metrics"; docs/eval_format.md) over plain per-point label
 // arrays, index aligned with the ground-truth scan:
 //   Semantic Label      one class confusion matrix over all points of all evaluated scans (ScanNet
 //                       evaluate_semantic_label): GT classes outside the variant ignored, a prediction

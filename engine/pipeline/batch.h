@@ -1,5 +1,5 @@
 #pragma once
-// Every scene of a dataset (issue 9): scenes in parallel (TBB, `jobs` at a time, stages parallel inside),
+// Every scene of a dataset: scenes in parallel (TBB, `jobs` at a time, stages parallel inside),
 // each resumable (scene_run.h), one failing scene reported while the others finish, and a shard of the
 // scene list for machines run by an outside scheduler (scene i of the list goes to shard i mod n).
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// The batch report (issue 9): report.md for people, report.json for tools. The three metrics of the paper
+// The batch report: report.md for people, report.json for tools. The three metrics of the paper
 // in both class variants per scene and overall, the no-motion baseline beside them, the paper's published
 // numbers for reference, time per stage and per step, peak memory, failures and links to the pictures.
 #include <filesystem>
@@ -23,8 +23,8 @@ struct ReportInput {
   std::vector<std::vector<std::string>> pictures;
 };
 
-// The paper's numbers on its own 13-scene dataset (BRIEF section 5): Semantic Label, Semantic Instance
-// AP50, Instance Transfer.
+// The paper's numbers on its own 13-scene dataset (docs/reference.md, "The paper's numbers"): Semantic
+// Label, Semantic Instance AP50, Instance Transfer.
 struct PaperNumbers {
   const char* method;
   double semantic_label, ap50, instance_transfer;

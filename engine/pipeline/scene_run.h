@@ -1,5 +1,5 @@
 #pragma once
-// Running the inductive pipeline over one scene of a dataset (issue 9): the model from step 0's ground
+// Running the inductive pipeline over one scene of a dataset: the model from step 0's ground
 // truth, then every later step in order, each step's outputs written atomically so an interrupted run can
 // be resumed and gives the same files as an uninterrupted one.
 //

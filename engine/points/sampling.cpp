@@ -1,4 +1,4 @@
-// Poisson-disk subsampling and area-weighted mesh sampling (BRIEF section 4, "point levels").
+// Poisson-disk subsampling and area-weighted mesh sampling (docs/stages.md, "Point levels and normals").
 //
 // Poisson disk: phase-group parallel dart throwing over the input points (Wei, "Parallel Poisson disk
 // sampling", SIGGRAPH 2008). Points are bucketed into cubic cells slightly larger than the radius, so a

@@ -1,5 +1,6 @@
 #pragma once
-// Point subsampling and mesh sampling (BRIEF section 4, "point levels").
+// Point subsampling and mesh sampling: the 1, 2, 4, 8 cm point levels every cloud and object is used at
+// (docs/stages.md, "Point levels and normals").
 #include <cstdint>
 #include <vector>
 

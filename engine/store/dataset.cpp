@@ -1,4 +1,4 @@
-// The Rescan dataset layout reader (BRIEF section 3). Reads folder structure and small text files only;
+// The Rescan dataset layout reader (README, "Formats"). Reads folder structure and small text files only;
 // PLY files are opened later by the caller (io::readPointCloud), one step at a time.
 #include "engine/store/dataset.h"
 

@@ -1,5 +1,5 @@
 #pragma once
-// The Rescan dataset layout (BRIEF section 3):
+// The Rescan dataset layout (README, "Formats"):
 //   <root>/scene_list.txt               one scene folder name per line (blank lines and '#' comments ignored)
 //   <root>/nyu40_classes.txt            optional; lines `class <name> <id>` (default: NYU40)
 //   <root>/<scene>/gt_segmentation/<scene>_<k>.ply   k = 0..K-1, ordered numerically

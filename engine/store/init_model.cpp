@@ -1,6 +1,7 @@
-// The first temporal model M_0 from the segmented first scan S_0 (Rescan section 3: "the input to the
-// first step is a scan with a full instance segmentation"; BRIEF section 1). Each instance becomes an
-// object; dynamic objects get their own frame on the floor so later steps search (x, z, yaw) about it.
+// The first temporal model M_0 from the segmented first scan S_0 (Rescan section 3: "the input to the first
+// step is a scan with a full instance segmentation"; docs/stages.md, "Scene representation and the first
+// model"). Each instance becomes an object; dynamic objects get their own frame on the floor so later steps
+// search (x, z, yaw) about it.
 #include "engine/store/init_model.h"
 
 #include <map>

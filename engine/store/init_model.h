@@ -1,5 +1,6 @@
 #pragma once
-// Building the first temporal model M_0 from a segmented first scan S_0 (Rescan section 3, BRIEF section 1).
+// Building the first temporal model M_0 from a segmented first scan S_0 (Rescan section 3;
+// docs/stages.md, "Scene representation and the first model").
 #include <cstdint>
 #include <string>
 

@@ -1,7 +1,7 @@
-// The model store (BRIEF section 1: M = {O, A}): model.json for classes, objects and arrangements, one
-// reference-layout PLY per object geometry. Saving stages a complete sibling folder and swaps it in
-// (fs::replaceDirectory), so readers and crashes only ever see a whole store. Loading trusts nothing:
-// every field is checked and every error names the file and the JSON path of the bad value.
+// The model store (the temporal model M = {O, A}, engine/core/model.h): model.json for classes, objects and
+// arrangements, one reference-layout PLY per object geometry. Saving stages a complete sibling folder and
+// swaps it in (fs::replaceDirectory), so readers and crashes only ever see a whole store. Loading trusts
+// nothing: every field is checked and every error names the file and the JSON path of the bad value.
 #include "engine/store/model_store.h"
 
 #include <cmath>

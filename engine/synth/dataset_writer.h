@@ -1,5 +1,5 @@
 #pragma once
-// Presets and the on-disk benchmark: the Rescan dataset layout (BRIEF section 3, engine/store/dataset.h)
+// Presets and the on-disk benchmark: the Rescan dataset layout (README "Formats", engine/store/dataset.h)
 // plus <scene>/truth.json (docs/truth_format.md). Every file is written atomically.
 #include <cstdint>
 #include <filesystem>

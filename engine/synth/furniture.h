@@ -15,7 +15,7 @@
 
 namespace rescan::synth {
 
-// Furniture kinds. Classes are NYU40 ids (BRIEF section 2).
+// Furniture kinds. Classes are NYU40 ids (docs/stages.md, "Conventions").
 enum class Kind {
   kChairFourLeg,    // chair (5): four square legs, slatted back
   kChairSpindle,    // chair (5): round legs, spindle back

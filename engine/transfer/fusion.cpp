@@ -2,7 +2,7 @@
 // and the model (target) stays fixed, so the model never moves and cannot drift; the correction is bounded
 // per step (solveIcpStep's limits) and in total (max_correction_*), and refused beyond, never applied
 // half-way. The reference's ICP centred source and target on their own centroids and its solve was
-// unchecked (BRIEF section 6); ours uses one pivot and the guarded shared step.
+// unchecked (docs/reference.md, "ICP"); ours uses one pivot and the guarded shared step.
 #include "engine/transfer/fusion.h"
 
 #include <tbb/blocked_range.h>

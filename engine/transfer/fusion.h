@@ -1,5 +1,5 @@
 #pragma once
-// Geometry fusion of one object (Rescan section 3.6, BRIEF section 4): the object's new scan segment is
+// Geometry fusion of one object (Rescan section 3.6; docs/transfer.md): the object's new scan segment is
 // aligned to its model by gravity-constrained point-to-plane ICP (correspondences within 5 cm and 10
 // degrees, the shared solveIcpStep with its degenerate-system guard), merged with the model, and a mean
 // surface fitted through it (vdb::fitSurface) and resampled uniformly with normals. A failed fit falls

@@ -1,5 +1,5 @@
 #pragma once
-// Model update (Rescan section 3.6, BRIEF section 4): from the segmented scan S_i and its arrangement A_i
+// Model update (Rescan section 3.6; docs/transfer.md): from the segmented scan S_i and its arrangement A_i
 // to the model M_i: A_i appended, every placed dynamic object's geometry fused with its scan segment,
 // new objects for large connected pieces of the scan that no object explains, and the model completion
 // (every object's geometry at its step-i pose, composed into one cloud).

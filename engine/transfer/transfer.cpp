@@ -2,7 +2,7 @@
 // static structure and one over the posed points of dynamic objects, each queried with its own radius and
 // the 70-degree normal test (the nearest *compatible* point wins, see NearestIndex). Unmoved objects keep
 // their labels because their posed geometry lies exactly where it was: no label is re-derived from
-// anything but the geometry at the pose (BRIEF section 6).
+// anything but the geometry at the pose (docs/reference.md, "Labels of unmoved objects").
 #include "engine/transfer/transfer.h"
 
 #include <Eigen/Eigenvalues>

@@ -1,5 +1,5 @@
 #pragma once
-// Segmentation transfer (Rescan section 3.5, BRIEF section 4): every placed object's geometry at its pose
+// Segmentation transfer (Rescan section 3.5; docs/transfer.md): every placed object's geometry at its pose
 // in the scan; each scan point copies the labels of the nearest posed object point within a radius
 // (5 cm, 7.5 cm for static structure) whose normal is within 70 degrees of its own; the rest stay
 // unlabelled (class 0, instance kNoInstance).
@@ -23,8 +23,8 @@ struct TransferParams {
   // static_fill_max_rms: a wall, the floor) also claims the points still unlabelled after the pass above
   // that lie on its plane (within static_fill_plane_dist, normals within static_fill_normal_angle) inside
   // its bounds grown by static_fill_margin. Walls and floor revealed where furniture used to stand, or
-  // seen for the first time, are static structure too (BRIEF section 6: points of static structure must
-  // be labelled like the static objects). Nearest plane wins; margin 0: off.
+  // seen for the first time, are static structure too and labelled like the static objects (docs/reference.md,
+  // "Labels of unmoved objects"). Nearest plane wins; margin 0: off.
   float static_fill_margin = 0.5f;            // metres
   float static_fill_plane_dist = 0.03f;       // metres
   float static_fill_normal_angle = 0.5235988f;  // radians (30 degrees)

@@ -1,6 +1,6 @@
 #pragma once
 // Small on-disk datasets for the evaluation tests: labelled clouds built in code and written in the
-// Rescan dataset layout (BRIEF section 3).
+// Rescan dataset layout (README, "Formats").
 #include <filesystem>
 #include <map>
 #include <optional>

@@ -1,5 +1,5 @@
 #pragma once
-// Voxel occupancy sets for the arrangement terms (Rescan section 3.4, BRIEF section 4): the dynamic scan
+// Voxel occupancy sets for the arrangement terms (Rescan section 3.4; docs/arrangement.md): the dynamic scan
 // voxels of the coverage term and the posed objects' surface and solid occupancy of the coverage and
 // intersection terms. An OpenVDB MaskGrid behind a pimpl, mirrored as sorted packed voxel keys so that
 // counts, intersections and per-voxel indexing are cheap. This header speaks only core types.

@@ -1,9 +1,9 @@
-// Mean surface of oriented points (Rescan section 3.6, "fit a mean surface"; BRIEF section 4). The paper
+// Mean surface of oriented points (Rescan section 3.6, "fit a mean surface"; docs/transfer.md). The paper
 // runs Poisson reconstruction; the reference's Poisson surface could be trimmed away on sparse scans and
-// leave an empty model (BRIEF section 6). Here the surface is the zero set of an averaged signed distance
-// (an MLS-style implicit: d(x) = sum w_p n_p.(x - p) / sum w_p over nearby points with agreeing normals),
-// stored on the sparse OpenVDB topology around the points; the input points are moved onto its zero set
-// and resampled, so it never invents surface away from data, and a failed fit falls back to the points.
+// leave an empty model (docs/reference.md, "Fusion"). Here the surface is the zero set of an averaged signed
+// distance (an MLS-style implicit: d(x) = sum w_p n_p.(x - p) / sum w_p over nearby points with agreeing
+// normals), stored on the sparse OpenVDB topology around the points; the input points are moved onto its zero
+// set and resampled, so it never invents surface away from data, and a failed fit falls back to the points.
 #include "vdb/transfer/surface.h"
 
 #include <openvdb/openvdb.h>
