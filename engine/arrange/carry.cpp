@@ -13,6 +13,7 @@
 #include "engine/arrange/placements.h"
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "engine/core/random.h"
 #include "engine/points/normals.h"
 #include "engine/points/sampling.h"
 

@@ -21,9 +21,9 @@
 
 #include "engine/core/model.h"
 #include "engine/core/proposal.h"
-#include "kernels/device_field.h"
-#include "kernels/icp_step.h"
-#include "kernels/score_poses.h"
+#include "kernels/propose/device_field.h"
+#include "kernels/propose/icp_step.h"
+#include "kernels/propose/score_poses.h"
 
 namespace rescan::arrange {
 

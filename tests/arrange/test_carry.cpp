@@ -7,7 +7,7 @@
 
 #include "engine/core/error.h"
 #include "engine/arrange/carry.h"
-#include "vdb/nearest_field.h"
+#include "vdb/propose/build_nearest_field.h"
 #include "tests/arrange/passes_fixtures.h"
 #include "tests/support/fixtures.h"
 
