@@ -1,1 +1,3 @@
-rescan_library(rescan_io SOURCES ply.cpp ply_write.cpp DEPS rescan_core)
+rescan_library(rescan_io
+  SOURCES ply_header.cpp ply_text.cpp ply_layout.cpp ply_vertex.cpp ply_faces.cpp ply_read.cpp ply_write.cpp
+  DEPS rescan_core)

@@ -1,5 +1,5 @@
 #pragma once
-// PLY reading and writing (BRIEF section 3).
+// PLY reading and writing (the formats: README "Formats / PLY").
 // Reads ascii, binary_little_endian and binary_big_endian files, every PLY numeric type (cast on read),
 // any extra elements and properties (skipped), and face lists (triangulated as fans).
 // Recognised vertex properties: x y z; nx ny nz; red green blue (also r g b / diffuse_*); alpha ignored;
@@ -71,9 +71,10 @@ PointCloud readPointCloud(const std::string& path, const PlyReadParams& params =
 struct PlyWriteParams {
   PlyFormat format = PlyFormat::kBinaryLittleEndian;
   bool z_up = false;   // rotate back to Z-up on write (inverse of the read option)
-  // Reference layout (BRIEF section 3): float x,y,z,nx,ny,nz; uchar red,green,blue; float radius;
-  // int class_idx; int instance_idx -- every field written, absent attributes as zeros
-  // (class 0, instance 1024, radius 0, grey colour, zero normal). When false, only present attributes.
+  // Reference layout (the form of predictions, README "Formats / PLY"): float x,y,z,nx,ny,nz;
+  // uchar red,green,blue; float radius; int class_idx; int instance_idx -- every field written, absent
+  // attributes as zeros (class 0, instance 1024, radius 0, grey colour, zero normal). When false, only
+  // present attributes.
   bool reference_layout = true;
 };
 

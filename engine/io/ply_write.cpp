@@ -1,6 +1,6 @@
-// PLY writer: the exact inverse of the reader in ply.cpp. Binary rows are written field by field in the
-// reference order (BRIEF section 3); ascii floats use the shortest representation that reads back to the
-// same float (std::to_chars), so every format round-trips bit-exactly.
+// PLY writer: the exact inverse of the reader (ply_read.cpp). Binary rows are written field by field in the
+// reference order (README "Formats / PLY"); ascii floats use the shortest representation that reads back
+// to the same float (std::to_chars), so every format round-trips bit-exactly.
 #include <array>
 #include <charconv>
 #include <cmath>
