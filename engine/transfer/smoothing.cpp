@@ -92,200 +92,254 @@ std::vector<Edge> buildEdges(const PointCloud& scan, const SmoothParams& p) {
   return edges;
 }
 
+// The k-NN graph with the edge numbers of every point (CSR: point i's edges are adj[start[i] .. start[i+1])).
+struct Graph {
+  std::vector<Edge> edges;
+  std::vector<std::uint32_t> start, adj;
+
+  // Calls visit(j, edge) for every edge (i, j) of point i, in adjacency order.
+  template <class Visit>
+  void forEachNeighbour(std::uint32_t i, Visit&& visit) const {
+    for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+      const Edge& e = edges[adj[k]];
+      visit(e.a == i ? e.b : e.a, e);
+    }
+  }
+};
+
+Graph buildGraph(const PointCloud& scan, const SmoothParams& p) {
+  const std::size_t n = scan.size();
+  Graph g;
+  g.edges = buildEdges(scan, p);
+  g.start.assign(n + 1, 0);
+  g.adj.resize(2 * g.edges.size());
+  for (const auto& e : g.edges) {
+    ++g.start[e.a + 1];
+    ++g.start[e.b + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) g.start[i + 1] += g.start[i];
+  std::vector<std::uint32_t> fill(g.start.begin(), g.start.end() - 1);
+  for (std::uint32_t e = 0; e < g.edges.size(); ++e) {
+    g.adj[fill[g.edges[e].a]++] = e;
+    g.adj[fill[g.edges[e].b]++] = e;
+  }
+  return g;
+}
+
+// Labels as dense numbers in ascending label order (the fixed expansion order), the input labelling L0,
+// the current labelling L and each point's cost of leaving its input label.
+struct Labelling {
+  std::vector<std::int32_t> values;  // dense number -> label
+  std::vector<std::uint32_t> L0, L;
+  std::vector<double> cost;
+
+  double D(std::size_t i, std::uint32_t l) const { return l == L0[i] ? 0.0 : cost[i]; }
+};
+
+Labelling denseLabels(std::span<const std::int32_t> labels, std::span<const float> confidence, const SmoothParams& p) {
+  const std::size_t n = labels.size();
+  Labelling lab;
+  lab.values.assign(labels.begin(), labels.end());
+  std::sort(lab.values.begin(), lab.values.end());
+  lab.values.erase(std::unique(lab.values.begin(), lab.values.end()), lab.values.end());
+  const auto dense = [&](std::int32_t v) {
+    return static_cast<std::uint32_t>(std::lower_bound(lab.values.begin(), lab.values.end(), v) - lab.values.begin());
+  };
+  lab.L0.resize(n);
+  lab.L.resize(n);
+  for (std::size_t i = 0; i < n; ++i) lab.L0[i] = lab.L[i] = dense(labels[i]);
+  lab.cost.resize(n);
+  for (std::size_t i = 0; i < n; ++i) lab.cost[i] = p.data_cost * (confidence.empty() ? 1.0 : static_cast<double>(confidence[i]));
+  return lab;
+}
+
+double energy(const Graph& g, const Labelling& lab) {
+  double s = 0.0;
+  for (std::size_t i = 0; i < lab.L.size(); ++i) s += lab.D(i, lab.L[i]);
+  for (const auto& e : g.edges) s += lab.L[e.a] != lab.L[e.b] ? e.w : 0.0;
+  return s;
+}
+
+// Per-point scratch of one expansion, reset to -1 after it.
+struct Workspace {
+  std::vector<std::int32_t> node;  // point -> local variable number in its piece (kVar: not numbered yet)
+  std::vector<std::int32_t> hop;   // BFS depth from the expanded label's points
+  std::vector<std::uint32_t> region, frontier, next, vars, comp;
+  explicit Workspace(std::size_t n) : node(n, -1), hop(n, -1) {}
+};
+
+constexpr std::int32_t kVar = std::numeric_limits<std::int32_t>::max();  // a variable not yet numbered
+
+// Region of an expansion: `seeds` (the points labelled alpha now or in the input) and every point within
+// `hops` graph hops of them, in BFS order; ws.hop holds their depth.
+void growRegion(const Graph& g, const std::vector<std::uint32_t>& seeds, int hops, Workspace& ws) {
+  ws.region.clear();
+  ws.frontier.clear();
+  for (const std::uint32_t i : seeds) {
+    if (ws.hop[i] >= 0) continue;
+    ws.hop[i] = 0;
+    ws.region.push_back(i);
+    ws.frontier.push_back(i);
+  }
+  for (int h = 1; h <= hops && !ws.frontier.empty(); ++h) {
+    ws.next.clear();
+    for (const std::uint32_t i : ws.frontier)
+      g.forEachNeighbour(i, [&](std::uint32_t j, const Edge&) {
+        if (ws.hop[j] >= 0) return;
+        ws.hop[j] = h;
+        ws.region.push_back(j);
+        ws.next.push_back(j);
+      });
+    ws.frontier.swap(ws.next);
+  }
+}
+
+// The connected piece of the move's variables that contains `seed` (pieces share no edge), into ws.comp,
+// with ws.node holding each member's local number.
+void collectPiece(const Graph& g, std::uint32_t seed, Workspace& ws) {
+  ws.comp.clear();
+  ws.comp.push_back(seed);
+  ws.node[seed] = 0;
+  for (std::size_t head = 0; head < ws.comp.size(); ++head)
+    g.forEachNeighbour(ws.comp[head], [&](std::uint32_t j, const Edge&) {
+      if (ws.node[j] != kVar) return;
+      ws.node[j] = static_cast<std::int32_t>(ws.comp.size());
+      ws.comp.push_back(j);
+    });
+}
+
+// Cuts one connected piece ws.comp of the move "switch to alpha" and applies the result when it lowers the
+// energy E (updated). Returns whether it was applied.
+bool solvePiece(const Graph& g, std::uint32_t alpha, Workspace& ws, Labelling& lab, double& E) {
+  const std::vector<std::uint32_t>& comp = ws.comp;
+  std::vector<std::uint32_t>& L = lab.L;
+  // Binary move: x_p = 1 takes alpha (sink side), x_p = 0 keeps L_p (source side).
+  std::vector<double> e0(comp.size(), 0.0), e1(comp.size(), 0.0);
+  std::size_t pair_edges = 0;
+  for (std::size_t v = 0; v < comp.size(); ++v) {
+    const std::uint32_t i = comp[v];
+    e0[v] = lab.D(i, L[i]);
+    e1[v] = lab.D(i, alpha);
+    g.forEachNeighbour(i, [&](std::uint32_t j, const Edge& e) {
+      if (ws.node[j] >= 0) {
+        pair_edges += j > i ? 1 : 0;
+        return;
+      }
+      e0[v] += L[i] != L[j] ? e.w : 0.0;  // j fixed at L[j]
+      e1[v] += alpha != L[j] ? e.w : 0.0;
+    });
+  }
+  FlowGraph flow(static_cast<int>(comp.size()), static_cast<int>(std::max<std::size_t>(1, pair_edges)));
+  flow.add_node(static_cast<int>(comp.size()));
+  for (std::size_t v = 0; v < comp.size(); ++v) {
+    const std::uint32_t i = comp[v];
+    g.forEachNeighbour(i, [&](std::uint32_t j, const Edge& e) {
+      if (ws.node[j] < 0 || j < i) return;
+      // E(0,0) = w[L_i != L_j], E(0,1) = E(1,0) = w, E(1,1) = 0 (both differ from alpha):
+      // E = A + (C - A) x_i + (D - C) x_j + (B + C - A - D)(1 - x_i) x_j.
+      const double A = L[i] != L[j] ? e.w : 0.0, B = e.w, C = e.w;
+      const std::size_t vj = static_cast<std::size_t>(ws.node[j]);
+      e1[v] += C - A;   // >= 0
+      e0[vj] += C;      // (D - C) x_j with D = 0: -C x_j, i.e. +C on x_j = 0 (constant shift)
+      flow.add_edge(static_cast<int>(v), static_cast<int>(vj), B + C - A, 0.0);
+    });
+  }
+  for (std::size_t v = 0; v < comp.size(); ++v) {
+    const double m = std::min(e0[v], e1[v]);
+    flow.add_tweights(static_cast<int>(v), e1[v] - m, e0[v] - m);  // source cap paid on the sink side
+  }
+  flow.maxflow();
+  // Exact energy change of the proposed move, over the variables and their edges.
+  std::vector<std::uint32_t> proposed;
+  for (std::size_t v = 0; v < comp.size(); ++v)
+    if (flow.what_segment(static_cast<int>(v)) == FlowGraph::SINK) proposed.push_back(comp[v]);
+  if (proposed.empty()) return false;
+  double before = 0.0, after = 0.0;
+  for (const std::uint32_t i : proposed) {
+    before += lab.D(i, L[i]);
+    after += lab.D(i, alpha);
+  }
+  // Edge terms: every edge with at least one proposed endpoint, counted once (L is still the old labelling).
+  for (const std::uint32_t i : proposed) ws.hop[i] = -2;  // mark "switching" (hop reset below anyway)
+  for (const std::uint32_t i : proposed)
+    g.forEachNeighbour(i, [&](std::uint32_t j, const Edge& e) {
+      const bool j_switch = ws.hop[j] == -2;
+      if (j_switch && j < i) return;  // counted from the other end
+      before += L[i] != L[j] ? e.w : 0.0;
+      after += alpha != (j_switch ? alpha : L[j]) ? e.w : 0.0;
+    });
+  for (const std::uint32_t i : proposed) ws.hop[i] = 0;  // back to "in the region"
+  const double delta = after - before;
+  if (delta < -1e-9 * std::max(1.0, std::abs(E))) {
+    for (const std::uint32_t i : proposed) L[i] = alpha;
+    E += delta;
+    return true;
+  }
+  return false;
+}
+
+// One expansion of label alpha over its region (`seeds`: the points labelled alpha now or in the input).
+// Every accepted piece appends the energy to res.energy_trace and counts in res.expansions. Returns the
+// number of accepted pieces.
+std::size_t expand(const Graph& g, std::uint32_t alpha, const std::vector<std::uint32_t>& seeds, const SmoothParams& p,
+                   Workspace& ws, Labelling& lab, double& E, SmoothResult& res) {
+  growRegion(g, seeds, p.expansion_hops, ws);
+  ws.vars.clear();
+  for (const std::uint32_t i : ws.region)
+    if (lab.L[i] != alpha) ws.vars.push_back(i);
+  std::sort(ws.vars.begin(), ws.vars.end());
+  for (const std::uint32_t i : ws.vars) ws.node[i] = kVar;
+  // The variables split into connected pieces that do not interact (no edge joins two pieces), so each
+  // piece is cut on its own: many small flow graphs instead of one large one, the same optimum.
+  std::size_t accepted = 0;
+  for (const std::uint32_t seed : ws.vars) {
+    if (ws.node[seed] != kVar) continue;
+    collectPiece(g, seed, ws);
+    if (solvePiece(g, alpha, ws, lab, E)) {
+      res.energy_trace.push_back(E);
+      ++res.expansions;
+      ++accepted;
+    }
+  }
+  for (const std::uint32_t i : ws.vars) ws.node[i] = -1;
+  for (const std::uint32_t i : ws.region) ws.hop[i] = -1;
+  return accepted;
+}
+
 }  // namespace
 
 SmoothResult smoothLabels(const PointCloud& scan, std::span<const std::int32_t> labels, std::span<const float> confidence,
                           const SmoothParams& p) {
   checkInput(scan, labels, confidence, p);
   const std::size_t n = scan.size();
-
-  // Dense label numbers in ascending label order: the fixed expansion order.
-  std::vector<std::int32_t> values(labels.begin(), labels.end());
-  std::sort(values.begin(), values.end());
-  values.erase(std::unique(values.begin(), values.end()), values.end());
-  const auto dense = [&](std::int32_t v) { return static_cast<std::uint32_t>(std::lower_bound(values.begin(), values.end(), v) - values.begin()); };
-  std::vector<std::uint32_t> L0(n), L(n);
-  for (std::size_t i = 0; i < n; ++i) L0[i] = L[i] = dense(labels[i]);
-  std::vector<double> cost(n);  // cost of leaving the input label
-  for (std::size_t i = 0; i < n; ++i) cost[i] = p.data_cost * (confidence.empty() ? 1.0 : static_cast<double>(confidence[i]));
-  const auto D = [&](std::size_t i, std::uint32_t l) { return l == L0[i] ? 0.0 : cost[i]; };
-
-  const std::vector<Edge> edges = buildEdges(scan, p);
-  // Adjacency (CSR) of edge numbers per point.
-  std::vector<std::uint32_t> start(n + 1, 0), adj(2 * edges.size());
-  for (const auto& e : edges) {
-    ++start[e.a + 1];
-    ++start[e.b + 1];
-  }
-  for (std::size_t i = 0; i < n; ++i) start[i + 1] += start[i];
-  {
-    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::uint32_t e = 0; e < edges.size(); ++e) {
-      adj[fill[edges[e].a]++] = e;
-      adj[fill[edges[e].b]++] = e;
-    }
-  }
-  const auto energy = [&]() {
-    double s = 0.0;
-    for (std::size_t i = 0; i < n; ++i) s += D(i, L[i]);
-    for (const auto& e : edges) s += L[e.a] != L[e.b] ? e.w : 0.0;
-    return s;
-  };
+  Labelling lab = denseLabels(labels, confidence, p);
+  const Graph g = buildGraph(scan, p);
 
   SmoothResult res;
-  res.edges = edges.size();
-  res.label_count = values.size();
-  res.energy_before = energy();
+  res.edges = g.edges.size();
+  res.label_count = lab.values.size();
+  res.energy_before = energy(g, lab);
   double E = res.energy_before;
 
-  std::vector<std::int32_t> node(n, -1);   // point -> graph node during one expansion
-  std::vector<std::int32_t> hop(n, -1);    // BFS depth during one expansion
-  std::vector<std::uint32_t> region, frontier, next, vars, comp;
+  Workspace ws(n);
   for (int sweep = 0; sweep < p.sweeps; ++sweep) {
     std::size_t accepted_this_sweep = 0;
-    std::vector<std::vector<std::uint32_t>> members(values.size());
+    std::vector<std::vector<std::uint32_t>> members(lab.values.size());
     for (std::uint32_t i = 0; i < n; ++i) {
-      members[L[i]].push_back(i);
-      if (L0[i] != L[i]) members[L0[i]].push_back(i);
+      members[lab.L[i]].push_back(i);
+      if (lab.L0[i] != lab.L[i]) members[lab.L0[i]].push_back(i);
     }
-    for (std::uint32_t alpha = 0; alpha < values.size(); ++alpha) {
-      // Region: points within expansion_hops of a point labelled alpha now or in the input.
-      region.clear();
-      frontier.clear();
-      for (const std::uint32_t i : members[alpha]) {
-        if (hop[i] >= 0) continue;
-        hop[i] = 0;
-        region.push_back(i);
-        frontier.push_back(i);
-      }
-      for (int h = 1; h <= p.expansion_hops && !frontier.empty(); ++h) {
-        next.clear();
-        for (const std::uint32_t i : frontier)
-          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-            const Edge& e = edges[adj[k]];
-            const std::uint32_t j = e.a == i ? e.b : e.a;
-            if (hop[j] >= 0) continue;
-            hop[j] = h;
-            region.push_back(j);
-            next.push_back(j);
-          }
-        frontier.swap(next);
-      }
-      // One connected piece `comp` of the move's variables (node[] holds their local numbers): cut it and
-      // apply the result when it lowers the energy. Returns whether it was applied.
-      auto solvePiece = [&]() -> bool {
-        // Binary move: x_p = 1 takes alpha (sink side), x_p = 0 keeps L_p (source side).
-        std::vector<double> e0(comp.size(), 0.0), e1(comp.size(), 0.0);
-        std::size_t pair_edges = 0;
-        for (std::size_t v = 0; v < comp.size(); ++v) {
-          const std::uint32_t i = comp[v];
-          e0[v] = D(i, L[i]);
-          e1[v] = D(i, alpha);
-          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-            const Edge& e = edges[adj[k]];
-            const std::uint32_t j = e.a == i ? e.b : e.a;
-            if (node[j] >= 0) {
-              pair_edges += j > i ? 1 : 0;
-              continue;
-            }
-            e0[v] += L[i] != L[j] ? e.w : 0.0;  // j fixed at L[j]
-            e1[v] += alpha != L[j] ? e.w : 0.0;
-          }
-        }
-        FlowGraph g(static_cast<int>(comp.size()), static_cast<int>(std::max<std::size_t>(1, pair_edges)));
-        g.add_node(static_cast<int>(comp.size()));
-        for (std::size_t v = 0; v < comp.size(); ++v) {
-          const std::uint32_t i = comp[v];
-          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-            const Edge& e = edges[adj[k]];
-            const std::uint32_t j = e.a == i ? e.b : e.a;
-            if (node[j] < 0 || j < i) continue;
-            // E(0,0) = w[L_i != L_j], E(0,1) = E(1,0) = w, E(1,1) = 0 (both differ from alpha):
-            // E = A + (C - A) x_i + (D - C) x_j + (B + C - A - D)(1 - x_i) x_j.
-            const double A = L[i] != L[j] ? e.w : 0.0, B = e.w, C = e.w;
-            const std::size_t vj = static_cast<std::size_t>(node[j]);
-            e1[v] += C - A;   // >= 0
-            e0[vj] += C;      // (D - C) x_j with D = 0: -C x_j, i.e. +C on x_j = 0 (constant shift)
-            g.add_edge(static_cast<int>(v), static_cast<int>(vj), B + C - A, 0.0);
-          }
-        }
-        for (std::size_t v = 0; v < comp.size(); ++v) {
-          const double m = std::min(e0[v], e1[v]);
-          g.add_tweights(static_cast<int>(v), e1[v] - m, e0[v] - m);  // source cap paid on the sink side
-        }
-        g.maxflow();
-        // Exact energy change of the proposed move, over the variables and their edges.
-        std::vector<std::uint32_t> proposed;
-        for (std::size_t v = 0; v < comp.size(); ++v)
-          if (g.what_segment(static_cast<int>(v)) == FlowGraph::SINK) proposed.push_back(comp[v]);
-        if (!proposed.empty()) {
-          double before = 0.0, after = 0.0;
-          for (const std::uint32_t i : proposed) {
-            before += D(i, L[i]);
-            after += D(i, alpha);
-          }
-          // Edge terms: every edge with at least one proposed endpoint, counted once (L is still the old labelling).
-          for (const std::uint32_t i : proposed) hop[i] = -2;  // mark "switching" (hop reset below anyway)
-          for (const std::uint32_t i : proposed)
-            for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-              const Edge& e = edges[adj[k]];
-              const std::uint32_t j = e.a == i ? e.b : e.a;
-              const bool j_switch = hop[j] == -2;
-              if (j_switch && j < i) continue;  // counted from the other end
-              before += L[i] != L[j] ? e.w : 0.0;
-              after += alpha != (j_switch ? alpha : L[j]) ? e.w : 0.0;
-            }
-          for (const std::uint32_t i : proposed) hop[i] = 0;  // back to "in the region"
-          const double delta = after - before;
-          if (delta < -1e-9 * std::max(1.0, std::abs(E))) {
-            for (const std::uint32_t i : proposed) L[i] = alpha;
-            E += delta;
-            return true;
-          }
-        }
-        return false;
-      };
-      vars.clear();
-      for (const std::uint32_t i : region)
-        if (L[i] != alpha) vars.push_back(i);
-      std::sort(vars.begin(), vars.end());
-      constexpr std::int32_t kVar = std::numeric_limits<std::int32_t>::max();  // a variable not yet numbered
-      for (const std::uint32_t i : vars) node[i] = kVar;
-      // The variables split into connected pieces that do not interact (no edge joins two pieces), so each
-      // piece is cut on its own: many small flow graphs instead of one large one, the same optimum.
-      for (const std::uint32_t seed : vars) {
-        if (node[seed] != kVar) continue;
-        comp.clear();
-        comp.push_back(seed);
-        node[seed] = 0;
-        for (std::size_t head = 0; head < comp.size(); ++head) {
-          const std::uint32_t i = comp[head];
-          for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-            const Edge& e = edges[adj[k]];
-            const std::uint32_t j = e.a == i ? e.b : e.a;
-            if (node[j] != kVar) continue;
-            node[j] = static_cast<std::int32_t>(comp.size());
-            comp.push_back(j);
-          }
-        }
-        if (solvePiece()) {
-          res.energy_trace.push_back(E);
-          ++res.expansions;
-          ++accepted_this_sweep;
-        }
-      }
-      for (const std::uint32_t i : vars) node[i] = -1;
-      for (const std::uint32_t i : region) hop[i] = -1;
-    }
+    for (std::uint32_t alpha = 0; alpha < lab.values.size(); ++alpha)
+      accepted_this_sweep += expand(g, alpha, members[alpha], p, ws, lab, E, res);
     res.iterations = sweep + 1;
     if (accepted_this_sweep == 0) break;
   }
 
-  res.energy_after = energy();
+  res.energy_after = energy(g, lab);
   res.labels.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    res.labels[i] = values[L[i]];
-    res.changed += L[i] != L0[i] ? 1 : 0;
+    res.labels[i] = lab.values[lab.L[i]];
+    res.changed += lab.L[i] != lab.L0[i] ? 1 : 0;
   }
   return res;
 }

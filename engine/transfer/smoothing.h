@@ -1,7 +1,7 @@
 #pragma once
-// Multi-label graph-cut smoothing of transferred labels (Rescan section 3.5, BRIEF section 4): a Potts
-// energy over a k-nearest-neighbour graph of the scan, minimised by alpha-expansion with a real max-flow
-// solver (Boykov-Kolmogorov, Debian's libmaxflow).
+// Multi-label graph-cut smoothing of transferred labels (Rescan section 3.5; docs/transfer.md "Smoothing"):
+// a Potts energy over a k-nearest-neighbour graph of the scan, minimised by alpha-expansion with a real
+// max-flow solver (Boykov-Kolmogorov, Debian's libmaxflow).
 //
 //   E(L) = sum_p data_cost * c_p * [L_p != L0_p]  +  sum_{(p,q)} potts_weight * max(0, n_p.n_q)^normal_exponent * [L_p != L_q]
 //
