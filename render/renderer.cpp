@@ -1,8 +1,8 @@
-// Offscreen rendering with Vulkan graphics pipelines (issue 8). Per frame, in one submission:
-// clear colour + depth, draw the mesh (indexed triangles), draw the points (point sprites, or indexed
-// quads of 4 vertices per point where the device lacks largePoints), end the
-// render pass (attachment -> TRANSFER_SRC), copy the colour image into a host-visible buffer, then make
-// the copy visible to the host. Vertex data lives in host-visible buffers owned here (gpu::Buffer is
+// Offscreen rendering with Vulkan graphics pipelines (docs/render.md "Rendering"). Per frame, in one
+// submission: clear colour + depth, draw the mesh (indexed triangles), draw the points (point sprites, or
+// indexed quads of 4 vertices per point where the device lacks largePoints), end the render pass
+// (attachment -> TRANSFER_SRC), copy the colour image into a host-visible buffer, then make the copy
+// visible to the host. Vertex data lives in host-visible buffers owned here (gpu::Buffer is
 // storage-only); no descriptor sets, every per-frame constant is a push constant (render_layout.h).
 #include "render/renderer.h"
 
@@ -154,6 +154,87 @@ layout::Mat4 toLayout(const Mat4f& m) {
   for (int c = 0; c < 4; ++c)
     for (int r = 0; r < 4; ++r) out.m[c * 4 + r] = m(r, c);
   return out;
+}
+
+// Throws InvalidArgument for inconsistent inputs: colour counts, non-finite coordinates, a camera fitted
+// for another aspect ratio or with non-finite matrices (params are validated too).
+void checkFrameInput(const PointCloud& cloud, std::span<const Rgb> cloud_colors, const TriangleMesh& mesh,
+                     std::span<const Rgb> mesh_colors, const Camera& camera, const RenderParams& params) {
+  validate(params);
+  cloud.validate("OffscreenRenderer: cloud");
+  mesh.validate("OffscreenRenderer: mesh");
+  if (!cloud_colors.empty() && cloud_colors.size() != cloud.size())
+    throw InvalidArgument("OffscreenRenderer: " + std::to_string(cloud_colors.size()) + " colours for " +
+                          std::to_string(cloud.size()) + " points");
+  if (!mesh_colors.empty() && mesh_colors.size() != mesh.vertices.size())
+    throw InvalidArgument("OffscreenRenderer: " + std::to_string(mesh_colors.size()) + " colours for " +
+                          std::to_string(mesh.vertices.size()) + " mesh vertices");
+  if (const std::int64_t bad = firstNonFinite(cloud); bad >= 0)
+    throw InvalidArgument("OffscreenRenderer: point " + std::to_string(bad) + " has a non-finite coordinate");
+  if (const std::int64_t bad = firstNonFinite(mesh.vertices); bad >= 0)
+    throw InvalidArgument("OffscreenRenderer: mesh vertex " + std::to_string(bad) + " has a non-finite coordinate");
+  if (camera.width <= 0 || camera.height <= 0 ||
+      std::abs(static_cast<double>(camera.width) * params.height / (static_cast<double>(camera.height) * params.width) - 1.0) > 0.01)
+    throw InvalidArgument("OffscreenRenderer: camera fitted for " + std::to_string(camera.width) + "x" +
+                          std::to_string(camera.height) + " but the picture is " + std::to_string(params.width) + "x" +
+                          std::to_string(params.height) + " (aspect differs)");
+  if (!camera.viewProj().allFinite()) throw InvalidArgument("OffscreenRenderer: camera matrices are not finite");
+}
+
+// The points the camera keeps (cut-away applied on the host: deterministic, input order kept), each with its
+// colour and splat radius.
+std::vector<RenderVertex> pointVertices(const PointCloud& cloud, std::span<const Rgb> cloud_colors, const Camera& camera,
+                                        const RenderParams& params) {
+  std::vector<RenderVertex> points;
+  points.reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Vec3f& p = cloud.positions[i];
+    if (!camera.keeps(p)) continue;
+    float r = cloud.hasRadius() ? cloud.radius[i] : params.default_radius;
+    if (!(r > 0.f) || !std::isfinite(r)) r = params.default_radius;
+    const Rgb c = cloud_colors.empty() ? (cloud.hasColors() ? cloud.colors[i] : kDefaultPointColor) : cloud_colors[i];
+    points.push_back(vertexOf(p, cloud.hasNormals() ? &cloud.normals[i] : nullptr, c, r * params.point_size_scale));
+  }
+  return points;
+}
+
+// A mesh's vertices (all of them) and the indices of the triangles the camera keeps whole.
+struct MeshDraw {
+  std::vector<RenderVertex> vertices;
+  std::vector<std::uint32_t> indices;
+};
+
+MeshDraw meshDraw(const TriangleMesh& mesh, std::span<const Rgb> mesh_colors, const Camera& camera) {
+  MeshDraw d;
+  if (mesh.empty()) return d;
+  d.vertices.reserve(mesh.vertices.size());
+  const PointCloud& v = mesh.vertices;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const Rgb c = mesh_colors.empty() ? (v.hasColors() ? v.colors[i] : kDefaultPointColor) : mesh_colors[i];
+    d.vertices.push_back(vertexOf(v.positions[i], nullptr, c, 0.f));
+  }
+  d.indices.reserve(mesh.faces.size() * 3);
+  for (const auto& f : mesh.faces)
+    if (camera.keeps(v.positions[f[0]]) && camera.keeps(v.positions[f[1]]) && camera.keeps(v.positions[f[2]]))
+      d.indices.insert(d.indices.end(), {f[0], f[1], f[2]});
+  return d;
+}
+
+// Push constants of the points' draw for a w x h target supersampled ss times. With `sprites`, splats are
+// also limited by the device's largest point sprite, `max_point_size` pixels (a diameter).
+RenderPush pointPush(const Camera& camera, const RenderParams& params, int ss, int w, int h, bool sprites,
+                     float max_point_size, bool has_normals) {
+  RenderPush push{};
+  push.view_proj = toLayout(camera.viewProj());
+  Vec3f light = (-camera.forward.normalized() + Vec3f(0.3f, 0.8f, 0.2f)).normalized();
+  push.light = {light.x(), light.y(), light.z(), params.ambient};
+  const float ppm = std::abs(camera.proj(1, 1)) * 0.5f * static_cast<float>(h);
+  float max_px = params.max_splat_px * static_cast<float>(ss);
+  if (sprites) max_px = std::min(max_px, 0.5f * max_point_size);  // gl_PointSize is a diameter
+  const float min_px = std::min(params.min_splat_px * static_cast<float>(ss), max_px);
+  push.splat = {ppm, min_px, max_px, params.shade && has_normals ? 1.f : 0.f};
+  push.viewport = {2.f / static_cast<float>(w), 2.f / static_cast<float>(h), 0.f, 0.f};
+  return push;
 }
 
 }  // namespace
@@ -349,31 +430,14 @@ struct OffscreenRenderer::Impl {
 
   Image frame(const PointCloud& cloud, std::span<const Rgb> cloud_colors, const TriangleMesh& mesh,
               std::span<const Rgb> mesh_colors, const Camera& camera, const RenderParams& params);
+  int supersampleFactor(const RenderParams& params) const;
+  void upload(const std::vector<RenderVertex>& points, bool sprites, const MeshDraw& mesh);
+  void record(VkCommandBuffer cmd, int w, int h, const RenderParams& params, std::size_t points, bool sprites,
+              std::size_t mesh_index_count, const RenderPush& push, const RenderPush& mesh_push) const;
 };
 
-Image OffscreenRenderer::Impl::frame(const PointCloud& cloud, std::span<const Rgb> cloud_colors, const TriangleMesh& mesh,
-                                     std::span<const Rgb> mesh_colors, const Camera& camera, const RenderParams& params) {
-  validate(params);
-  cloud.validate("OffscreenRenderer: cloud");
-  mesh.validate("OffscreenRenderer: mesh");
-  if (!cloud_colors.empty() && cloud_colors.size() != cloud.size())
-    throw InvalidArgument("OffscreenRenderer: " + std::to_string(cloud_colors.size()) + " colours for " +
-                          std::to_string(cloud.size()) + " points");
-  if (!mesh_colors.empty() && mesh_colors.size() != mesh.vertices.size())
-    throw InvalidArgument("OffscreenRenderer: " + std::to_string(mesh_colors.size()) + " colours for " +
-                          std::to_string(mesh.vertices.size()) + " mesh vertices");
-  if (const std::int64_t bad = firstNonFinite(cloud); bad >= 0)
-    throw InvalidArgument("OffscreenRenderer: point " + std::to_string(bad) + " has a non-finite coordinate");
-  if (const std::int64_t bad = firstNonFinite(mesh.vertices); bad >= 0)
-    throw InvalidArgument("OffscreenRenderer: mesh vertex " + std::to_string(bad) + " has a non-finite coordinate");
-  if (camera.width <= 0 || camera.height <= 0 ||
-      std::abs(static_cast<double>(camera.width) * params.height / (static_cast<double>(camera.height) * params.width) - 1.0) > 0.01)
-    throw InvalidArgument("OffscreenRenderer: camera fitted for " + std::to_string(camera.width) + "x" +
-                          std::to_string(camera.height) + " but the picture is " + std::to_string(params.width) + "x" +
-                          std::to_string(params.height) + " (aspect differs)");
-  if (!camera.viewProj().allFinite()) throw InvalidArgument("OffscreenRenderer: camera matrices are not finite");
-
-  // Supersampling factor that the device's framebuffer limits allow.
+// Supersampling factor that the device's framebuffer limits allow.
+int OffscreenRenderer::Impl::supersampleFactor(const RenderParams& params) const {
   const VkPhysicalDeviceLimits& lim = ctx.properties().limits;
   const auto max_w = static_cast<int>(std::min(lim.maxFramebufferWidth, lim.maxImageDimension2D));
   const auto max_h = static_cast<int>(std::min(lim.maxFramebufferHeight, lim.maxImageDimension2D));
@@ -382,40 +446,11 @@ Image OffscreenRenderer::Impl::frame(const PointCloud& cloud, std::span<const Rg
   if (params.width > max_w || params.height > max_h)
     throw InvalidArgument("OffscreenRenderer: " + std::to_string(params.width) + "x" + std::to_string(params.height) +
                           " exceeds the device's framebuffer limit " + std::to_string(max_w) + "x" + std::to_string(max_h));
-  const int w = params.width * ss, h = params.height * ss;
+  return ss;
+}
 
-  // Vertex data, cut-away applied on the host (deterministic, input order kept).
-  std::vector<RenderVertex> points;
-  points.reserve(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Vec3f& p = cloud.positions[i];
-    if (!camera.keeps(p)) continue;
-    float r = cloud.hasRadius() ? cloud.radius[i] : params.default_radius;
-    if (!(r > 0.f) || !std::isfinite(r)) r = params.default_radius;
-    const Rgb c = cloud_colors.empty() ? (cloud.hasColors() ? cloud.colors[i] : kDefaultPointColor) : cloud_colors[i];
-    points.push_back(vertexOf(p, cloud.hasNormals() ? &cloud.normals[i] : nullptr, c, r * params.point_size_scale));
-  }
-  std::vector<RenderVertex> mverts;
-  std::vector<std::uint32_t> mindices;
-  if (!mesh.empty()) {
-    mverts.reserve(mesh.vertices.size());
-    const PointCloud& v = mesh.vertices;
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      const Rgb c = mesh_colors.empty() ? (v.hasColors() ? v.colors[i] : kDefaultPointColor) : mesh_colors[i];
-      mverts.push_back(vertexOf(v.positions[i], nullptr, c, 0.f));
-    }
-    mindices.reserve(mesh.faces.size() * 3);
-    for (const auto& f : mesh.faces)
-      if (camera.keeps(v.positions[f[0]]) && camera.keeps(v.positions[f[1]]) && camera.keeps(v.positions[f[2]]))
-        mindices.insert(mindices.end(), {f[0], f[1], f[2]});
-  }
-  if (points.size() > 0xFFFFFFFFull || mindices.size() > 0xFFFFFFFFull)
-    throw InvalidArgument("OffscreenRenderer: more than 2^32 points or indices");
-
-  ensureTargets(w, h);
-  const VkDeviceSize image_bytes = static_cast<VkDeviceSize>(w) * static_cast<VkDeviceSize>(h) * 4;
-  readback.reserve(ctx, image_bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
-  const bool sprites = params.point_sprites && sprites_pipeline != VK_NULL_HANDLE;
+// Copies the frame's vertex and index data into the host-visible buffers (grown as needed).
+void OffscreenRenderer::Impl::upload(const std::vector<RenderVertex>& points, bool sprites, const MeshDraw& mesh) {
   if (!points.empty() && sprites) {
     point_vertices.reserve(ctx, points.size() * sizeof(RenderVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
     std::memcpy(point_vertices.mapped, points.data(), points.size() * sizeof(RenderVertex));
@@ -438,68 +473,84 @@ Image OffscreenRenderer::Impl::frame(const PointCloud& cloud, std::span<const Rg
       quad_index_points = points.size();
     }
   }
-  if (!mindices.empty()) {
-    mesh_vertices.reserve(ctx, mverts.size() * sizeof(RenderVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
-    std::memcpy(mesh_vertices.mapped, mverts.data(), mverts.size() * sizeof(RenderVertex));
-    mesh_indices.reserve(ctx, mindices.size() * sizeof(std::uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
-    std::memcpy(mesh_indices.mapped, mindices.data(), mindices.size() * sizeof(std::uint32_t));
+  if (!mesh.indices.empty()) {
+    mesh_vertices.reserve(ctx, mesh.vertices.size() * sizeof(RenderVertex), VK_BUFFER_USAGE_VERTEX_BUFFER_BIT);
+    std::memcpy(mesh_vertices.mapped, mesh.vertices.data(), mesh.vertices.size() * sizeof(RenderVertex));
+    mesh_indices.reserve(ctx, mesh.indices.size() * sizeof(std::uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
+    std::memcpy(mesh_indices.mapped, mesh.indices.data(), mesh.indices.size() * sizeof(std::uint32_t));
   }
+}
 
-  RenderPush push{};
-  push.view_proj = toLayout(camera.viewProj());
-  Vec3f light = (-camera.forward.normalized() + Vec3f(0.3f, 0.8f, 0.2f)).normalized();
-  push.light = {light.x(), light.y(), light.z(), params.ambient};
-  const float ppm = std::abs(camera.proj(1, 1)) * 0.5f * static_cast<float>(h);
-  float max_px = params.max_splat_px * static_cast<float>(ss);
-  if (sprites) max_px = std::min(max_px, 0.5f * max_point_size);  // gl_PointSize is a diameter
-  const float min_px = std::min(params.min_splat_px * static_cast<float>(ss), max_px);
-  push.splat = {ppm, min_px, max_px, params.shade && cloud.hasNormals() ? 1.f : 0.f};
-  push.viewport = {2.f / static_cast<float>(w), 2.f / static_cast<float>(h), 0.f, 0.f};
+// The frame's commands: clear, mesh, points, end of the render pass, copy of the colour image into the
+// readback buffer, and the barrier that makes the copy visible to the host.
+void OffscreenRenderer::Impl::record(VkCommandBuffer cmd, int w, int h, const RenderParams& params, std::size_t points,
+                                     bool sprites, std::size_t mesh_index_count, const RenderPush& push,
+                                     const RenderPush& mesh_push) const {
+  VkClearValue clears[2]{};
+  clears[0].color = {{params.background[0] / 255.f, params.background[1] / 255.f, params.background[2] / 255.f, 1.f}};
+  clears[1].depthStencil = {1.f, 0};
+  const VkRenderPassBeginInfo rb{.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO, .renderPass = render_pass,
+                                 .framebuffer = framebuffer,
+                                 .renderArea = {{0, 0}, {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)}},
+                                 .clearValueCount = 2, .pClearValues = clears};
+  vkCmdBeginRenderPass(cmd, &rb, VK_SUBPASS_CONTENTS_INLINE);
+  const VkViewport viewport{0.f, 0.f, static_cast<float>(w), static_cast<float>(h), 0.f, 1.f};
+  const VkRect2D scissor{{0, 0}, {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)}};
+  vkCmdSetViewport(cmd, 0, 1, &viewport);
+  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  const VkDeviceSize zero = 0;
+  if (mesh_index_count > 0) {
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pipeline);
+    vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(RenderPush), &mesh_push);
+    vkCmdBindVertexBuffers(cmd, 0, 1, &mesh_vertices.buffer, &zero);
+    vkCmdBindIndexBuffer(cmd, mesh_indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+    vkCmdDrawIndexed(cmd, static_cast<std::uint32_t>(mesh_index_count), 1, 0, 0, 0);
+  }
+  if (points > 0) {
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, sprites ? sprites_pipeline : points_pipeline);
+    vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(RenderPush), &push);
+    vkCmdBindVertexBuffers(cmd, 0, 1, &point_vertices.buffer, &zero);
+    if (sprites) {
+      vkCmdDraw(cmd, static_cast<std::uint32_t>(points), 1, 0, 0);
+    } else {
+      vkCmdBindIndexBuffer(cmd, quad_indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+      vkCmdDrawIndexed(cmd, static_cast<std::uint32_t>(points * 6), 1, 0, 0, 0);
+    }
+  }
+  vkCmdEndRenderPass(cmd);
+  // The render pass left the colour image in TRANSFER_SRC_OPTIMAL (its final layout).
+  const VkBufferImageCopy region{.bufferOffset = 0, .bufferRowLength = 0, .bufferImageHeight = 0,
+                                 .imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1}, .imageOffset = {0, 0, 0},
+                                 .imageExtent = {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h), 1}};
+  vkCmdCopyImageToBuffer(cmd, color.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback.buffer, 1, &region);
+  // Intent: the copy's writes are visible to the host once the fence signals.
+  const VkMemoryBarrier mb{.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER, .srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT,
+                           .dstAccessMask = VK_ACCESS_HOST_READ_BIT};
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+}
+
+Image OffscreenRenderer::Impl::frame(const PointCloud& cloud, std::span<const Rgb> cloud_colors, const TriangleMesh& mesh,
+                                     std::span<const Rgb> mesh_colors, const Camera& camera, const RenderParams& params) {
+  checkFrameInput(cloud, cloud_colors, mesh, mesh_colors, camera, params);
+  const int ss = supersampleFactor(params);
+  const int w = params.width * ss, h = params.height * ss;
+
+  const std::vector<RenderVertex> points = pointVertices(cloud, cloud_colors, camera, params);
+  const MeshDraw mdraw = meshDraw(mesh, mesh_colors, camera);
+  if (points.size() > 0xFFFFFFFFull || mdraw.indices.size() > 0xFFFFFFFFull)
+    throw InvalidArgument("OffscreenRenderer: more than 2^32 points or indices");
+
+  ensureTargets(w, h);
+  const VkDeviceSize image_bytes = static_cast<VkDeviceSize>(w) * static_cast<VkDeviceSize>(h) * 4;
+  readback.reserve(ctx, image_bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+  const bool sprites = params.point_sprites && sprites_pipeline != VK_NULL_HANDLE;
+  upload(points, sprites, mdraw);
+
+  const RenderPush push = pointPush(camera, params, ss, w, h, sprites, max_point_size, cloud.hasNormals());
   RenderPush mesh_push = push;
   mesh_push.splat.w = params.shade ? 1.f : 0.f;
-
   ctx.submit([&](VkCommandBuffer cmd) {
-    VkClearValue clears[2]{};
-    clears[0].color = {{params.background[0] / 255.f, params.background[1] / 255.f, params.background[2] / 255.f, 1.f}};
-    clears[1].depthStencil = {1.f, 0};
-    const VkRenderPassBeginInfo rb{.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO, .renderPass = render_pass,
-                                   .framebuffer = framebuffer,
-                                   .renderArea = {{0, 0}, {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)}},
-                                   .clearValueCount = 2, .pClearValues = clears};
-    vkCmdBeginRenderPass(cmd, &rb, VK_SUBPASS_CONTENTS_INLINE);
-    const VkViewport viewport{0.f, 0.f, static_cast<float>(w), static_cast<float>(h), 0.f, 1.f};
-    const VkRect2D scissor{{0, 0}, {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h)}};
-    vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
-    const VkDeviceSize zero = 0;
-    if (!mindices.empty()) {
-      vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, mesh_pipeline);
-      vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(RenderPush), &mesh_push);
-      vkCmdBindVertexBuffers(cmd, 0, 1, &mesh_vertices.buffer, &zero);
-      vkCmdBindIndexBuffer(cmd, mesh_indices.buffer, 0, VK_INDEX_TYPE_UINT32);
-      vkCmdDrawIndexed(cmd, static_cast<std::uint32_t>(mindices.size()), 1, 0, 0, 0);
-    }
-    if (!points.empty()) {
-      vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, sprites ? sprites_pipeline : points_pipeline);
-      vkCmdPushConstants(cmd, layout, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(RenderPush), &push);
-      vkCmdBindVertexBuffers(cmd, 0, 1, &point_vertices.buffer, &zero);
-      if (sprites) {
-        vkCmdDraw(cmd, static_cast<std::uint32_t>(points.size()), 1, 0, 0);
-      } else {
-        vkCmdBindIndexBuffer(cmd, quad_indices.buffer, 0, VK_INDEX_TYPE_UINT32);
-        vkCmdDrawIndexed(cmd, static_cast<std::uint32_t>(points.size() * 6), 1, 0, 0, 0);
-      }
-    }
-    vkCmdEndRenderPass(cmd);
-    // The render pass left the colour image in TRANSFER_SRC_OPTIMAL (its final layout).
-    const VkBufferImageCopy region{.bufferOffset = 0, .bufferRowLength = 0, .bufferImageHeight = 0,
-                                   .imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1}, .imageOffset = {0, 0, 0},
-                                   .imageExtent = {static_cast<std::uint32_t>(w), static_cast<std::uint32_t>(h), 1}};
-    vkCmdCopyImageToBuffer(cmd, color.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback.buffer, 1, &region);
-    // Intent: the copy's writes are visible to the host once the fence signals.
-    const VkMemoryBarrier mb{.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER, .srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT,
-                             .dstAccessMask = VK_ACCESS_HOST_READ_BIT};
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+    record(cmd, w, h, params, points.size(), sprites, mdraw.indices.size(), push, mesh_push);
   });
 
   Image big;

@@ -1,7 +1,8 @@
 #pragma once
-// Offscreen Vulkan renderer for point clouds and triangle meshes (issue 8). Colour and depth attachments,
-// graphics pipelines for point splats (a point sprite, or an instanced screen-space quad, per point, sized
-// by the point's radius, cut to a disc) and for triangles, two-sided Lambert shading, read back into an Image.
+// Offscreen Vulkan renderer for point clouds and triangle meshes (docs/render.md "Rendering"). Colour and
+// depth attachments, graphics pipelines for point splats (a point sprite, or an indexed screen-space
+// quad, per point, sized by the point's radius, cut to a disc) and for triangles, two-sided Lambert
+// shading, read back into an Image.
 // Needs a gpu::Context whose queue does graphics (supportsGraphics()); otherwise GpuError.
 // Same input, same device: same bytes (no randomness, primitives drawn in input order).
 #include <memory>

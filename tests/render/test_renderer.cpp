@@ -161,13 +161,21 @@ TEST_F(RendererTest, SpritesAndQuadsDrawTheSamePicture) {
   const Image a = renderer_->renderCloud(room, colors, cam, p);
   p.point_sprites = false;
   const Image b = renderer_->renderCloud(room, colors, cam, p);
-  std::size_t same = 0;
+  const auto close = [](Rgb x, Rgb y) { return std::abs(x[0] - y[0]) + std::abs(x[1] - y[1]) + std::abs(x[2] - y[2]) <= 24; };
+  std::size_t same = 0, drawn_a = 0, drawn_b = 0;
   for (int y = 0; y < a.height; ++y)
     for (int x = 0; x < a.width; ++x) {
       const Rgb ca = a.at(x, y), cb = b.at(x, y);
-      same += std::abs(ca[0] - cb[0]) + std::abs(ca[1] - cb[1]) + std::abs(ca[2] - cb[2]) <= 24;
+      same += close(ca, cb);
+      drawn_a += !close(ca, p.background);
+      drawn_b += !close(cb, p.background);
     }
-  EXPECT_GT(static_cast<double>(same) / (a.width * a.height), 0.97);
+  const double pixels = a.width * a.height;
+  EXPECT_GT(static_cast<double>(same) / pixels, 0.97);
+  // Both drew the room (two blank pictures would also agree): it covers about 37% of this view on lavapipe.
+  constexpr double kMinRoomCover = 0.15;
+  EXPECT_GT(static_cast<double>(drawn_a) / pixels, kMinRoomCover) << drawn_a << " of " << pixels;
+  EXPECT_GT(static_cast<double>(drawn_b) / pixels, kMinRoomCover) << drawn_b << " of " << pixels;
 }
 
 TEST_F(RendererTest, SameUidSameColourInTwoPictures) {
