@@ -1,4 +1,5 @@
-// Pose proposal (Rescan section 3.3, BRIEF section 4); see propose.h. Differences from the authors' code:
+// Pose proposal (Rescan section 3.3; docs/propose.md "Pipeline"); see propose.h. Differences from the
+// authors' code (docs/propose.md "Differences from the reference and why"):
 // rejected poses are really dropped (not marked -1 and kept), ICP never centres source and target on
 // their own centroids (engine/core/icp_system.h), every reduction is order-fixed.
 #include "engine/propose/propose.h"
@@ -129,6 +130,152 @@ std::vector<PoseCandidate> suppressNonMaxima(const std::vector<PoseCandidate>& s
   return kept;
 }
 
+namespace {
+
+// The object's past poses (every arrangement's placement of `uid`, duplicates once) and y, the height of
+// its latest placement (0 without one).
+struct History {
+  double y = 0.0;
+  std::vector<Pose> poses;
+};
+
+History historyOf(const TemporalModel& model, std::int32_t uid) {
+  History h;
+  for (const Arrangement& a : model.arrangements)
+    if (const Placement* pl = a.find(uid)) {
+      h.y = pl->pose.t.y();
+      bool dup = false;
+      for (const Pose& q : h.poses) dup = dup || q.isApprox(pl->pose, 1e-9);
+      if (!dup) h.poses.push_back(pl->pose);
+    }
+  return h;
+}
+
+// Grid over the scan bounds (+ margin), x-z, yaw, at height y: yaw outermost, then x, then z.
+std::vector<Pose> gridPoses(const Aabb& box, double y, const ProposeParams& params) {
+  const double step = params.grid_step;
+  const auto cells = [&](float lo, float hi) {
+    return static_cast<std::int64_t>(std::floor((static_cast<double>(hi) - lo) / step)) + 1 + 2 * params.grid_margin;
+  };
+  const std::int64_t nx = cells(box.min.x(), box.max.x()), nz = cells(box.min.z(), box.max.z());
+  if (nx * nz * params.yaw_steps > 50'000'000)
+    throw InvalidArgument("proposePoses: the grid would have " + std::to_string(nx * nz * params.yaw_steps) + " poses");
+  std::vector<Pose> poses;
+  poses.reserve(static_cast<std::size_t>(nx * nz * params.yaw_steps));
+  for (int k = 0; k < params.yaw_steps; ++k) {
+    const double yaw = 2.0 * std::numbers::pi * k / params.yaw_steps;
+    for (std::int64_t i = 0; i < nx; ++i)
+      for (std::int64_t j = 0; j < nz; ++j)
+        poses.push_back(Pose::floor(box.min.x() + static_cast<double>(i - params.grid_margin) * step,
+                                    box.min.z() + static_cast<double>(j - params.grid_margin) * step, yaw, y));
+  }
+  return poses;
+}
+
+// The object's clouds at its four Poisson levels; the finer three at most the scoring kernel's point limit.
+struct ObjectLevels {
+  const PointCloud& l8;
+  const PointCloud& l4;
+  const PointCloud& l2;
+  const PointCloud& l1;
+};
+
+// Scores `poses` on the 8, 4 and 2 cm levels in turn, dropping those at or below each level's threshold.
+// Returns the scores of the survivors (at 2 cm); counts the work in `res`, the stages in `ost`.
+std::vector<double> scoreCoarseToFine(const kernels::DeviceField& dfield, const ObjectLevels& lv, const ProposeParams& params,
+                                      std::vector<Pose>& poses, ProposeResult& res, ObjectStats& ost) {
+  std::vector<double> scores;
+  const struct { const char* name; const PointCloud* cloud; float keep; } levels[3] = {
+      {"score_8cm", &lv.l8, params.keep_8cm}, {"score_4cm", &lv.l4, params.keep_4cm}, {"score_2cm", &lv.l2, params.keep_2cm}};
+  for (const auto& L : levels) {
+    const auto t = Clock::now();
+    const std::size_t in = poses.size();
+    scores = kernels::scorePoses(dfield, *L.cloud, poses, params.score);
+    res.poses_scored += poses.size();
+    res.point_pose_evaluations += poses.size() * L.cloud->size();
+    rejectBelow(poses, scores, L.keep);
+    ost.stages.push_back({L.name, in, poses.size(), L.cloud->size(), since(t)});
+  }
+  return scores;
+}
+
+// Candidates from `poses` and their `scores`, best first (stable: input order breaks ties), NMS'd down to
+// at most `max_keep` (from_history candidates always kept).
+std::vector<PoseCandidate> bestCandidates(const std::vector<Pose>& poses, const std::vector<double>& scores,
+                                          const std::vector<bool>& from_history, const PointCloud& l8,
+                                          const ProposeParams& params, std::size_t max_keep) {
+  std::vector<PoseCandidate> cands(poses.size());
+  for (std::size_t i = 0; i < poses.size(); ++i) cands[i] = {poses[i], scores[i], from_history[i]};
+  std::stable_sort(cands.begin(), cands.end(), byScore);
+  return suppressNonMaxima(cands, l8, params.nms_distance, params.nms_overlap, params.nms_voxel, max_keep);
+}
+
+// The candidates of one object with geometry: grid, optional ICP everywhere, coarse-to-fine scoring, NMS,
+// ICP of the survivors, past poses added, 1 cm re-score, final NMS.
+std::vector<PoseCandidate> proposeObject(const TemporalModel& model, const ObjectModel& obj, const kernels::DeviceField& dfield,
+                                         const Aabb& box, const ProposeParams& params, ProposeResult& res, ObjectStats& ost) {
+  PointCloud geom;
+  geom.positions = obj.geometry.positions;
+  geom.normals = obj.geometry.normals;
+  if (!geom.hasNormals()) points::estimateNormals(geom);
+  const points::PointLevels pl = points::buildLevels(geom, hashIndex(params.seed, static_cast<std::uint64_t>(obj.uid)));
+  const ObjectLevels lv{pl.level[3], levelAtMost(pl, 2, kMaxScorePoints), levelAtMost(pl, 1, kMaxScorePoints),
+                        levelAtMost(pl, 0, kMaxScorePoints)};
+  const History history = historyOf(model, obj.uid);
+
+  auto t = Clock::now();
+  std::vector<Pose> poses = gridPoses(box, history.y, params);
+  ost.stages.push_back({"grid", 0, poses.size(), 0, since(t)});
+
+  if (params.icp_everywhere && params.everywhere_iterations > 0) {
+    t = Clock::now();
+    kernels::IcpRefineParams ip = params.icp;
+    ip.iterations = params.everywhere_iterations;
+    const kernels::IcpRefineResult r = kernels::refinePoses(dfield, lv.l8, poses, ip);
+    poses = r.poses;
+    res.point_pose_evaluations += r.point_evaluations;
+    ost.stages.push_back({"icp_everywhere", poses.size(), poses.size(), lv.l8.size(), since(t)});
+  }
+
+  const std::vector<double> scores = scoreCoarseToFine(dfield, lv, params, poses, res, ost);
+
+  t = Clock::now();
+  const std::vector<PoseCandidate> cands =
+      bestCandidates(poses, scores, std::vector<bool>(poses.size(), false), lv.l8, params, params.max_refine);
+  ost.stages.push_back({"nms", poses.size(), cands.size(), lv.l8.size(), since(t)});
+
+  // ICP refinement of the survivors (history poses are kept as they were: an unmoved object's pose
+  // must survive exactly).
+  t = Clock::now();
+  std::vector<Pose> refine(cands.size());
+  for (std::size_t i = 0; i < cands.size(); ++i) refine[i] = cands[i].pose;
+  const kernels::IcpRefineResult rr = kernels::refinePoses(dfield, lv.l2, refine, params.icp);
+  res.point_pose_evaluations += rr.point_evaluations;
+  ost.stages.push_back({"icp", refine.size(), refine.size(), lv.l2.size(), since(t)});
+
+  // History, then the 1 cm re-score of everything.
+  std::vector<Pose> all = rr.poses;
+  std::vector<bool> hist(all.size(), false);
+  for (const Pose& h : history.poses) {
+    all.push_back(h);
+    hist.push_back(true);
+  }
+  ost.stages.push_back({"history", rr.poses.size(), all.size(), 0, 0.0});
+  t = Clock::now();
+  const std::vector<double> fine = kernels::scorePoses(dfield, lv.l1, all, params.score);
+  res.poses_scored += all.size();
+  res.point_pose_evaluations += all.size() * lv.l1.size();
+  ost.stages.push_back({"rescore_1cm", all.size(), all.size(), lv.l1.size(), since(t)});
+
+  t = Clock::now();
+  const std::size_t room = params.max_candidates > history.poses.size() ? params.max_candidates - history.poses.size() : 0;
+  std::vector<PoseCandidate> fc = bestCandidates(all, fine, hist, lv.l8, params, room);
+  ost.stages.push_back({"final", all.size(), fc.size(), 0, since(t)});
+  return fc;
+}
+
+}  // namespace
+
 ProposeResult proposePoses(const TemporalModel& model, const PointCloud& scan_in, gpu::Context* ctx,
                            const ProposeParams& params) {
   const auto t_all = Clock::now();
@@ -142,7 +289,7 @@ ProposeResult proposePoses(const TemporalModel& model, const PointCloud& scan_in
   res.device = kernels::deviceName(ctx);
 
   // The scan's lookup structure, once.
-  auto t = Clock::now();
+  const auto t = Clock::now();
   PointCloud scan_normals;
   const PointCloud* scan = &scan_in;
   if (!scan_in.hasNormals()) {
@@ -165,118 +312,12 @@ ProposeResult proposePoses(const TemporalModel& model, const PointCloud& scan_in
     ObjectStats ost;
     ost.uid = obj.uid;
     ost.class_id = obj.class_id;
-    if (obj.geometry.empty()) {
-      res.proposals.objects.push_back(std::move(props));
-      res.objects.push_back(std::move(ost));
-      continue;
+    if (!obj.geometry.empty()) {
+      props.candidates = proposeObject(model, obj, dfield, box, params, res, ost);
+      ost.seconds = since(t_obj);
+      log::debug("proposePoses: object ", obj.uid, ": ", props.candidates.size(), " candidates, best ",
+                 props.candidates.empty() ? 0.0 : props.candidates.front().score, " (", ost.seconds, " s)");
     }
-    PointCloud geom;
-    geom.positions = obj.geometry.positions;
-    geom.normals = obj.geometry.normals;
-    if (!geom.hasNormals()) points::estimateNormals(geom);
-    const points::PointLevels lv = points::buildLevels(geom, hashIndex(params.seed, static_cast<std::uint64_t>(obj.uid)));
-    const PointCloud& l8 = lv.level[3];
-    const PointCloud& l4 = levelAtMost(lv, 2, kMaxScorePoints);
-    const PointCloud& l2 = levelAtMost(lv, 1, kMaxScorePoints);
-    const PointCloud& l1 = levelAtMost(lv, 0, kMaxScorePoints);
-
-    // History: the latest placement of this uid gives y; every past placement is a candidate.
-    double y = 0.0;
-    std::vector<Pose> history;
-    for (const Arrangement& a : model.arrangements)
-      if (const Placement* pl = a.find(obj.uid)) {
-        y = pl->pose.t.y();
-        bool dup = false;
-        for (const Pose& h : history) dup = dup || h.isApprox(pl->pose, 1e-9);
-        if (!dup) history.push_back(pl->pose);
-      }
-
-    // Grid over the scan bounds (+ margin), x-z, yaw.
-    t = Clock::now();
-    const double step = params.grid_step;
-    const auto cells = [&](float lo, float hi) {
-      return static_cast<std::int64_t>(std::floor((static_cast<double>(hi) - lo) / step)) + 1 + 2 * params.grid_margin;
-    };
-    const std::int64_t nx = cells(box.min.x(), box.max.x()), nz = cells(box.min.z(), box.max.z());
-    if (nx * nz * params.yaw_steps > 50'000'000)
-      throw InvalidArgument("proposePoses: the grid would have " + std::to_string(nx * nz * params.yaw_steps) + " poses");
-    std::vector<Pose> poses;
-    poses.reserve(static_cast<std::size_t>(nx * nz * params.yaw_steps));
-    for (int k = 0; k < params.yaw_steps; ++k) {
-      const double yaw = 2.0 * std::numbers::pi * k / params.yaw_steps;
-      for (std::int64_t i = 0; i < nx; ++i)
-        for (std::int64_t j = 0; j < nz; ++j)
-          poses.push_back(Pose::floor(box.min.x() + static_cast<double>(i - params.grid_margin) * step,
-                                      box.min.z() + static_cast<double>(j - params.grid_margin) * step, yaw, y));
-    }
-    ost.stages.push_back({"grid", 0, poses.size(), 0, since(t)});
-
-    if (params.icp_everywhere && params.everywhere_iterations > 0) {
-      t = Clock::now();
-      kernels::IcpRefineParams ip = params.icp;
-      ip.iterations = params.everywhere_iterations;
-      const kernels::IcpRefineResult r = kernels::refinePoses(dfield, l8, poses, ip);
-      poses = r.poses;
-      res.point_pose_evaluations += r.point_evaluations;
-      ost.stages.push_back({"icp_everywhere", poses.size(), poses.size(), l8.size(), since(t)});
-    }
-
-    // Coarse to fine with real rejection.
-    std::vector<double> scores;
-    const struct { const char* name; const PointCloud* cloud; float keep; } levels[3] = {
-        {"score_8cm", &l8, params.keep_8cm}, {"score_4cm", &l4, params.keep_4cm}, {"score_2cm", &l2, params.keep_2cm}};
-    for (const auto& L : levels) {
-      t = Clock::now();
-      const std::size_t in = poses.size();
-      scores = kernels::scorePoses(dfield, *L.cloud, poses, params.score);
-      res.poses_scored += poses.size();
-      res.point_pose_evaluations += poses.size() * L.cloud->size();
-      rejectBelow(poses, scores, L.keep);
-      ost.stages.push_back({L.name, in, poses.size(), L.cloud->size(), since(t)});
-    }
-
-    // NMS, best first (stable: grid order breaks ties).
-    t = Clock::now();
-    std::vector<PoseCandidate> cands(poses.size());
-    for (std::size_t i = 0; i < poses.size(); ++i) cands[i] = {poses[i], scores[i], false};
-    std::stable_sort(cands.begin(), cands.end(), byScore);
-    cands = suppressNonMaxima(cands, l8, params.nms_distance, params.nms_overlap, params.nms_voxel, params.max_refine);
-    ost.stages.push_back({"nms", poses.size(), cands.size(), l8.size(), since(t)});
-
-    // ICP refinement of the survivors (history poses are kept as they were: an unmoved object's pose
-    // must survive exactly).
-    t = Clock::now();
-    std::vector<Pose> refine(cands.size());
-    for (std::size_t i = 0; i < cands.size(); ++i) refine[i] = cands[i].pose;
-    const kernels::IcpRefineResult rr = kernels::refinePoses(dfield, l2, refine, params.icp);
-    res.point_pose_evaluations += rr.point_evaluations;
-    ost.stages.push_back({"icp", refine.size(), refine.size(), l2.size(), since(t)});
-
-    // History, then the 1 cm re-score of everything.
-    std::vector<Pose> all = rr.poses;
-    std::vector<bool> hist(all.size(), false);
-    for (const Pose& h : history) {
-      all.push_back(h);
-      hist.push_back(true);
-    }
-    ost.stages.push_back({"history", rr.poses.size(), all.size(), 0, 0.0});
-    t = Clock::now();
-    const std::vector<double> fine = kernels::scorePoses(dfield, l1, all, params.score);
-    res.poses_scored += all.size();
-    res.point_pose_evaluations += all.size() * l1.size();
-    ost.stages.push_back({"rescore_1cm", all.size(), all.size(), l1.size(), since(t)});
-
-    t = Clock::now();
-    std::vector<PoseCandidate> fc(all.size());
-    for (std::size_t i = 0; i < all.size(); ++i) fc[i] = {all[i], fine[i], hist[i]};
-    std::stable_sort(fc.begin(), fc.end(), byScore);
-    const std::size_t room = params.max_candidates > history.size() ? params.max_candidates - history.size() : 0;
-    fc = suppressNonMaxima(fc, l8, params.nms_distance, params.nms_overlap, params.nms_voxel, room);
-    ost.stages.push_back({"final", all.size(), fc.size(), 0, since(t)});
-    props.candidates = std::move(fc);
-    ost.seconds = since(t_obj);
-    log::debug("proposePoses: object ", obj.uid, ": ", props.candidates.size(), " candidates, best ",
-               props.candidates.empty() ? 0.0 : props.candidates.front().score, " (", ost.seconds, " s)");
     res.proposals.objects.push_back(std::move(props));
     res.objects.push_back(std::move(ost));
   }

@@ -1,5 +1,5 @@
 #pragma once
-// Pose proposal (Rescan section 3.3, BRIEF section 4): for every dynamic object of the temporal model, a
+// Pose proposal (Rescan section 3.3; docs/propose.md): for every dynamic object of the temporal model, a
 // ranked list of candidate poses in a new scan. Dense search over a 0.10 m x-z grid x yaw steps, scored
 // coarse to fine on the object's 8, 4, 2 cm Poisson levels with real rejection, non-maximum suppression,
 // the object's past poses always added, gravity-constrained point-to-plane ICP refinement, a final 1 cm
@@ -39,7 +39,7 @@ struct ProposeParams {
   bool icp_everywhere = false;    // also run ICP at every grid pose before the coarse pass (paper 3.3)
   int everywhere_iterations = 3;  // ICP steps per grid pose when icp_everywhere (8 cm level)
   kernels::IcpRefineParams icp{};   // refinement of the survivors (2 cm level); 10 steps, 0.10 m, 60 degrees
-  kernels::ScoreParams score{};     // BRIEF section 4 score (variant: point distance or point-to-plane)
+  kernels::ScoreParams score{};     // pose score (docs/propose.md "Kernels"; point distance or point-to-plane)
   vdb::NearestFieldParams field{};  // scan lookup: 0.02 m voxels, 0.10 m band
   std::uint64_t seed = 0;           // Poisson levels of the objects
 };
