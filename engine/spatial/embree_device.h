@@ -1,7 +1,7 @@
 #pragma once
 // Internal to engine/spatial/*.cpp (the only place Embree headers are included): one Embree device with
-// an error callback that keeps the first message, and a check that turns any pending device error into an
-// Error naming the owner and the call. Not copyable or movable (the callback holds its address); keep it
+// an error callback that keeps the first message, a check that turns any pending device error into an
+// Error naming the owner and the call, and the building of a one-geometry scene. Not copyable or movable (the callback holds its address); keep it
 // in the owner's heap-allocated Impl and release scenes before it is destroyed.
 #include <embree3/rtcore.h>
 
@@ -52,5 +52,33 @@ class EmbreeDevice {
   std::mutex mutex_;
   std::string first_error_;
 };
+
+// Builds `scene` (the owner's member, so the owner releases it even when this throws) as a scene of one
+// geometry of `type`, geometry id 0, at build quality `quality`, and commits it. `fill(geom)` sets the new
+// geometry up (buffers, callbacks, user data); it is called only when `has_geometry` (an empty input gives
+// an empty committed scene). Every Embree call is checked: Error("<owner>: <call> failed (...)").
+template <class Fill>
+void commitSingleGeometryScene(EmbreeDevice& device, RTCScene& scene, RTCBuildQuality quality, RTCGeometryType type,
+                               bool has_geometry, Fill&& fill) {
+  scene = rtcNewScene(device.get());
+  device.check("rtcNewScene");
+  rtcSetSceneBuildQuality(scene, quality);
+  if (has_geometry) {
+    RTCGeometry geom = rtcNewGeometry(device.get(), type);
+    device.check("rtcNewGeometry");
+    try {
+      fill(geom);
+    } catch (...) {
+      rtcReleaseGeometry(geom);
+      throw;
+    }
+    rtcCommitGeometry(geom);
+    rtcAttachGeometryByID(scene, geom, 0);
+    rtcReleaseGeometry(geom);  // the scene holds it now
+    device.check("geometry setup");
+  }
+  rtcCommitScene(scene);
+  device.check("rtcCommitScene");
+}
 
 }  // namespace rescan::spatial::detail

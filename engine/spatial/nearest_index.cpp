@@ -24,7 +24,6 @@ struct NearestIndex::Impl {
   ~Impl() {
     if (scene) rtcReleaseScene(scene);  // before the device
   }
-  void check(const char* what) { device.check(what); }
 };
 
 namespace {
@@ -85,22 +84,13 @@ NearestIndex::NearestIndex(std::span<const Vec3f> points, std::span<const Vec3f>
   Impl& m = *impl_;
   m.points.assign(points.begin(), points.end());
   m.normals.assign(normals.begin(), normals.end());
-  m.scene = rtcNewScene(m.device.get());
-  m.check("rtcNewScene");
-  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_MEDIUM);
-  if (!m.points.empty()) {
-    RTCGeometry geom = rtcNewGeometry(m.device.get(), RTC_GEOMETRY_TYPE_USER);
-    m.check("rtcNewGeometry");
+  const auto fill = [&](RTCGeometry geom) {
     rtcSetGeometryUserPrimitiveCount(geom, static_cast<unsigned>(m.points.size()));
     rtcSetGeometryUserData(geom, m.points.data());
     rtcSetGeometryBoundsFunction(geom, &pointBounds, m.points.data());
-    rtcCommitGeometry(geom);
-    rtcAttachGeometryByID(m.scene, geom, 0);
-    rtcReleaseGeometry(geom);  // the scene holds it now
-    m.check("geometry setup");
-  }
-  rtcCommitScene(m.scene);
-  m.check("rtcCommitScene");
+  };
+  detail::commitSingleGeometryScene(m.device, m.scene, RTC_BUILD_QUALITY_MEDIUM, RTC_GEOMETRY_TYPE_USER, !m.points.empty(),
+                                    fill);
 }
 
 NearestIndex::~NearestIndex() = default;

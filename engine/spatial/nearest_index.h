@@ -10,7 +10,8 @@
 //    query normal count (the nearest *compatible* point, not the nearest point then a test).
 //  - Ties in distance go to the lowest index, so answers depend only on the inputs, never on the thread
 //    count or the BVH traversal order.
-//  - max_dist must be finite: Embree's point query is slow far from the points (TOOLCHAIN gotchas).
+//  - max_dist must be finite: Embree's point query (rtcPointQuery) is fast near the points and slow far
+//    from them, so every query's radius is bounded.
 #include <cstdint>
 #include <limits>
 #include <memory>

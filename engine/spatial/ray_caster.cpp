@@ -1,4 +1,5 @@
-// RayCaster over Embree 3. Embree headers stay in this file (and future siblings in engine/spatial).
+// RayCaster over Embree 3: one triangle geometry, rtcIntersect1 for single rays and rtcIntersect16 packets.
+// Embree headers stay in engine/spatial/*.cpp.
 #include "engine/spatial/ray_caster.h"
 
 #include <embree3/rtcore.h>
@@ -15,7 +16,7 @@
 namespace rescan::spatial {
 
 // Owns the Embree device and the committed scene (one triangle geometry, geometry id 0) and keeps the
-// mesh arrays for normals (and for the nearest-point queries a later issue adds).
+// mesh arrays, the triangle ids and the face normals that hits report.
 struct RayCaster::Impl {
   detail::EmbreeDevice device{"RayCaster"};
   RTCScene scene = nullptr;
@@ -83,18 +84,12 @@ RayCaster::RayCaster(const TriangleMesh& mesh, std::span<const std::uint32_t> tr
     m.face_normals[f] = len > 0.f ? Vec3f(n / len) : Vec3f::Zero();
   }
 
-  m.scene = rtcNewScene(m.device.get());
-  m.check("rtcNewScene");
-  rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
-  if (!m.faces.empty()) {
-    RTCGeometry geom = rtcNewGeometry(m.device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
-    m.check("rtcNewGeometry");
+  const auto fill = [&](RTCGeometry geom) {
     auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                             3 * sizeof(float), m.vertices.size()));
     auto* ib = static_cast<std::uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                                     3 * sizeof(std::uint32_t), m.faces.size()));
     if (!vb || !ib) {
-      rtcReleaseGeometry(geom);
       m.check("rtcSetNewGeometryBuffer");
       throw Error("RayCaster: rtcSetNewGeometryBuffer returned null");
     }
@@ -102,13 +97,9 @@ RayCaster::RayCaster(const TriangleMesh& mesh, std::span<const std::uint32_t> tr
       for (int c = 0; c < 3; ++c) vb[3 * i + c] = m.vertices[i][c];
     for (std::size_t f = 0; f < m.faces.size(); ++f)
       for (int c = 0; c < 3; ++c) ib[3 * f + c] = m.faces[f][c];
-    rtcCommitGeometry(geom);
-    rtcAttachGeometryByID(m.scene, geom, 0);
-    rtcReleaseGeometry(geom);  // the scene holds it now
-    m.check("geometry setup");
-  }
-  rtcCommitScene(m.scene);
-  m.check("rtcCommitScene");
+  };
+  detail::commitSingleGeometryScene(m.device, m.scene, RTC_BUILD_QUALITY_HIGH, RTC_GEOMETRY_TYPE_TRIANGLE, !m.faces.empty(),
+                                    fill);
 }
 
 RayCaster::~RayCaster() = default;

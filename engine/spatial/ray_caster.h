@@ -10,8 +10,6 @@
 //    normal of the hit face, cross(v1 - v0, v2 - v0) normalised (outward for counter-clockwise faces),
 //    not flipped towards the ray.
 //  - Results depend only on the rays, never on the thread count.
-// A later issue adds nearest-surface-point queries (rtcPointQuery) on the same scene: the Impl already keeps
-// the vertices and faces such a query needs.
 #include <cstdint>
 #include <limits>
 #include <memory>
