@@ -285,21 +285,27 @@ StaticStructure detectStaticStructure(const PointCloud& scan, const StaticParams
     return in;
   };
 
+  // A horizontal plane among `cand` with a structure-sized piece: its pieces become static and it is
+  // written to `out` (inliers = the static points). False when RANSAC finds none or no piece is big enough.
+  auto horizontalPlane = [&](const std::vector<std::uint32_t>& cand, Plane& out) {
+    Plane pl;
+    if (cand.size() < s.min_component_points || !ransac(ctx, cand, Kind::kHorizontal, cos_floor, rng, pl)) return false;
+    const auto kept = bigComponents(ctx, inliersOf(pl, cand), s.min_component_points, 0.0);
+    if (kept.empty()) return false;
+    markStatic(kept);
+    pl.inliers = kept.size();
+    out = pl;
+    return true;
+  };
+
   // Floor.
   {
     std::vector<std::uint32_t> cand;
     for (std::uint32_t i = 0; i < n; ++i)
       if (!ctx.normals || std::abs(scan.normals[i].y()) >= cos_floor) cand.push_back(i);
-    Plane pl;
-    if (cand.size() >= s.min_component_points && ransac(ctx, cand, Kind::kHorizontal, cos_floor, rng, pl)) {
-      const auto kept = bigComponents(ctx, inliersOf(pl, cand), s.min_component_points, 0.0);
-      if (!kept.empty()) {
-        markStatic(kept);
-        pl.inliers = kept.size();
-        s.has_floor = true;
-        s.floor = pl;
-        s.floor_height = -pl.offset / pl.normal.y();
-      }
+    if (horizontalPlane(cand, s.floor)) {
+      s.has_floor = true;
+      s.floor_height = -s.floor.offset / s.floor.normal.y();
     }
   }
   // Walls: one plane at a time on what is left; a plane that yields no wall-sized piece is set aside.
@@ -332,16 +338,7 @@ StaticStructure detectStaticStructure(const PointCloud& scan, const StaticParams
       if (s.floor.distance(scan.positions[i]) < params.ceiling_min_height) continue;  // lower than floor + min height
       cand.push_back(i);
     }
-    Plane pl;
-    if (cand.size() >= s.min_component_points && ransac(ctx, cand, Kind::kHorizontal, cos_floor, rng, pl)) {
-      const auto kept = bigComponents(ctx, inliersOf(pl, cand), s.min_component_points, 0.0);
-      if (!kept.empty()) {
-        markStatic(kept);
-        pl.inliers = kept.size();
-        s.has_ceiling = true;
-        s.ceiling = pl;
-      }
-    }
+    s.has_ceiling = horizontalPlane(cand, s.ceiling);
   }
   log::debug("detectStaticStructure: ", s.static_points, " of ", n, " points static (floor ", s.has_floor ? "yes" : "no",
              ", ", s.walls.size(), " walls, ceiling ", s.has_ceiling ? "yes" : "no", "), min component ",

@@ -1,7 +1,7 @@
 #pragma once
-// Static structure of a scan (Rescan section 3.4, BRIEF section 4 "Static detection"): the floor, the walls
-// and a ceiling found by RANSAC on the scan's geometry alone (never its labels), and from them the dynamic
-// mask the coverage term needs (scan points not explained by static structure).
+// Static structure of a scan (Rescan section 3.4; docs/arrangement.md "Static structure"): the floor, the
+// walls and a ceiling found by RANSAC on the scan's geometry alone (never its labels), and from them the
+// dynamic mask the coverage term needs (scan points not explained by static structure).
 //
 // Floor: planes whose normal is within floor_max_angle_deg of +Y, inliers within inlier_distance; the plane
 // with the most inliers wins. Walls: planes with a horizontal normal (they contain +Y), found one after
