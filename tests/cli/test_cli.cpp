@@ -7,7 +7,10 @@
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "engine/io/ply.h"
 #include "engine/store/model_store.h"
@@ -20,12 +23,47 @@ using cli_support::lines;
 using cli_support::rescanCmd;
 
 
+namespace {
+
+// Every subcommand engine/cli/main.cpp registers (and README "Commands" documents), in one list.
+const std::vector<std::string> kCommands = {"info",  "init", "eval",  "export-eval", "baseline", "step",   "run",
+                                            "batch", "demo", "ablate", "synth",      "propose",  "render"};
+
+// The command names in the SUBCOMMANDS section of `rescan --help` (each entry's first word).
+std::set<std::string> listedCommands(const std::string& help) {
+  std::set<std::string> names;
+  std::istringstream in(help);
+  std::string line;
+  bool section = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("SUBCOMMANDS", 0) == 0 || line.rfind("Subcommands", 0) == 0) {
+      section = true;
+      continue;
+    }
+    if (!section) continue;
+    if (line.empty() || line[0] != ' ') break;  // the section ends at its first unindented line
+    std::istringstream words(line);
+    std::string name;
+    if (words >> name) names.insert(name);
+  }
+  return names;
+}
+
+}  // namespace
+
 TEST(Cli, HelpListsCommands) {
   const auto dir = fixtures::freshDir();
   const CmdResult r = rescanCmd("--help", dir);
   EXPECT_EQ(r.code, 0);
-  EXPECT_NE(r.out.find("info"), std::string::npos);
-  EXPECT_NE(r.out.find("init"), std::string::npos);
+  // Every command is listed, and nothing else: a command added to the CLI must be added to kCommands.
+  const std::set<std::string> want(kCommands.begin(), kCommands.end());
+  EXPECT_EQ(listedCommands(r.out), want) << r.out;
+  // Every name is a real command with its own help.
+  for (const std::string& c : kCommands) {
+    const CmdResult h = rescanCmd(c + " --help", dir);
+    EXPECT_EQ(h.code, 0) << c << ": " << h.err;
+    EXPECT_NE(h.out.find(c), std::string::npos) << c << ": " << h.out;
+  }
 }
 
 TEST(Cli, UnknownCommandIsUsageError) {
