@@ -1,4 +1,5 @@
-// rescan synth --preset tiny|paper|large [--seed N] [--scenes N] --out <dir>: the synthetic rescan benchmark.
+// rescan synth --preset tiny|paper|large|cluttered|cluttered-long [--seed N] [--scenes N] [--steps N]
+// [--spacing M] --out <dir>: the synthetic rescan benchmark.
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -13,6 +14,8 @@ struct SynthOptions {
   std::string preset = "tiny", out;
   std::uint64_t seed = 1;
   int scenes = 0;
+  int steps = 0;
+  float spacing = 0.f;
 };
 
 void runSynth(const SynthOptions& o) {
@@ -21,6 +24,8 @@ void runSynth(const SynthOptions& o) {
   p.preset = synth::parsePreset(o.preset);
   p.seed = o.seed;
   p.scenes = o.scenes;
+  p.steps = o.steps;
+  p.spacing = o.spacing;
   // progress for the larger presets on stderr (results go to stdout)
   if (p.preset != synth::Preset::kTiny && !globalOptions().quiet)
     p.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
@@ -44,11 +49,19 @@ void runSynth(const SynthOptions& o) {
 void addSynthCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("synth", "Write a synthetic rescan benchmark (rooms scanned again and again while furniture moves)");
   auto o = std::make_shared<SynthOptions>();
-  cmd->add_option("--preset", o->preset, "tiny (1 scene, seconds), paper (13 scenes, 45 scans), large (big rooms, 40+ objects)")
-      ->check(CLI::IsMember({"tiny", "paper", "large"}))
+  cmd->add_option("--preset", o->preset,
+                  "tiny (1 scene, seconds), paper (13 scenes, 45 scans), large (big rooms, 40+ objects), cluttered (5 rooms "
+                  "like real annotated rescans: 40-65 objects, props, unannotated clutter, 2.5 cm, 4 steps), "
+                  "cluttered-long (3 of those rooms, 10 steps each)")
+      ->check(CLI::IsMember({"tiny", "paper", "large", "cluttered", "cluttered-long"}))
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Random seed: same seed, same bytes")->capture_default_str();
   cmd->add_option("--scenes", o->scenes, "Number of scenes (default: the preset's)")->check(CLI::Range(1, 1000));
+  cmd->add_option("--steps", o->steps, "Steps of every scene, 2..12 (default: the preset's)")->check(CLI::Range(2, 12));
+  cmd->add_option("--spacing", o->spacing,
+                  "Point spacing of the scans in metres (default: the preset's: tiny 0.02, paper and large 0.01, cluttered "
+                  "0.025)")
+      ->check(CLI::Range(0.002f, 0.2f));
   cmd->add_option("--out", o->out, "Dataset folder to write")->required();
   cmd->callback([o] { runSynth(*o); });
 }

@@ -1,6 +1,7 @@
 // Presets and dataset output.
 #include "engine/synth/dataset_writer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -34,7 +35,9 @@ Preset parsePreset(const std::string& name) {
   if (name == "tiny") return Preset::kTiny;
   if (name == "paper") return Preset::kPaper;
   if (name == "large") return Preset::kLarge;
-  throw InvalidArgument("unknown preset '" + name + "' (expected tiny, paper or large)");
+  if (name == "cluttered") return Preset::kCluttered;
+  if (name == "cluttered-long") return Preset::kClutteredLong;
+  throw InvalidArgument("unknown preset '" + name + "' (expected tiny, paper, large, cluttered or cluttered-long)");
 }
 
 const char* presetName(Preset p) {
@@ -42,19 +45,110 @@ const char* presetName(Preset p) {
     case Preset::kTiny: return "tiny";
     case Preset::kPaper: return "paper";
     case Preset::kLarge: return "large";
+    case Preset::kCluttered: return "cluttered";
+    case Preset::kClutteredLong: return "cluttered-long";
   }
   return "?";
 }
 
-int presetSceneCount(Preset p) { return p == Preset::kTiny ? 1 : p == Preset::kPaper ? 13 : 2; }
+int presetSceneCount(Preset p) {
+  switch (p) {
+    case Preset::kTiny: return 1;
+    case Preset::kPaper: return 13;
+    case Preset::kLarge: return 2;
+    case Preset::kCluttered: return 5;
+    case Preset::kClutteredLong: return 3;
+  }
+  return 1;
+}
 
 int presetSteps(Preset p, int index) {
   if (p == Preset::kTiny) return 3;
-  if (p == Preset::kLarge) return 4;
+  if (p == Preset::kLarge || p == Preset::kCluttered) return 4;
+  if (p == Preset::kClutteredLong) return 10;
   return kPaperSteps[static_cast<std::size_t>(index) % 13];
 }
 
+
+namespace {
+
+// Rooms like real annotated rescans: a mix of zones (sleeping, working, eating, washing) in one room, so
+// every room has 20 or more classes, props on every support and unannotated clutter.
+SceneParams clutteredSceneParams(int index, int steps) {
+  SceneParams s;
+  s.steps = steps;
+  RoomParams& r = s.room;
+  MotionParams& m = s.motion;
+  r.min_width = r.min_depth = 5.0f;
+  r.max_width = r.max_depth = 7.5f;
+  r.min_height = 2.5f;
+  r.max_height = 3.2f;
+  r.l_shape_probability = 0.3f;
+  r.l_shape_max = 0.4f;
+  r.doors = {1, 2};
+  r.windows = {1, 2};
+  r.pictures = {1, 3};
+  r.dining_sets = {0, 1};
+  r.dining_chairs = {3, 6};
+  r.beds = {0, 0};
+  r.lounges = {0, 1};
+  r.desks = {1, 2};
+  r.cabinets = {2, 3};
+  r.bookshelves = {0, 1};
+  r.counters = {0, 1};
+  r.boxes = {1, 3};
+  r.others = {1, 2};
+  r.floor_lamps = {0, 1};
+  r.fittings = {2, 3};
+  r.shelves = {1, 2};
+  r.televisions = {0, 1};
+  r.whiteboards = {0, 1};
+  r.props_per_support = {4, 6};
+  r.floor_props = {5, 8};
+  r.clutter = {11, 15};
+  r.clutter_on_support = 0.5f;
+  switch (index % 5) {
+    case 0:  // bedroom with a desk and a wash corner
+      r.beds = {1, 1};
+      r.desks = {1, 1};
+      break;
+    case 1:  // living room with a kitchen
+      r.lounges = {1, 1};
+      r.dining_sets = {1, 1};
+      r.counters = {1, 1};
+      r.televisions = {1, 1};
+      break;
+    case 2:  // office
+      r.desks = {2, 3};
+      r.whiteboards = {1, 1};
+      r.bookshelves = {1, 1};
+      break;
+    case 3:  // studio: bed, sofa, table
+      r.beds = {1, 1};
+      r.lounges = {1, 1};
+      r.desks = {0, 1};
+      break;
+    default:  // lab / classroom
+      r.desks = {2, 3};
+      r.dining_sets = {1, 1};
+      r.whiteboards = {1, 1};
+      break;
+  }
+  m.moves = {1, 8};
+  m.swaps = {0, 2};
+  m.removals = {0, 2};
+  m.additions = {0, 1};
+  m.min_distance = 0.3f;
+  m.max_distance = 2.0f;
+  m.carrier_move_probability = 0.6f;
+  m.swap_similar = true;
+  return s;
+}
+
+}  // namespace
+
 SceneParams presetSceneParams(Preset p, int index) {
+  if (p == Preset::kCluttered || p == Preset::kClutteredLong) return clutteredSceneParams(index, presetSteps(p, index));
   SceneParams s;
   s.steps = presetSteps(p, index);
   RoomParams& r = s.room;
@@ -177,12 +271,35 @@ ScanParams presetScanParams(Preset p) {
     s.fusion_voxel = 0.014f;
     return s;
   }
+  if (p == Preset::kCluttered || p == Preset::kClutteredLong) {
+    // mesh-vertex density (2.5 cm) from a coarser camera; partial, noisy, re-coloured rescans
+    s.camera.width = 384;
+    s.camera.height = 288;
+    s.path.min_frames = 40;
+    s.path.max_frames = 140;
+    s.spacing = 0.025f;
+    s.fusion_voxel = 0.012f;
+    s.variation.noise_min = 0.003f;
+    s.variation.noise_max = 0.005f;
+    s.variation.color_gain = 0.04f;
+    s.variation.missing_min = 0.05f;
+    s.variation.missing_max = 0.15f;
+    return s;
+  }
   // a full-room walk takes 40-140 frames: 512 x 384 pixels keep it fast and still sample every surface
   // within range finer than the fused 7 mm voxels
   s.camera.width = 512;
   s.camera.height = 384;
   s.path.min_frames = 40;
   s.path.max_frames = p == Preset::kLarge ? 240 : 140;
+  return s;
+}
+
+ScanParams scanParamsWithSpacing(Preset preset, float spacing) {
+  if (!(spacing > 0.f)) throw InvalidArgument("scanParamsWithSpacing: spacing must be > 0");
+  ScanParams s = presetScanParams(preset);
+  if (spacing < s.spacing) s.fusion_voxel = std::min(s.fusion_voxel, 0.7f * spacing);
+  s.spacing = spacing;
   return s;
 }
 
@@ -259,16 +376,22 @@ std::string truthJson(const SyntheticScene& scene, const std::string& preset, st
 DatasetSummary writeDataset(const DatasetParams& params) {
   if (params.out.empty()) throw InvalidArgument("writeDataset: no output folder");
   if (params.scenes < 0) throw InvalidArgument("writeDataset: scenes must be >= 0");
+  if (params.steps != 0 && (params.steps < 2 || params.steps > 12))
+    throw InvalidArgument("writeDataset: steps must be 2..12 (or 0 for the preset's), got " + std::to_string(params.steps));
+  if (params.spacing != 0.f && !(params.spacing >= 0.002f && params.spacing <= 0.2f))
+    throw InvalidArgument("writeDataset: spacing must be 0.002..0.2 m (or 0 for the preset's), got " + std::to_string(params.spacing));
   const auto t0 = std::chrono::steady_clock::now();
   const int n = params.scenes > 0 ? params.scenes : presetSceneCount(params.preset);
-  const ScanParams scan = presetScanParams(params.preset);
+  const ScanParams scan = params.spacing > 0.f ? scanParamsWithSpacing(params.preset, params.spacing) : presetScanParams(params.preset);
   DatasetSummary sum;
   sum.root = params.out;
   std::string list;
   for (int s = 0; s < n; ++s) {
     const std::string name = sceneName(params.preset, s);
     const std::uint64_t scene_seed = hashIndex(params.seed, static_cast<std::uint64_t>(s));
-    const SyntheticScene scene = generateScene(presetSceneParams(params.preset, s), scene_seed, name);
+    SceneParams sp = presetSceneParams(params.preset, s);
+    if (params.steps > 0) sp.steps = params.steps;
+    const SyntheticScene scene = generateScene(sp, scene_seed, name);
     const auto dir = params.out / name;
     SceneSummary ss;
     ss.name = name;

@@ -181,7 +181,10 @@ void sofa(Template& t, Rng& rng) {
   appendBox(t.mesh, {-hx + arm, 0.28f, -hz}, {hx - arm, back, -hz + 0.2f}, c);  // back
   appendBox(t.mesh, {-hx, 0.28f, -hz}, {-hx + arm, arm_h, hz}, c);
   appendBox(t.mesh, {hx - arm, 0.28f, -hz}, {hx, arm_h, hz}, c);
-  t.support_height = -1.f;
+  // the seat cushions carry things (pillows, clothes, a bag)
+  t.support_height = seat;
+  t.support_half = {hx - arm - 0.03f, 0.5f * (2 * hz - 0.21f) - 0.03f};
+  t.support_center = {0.f, 0.5f * (-hz + 0.2f + hz - 0.01f)};
 }
 
 void bed(Template& t, Rng& rng) {
@@ -199,7 +202,10 @@ void bed(Template& t, Rng& rng) {
   for (int i = 0; i < pillows; ++i)
     appendBox(t.mesh, {-hx + 0.05f + i * pw + 0.02f, base_h + mat, -hz + 0.1f}, {-hx + 0.05f + (i + 1) * pw - 0.02f, base_h + mat + 0.12f, -hz + 0.45f},
               {245, 245, 245});
-  t.support_height = -1.f;
+  // the mattress in front of the pillows carries things (a pillow, clothes, a bag)
+  t.support_height = base_h + mat;
+  t.support_half = {hx - 0.12f, 0.5f * (hz - 0.01f - (-hz + 0.5f)) - 0.02f};
+  t.support_center = {0.f, 0.5f * (hz - 0.01f + (-hz + 0.5f))};
 }
 
 void nightStand(Template& t, Rng& rng) {
@@ -354,7 +360,196 @@ void picture(Template& t, Rng& rng) {
   appendBox(t.mesh, {-hx + 0.03f, 0.03f, 0.025f}, {hx - 0.03f, h - 0.03f, 0.03f}, pick(rng, {{90, 120, 160}, {180, 140, 90}, {120, 160, 110}, {200, 90, 70}}, 20.0));
 }
 
+
+// ---- Props and fittings of real rooms ----
+
+Rgb plastic(Rng& rng) {
+  return pick(rng, {{200, 40, 40}, {40, 90, 170}, {40, 140, 70}, {230, 200, 60}, {240, 240, 240}, {30, 30, 30}, {120, 60, 140}}, 12.0);
+}
+
+void bottle(Template& t, Rng& rng) {
+  const float r = u(rng, 0.03f, 0.045f), h = u(rng, 0.16f, 0.28f);
+  const Rgb c = pick(rng, {{60, 130, 80}, {140, 90, 40}, {200, 220, 230}, {40, 80, 160}, {220, 220, 220}}, 10.0);
+  appendCylinder(t.mesh, {0.f, 0.f, 0.f}, r, 0.7f * h, 12, c);
+  appendCylinder(t.mesh, {0.f, 0.7f * h, 0.f}, 0.4f * r, 0.3f * h, 8, darker(c, 0.8));
+}
+
+void cup(Template& t, Rng& rng) {
+  const float r = u(rng, 0.035f, 0.05f), h = u(rng, 0.08f, 0.12f);
+  const Rgb c = plastic(rng);
+  appendCylinder(t.mesh, {0.f, 0.f, 0.f}, r, h, 12, c);
+  appendBox(t.mesh, {r - 0.005f, 0.3f * h, -0.006f}, {r + 0.03f, 0.8f * h, 0.006f}, c);  // handle
+}
+
+void monitor(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.24f, 0.32f), h = u(rng, 0.3f, 0.4f), stem = u(rng, 0.1f, 0.14f);
+  const Rgb body = metal(rng), screen = {25, 25, 30};
+  appendBox(t.mesh, {-0.1f, 0.f, -0.09f}, {0.1f, 0.015f, 0.09f}, body);       // foot
+  appendBox(t.mesh, {-0.025f, 0.015f, -0.04f}, {0.025f, stem + 0.05f, -0.015f}, body);
+  appendBox(t.mesh, {-hx, stem, -0.015f}, {hx, stem + h, 0.015f}, body);        // housing
+  appendBox(t.mesh, {-hx + 0.01f, stem + 0.01f, 0.015f}, {hx - 0.01f, stem + h - 0.01f, 0.02f}, screen);
+}
+
+void keyboard(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.2f, 0.23f), hz = u(rng, 0.06f, 0.08f);
+  const Rgb c = pick(rng, {{30, 30, 30}, {220, 220, 220}, {90, 90, 95}}, 6.0);
+  appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, 0.025f, hz}, c);
+}
+
+void pillow(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.2f, 0.3f), hz = u(rng, 0.16f, 0.22f), h = u(rng, 0.08f, 0.14f);
+  const Rgb c = fabric(rng);
+  appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, h, hz}, c);
+  appendBox(t.mesh, {-hx + 0.03f, h, -hz + 0.03f}, {hx - 0.03f, h + 0.02f, hz - 0.03f}, c);  // puffed middle
+}
+
+void bag(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.15f, 0.25f), hz = u(rng, 0.07f, 0.13f), h = u(rng, 0.25f, 0.4f);
+  const Rgb c = pick(rng, {{40, 40, 45}, {120, 70, 40}, {60, 80, 130}, {150, 40, 40}, {90, 100, 70}}, 10.0);
+  appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, h, hz}, c);
+  appendBox(t.mesh, {-0.6f * hx, h, -0.01f}, {-0.5f * hx, h + 0.1f, 0.01f}, darker(c));  // handle
+  appendBox(t.mesh, {0.5f * hx, h, -0.01f}, {0.6f * hx, h + 0.1f, 0.01f}, darker(c));
+  appendBox(t.mesh, {-0.6f * hx, h + 0.09f, -0.01f}, {0.6f * hx, h + 0.11f, 0.01f}, darker(c));
+}
+
+void towel(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.15f, 0.22f), hz = u(rng, 0.1f, 0.16f);
+  const int n = 1 + static_cast<int>(rng.index(3));
+  const Rgb c = pick(rng, {{245, 245, 245}, {200, 60, 60}, {70, 120, 180}, {230, 210, 160}}, 8.0);
+  for (int i = 0; i < n; ++i) appendBox(t.mesh, {-hx, i * 0.04f, -hz}, {hx, (i + 1) * 0.04f - 0.002f, hz}, i % 2 ? darker(c, 0.92) : c);
+}
+
+void clothes(Template& t, Rng& rng) {
+  const int n = 2 + static_cast<int>(rng.index(3));
+  float y = 0.f;
+  for (int i = 0; i < n; ++i) {
+    const float hx = u(rng, 0.12f, 0.25f), hz = u(rng, 0.1f, 0.2f), th = u(rng, 0.02f, 0.05f);
+    appendYawedBox(t.mesh, {u(rng, -0.05f, 0.05f), y + 0.5f * th, u(rng, -0.05f, 0.05f)}, {hx, 0.5f * th, hz}, u(rng, -0.6f, 0.6f), fabric(rng));
+    y += th;
+  }
+}
+
+void plant(Template& t, Rng& rng) {
+  const bool big = rng.uniform() < 0.4;
+  const float pr = big ? u(rng, 0.12f, 0.18f) : u(rng, 0.05f, 0.08f), ph = big ? u(rng, 0.25f, 0.35f) : u(rng, 0.08f, 0.12f);
+  appendCylinder(t.mesh, {0.f, 0.f, 0.f}, pr, ph, 14, pick(rng, {{170, 90, 60}, {230, 230, 225}, {60, 60, 60}}, 8.0));
+  const Rgb leaf = pick(rng, {{50, 120, 50}, {70, 140, 60}, {40, 100, 60}}, 12.0);
+  const int clumps = 3 + static_cast<int>(rng.index(3));
+  for (int i = 0; i < clumps; ++i) {
+    const float a = 2 * kPi * i / clumps, d = 0.5f * pr;
+    const float s = (big ? 0.12f : 0.05f) * u(rng, 0.8f, 1.2f);
+    appendYawedBox(t.mesh, {d * std::cos(a), ph + s * u(rng, 0.8f, 2.f), d * std::sin(a)}, {s, s, s}, a, leaf);
+  }
+}
+
+void bin(Template& t, Rng& rng) {
+  const float r = u(rng, 0.12f, 0.17f), h = u(rng, 0.28f, 0.42f);
+  appendCylinder(t.mesh, {0.f, 0.f, 0.f}, r, h, 16, pick(rng, {{60, 60, 60}, {200, 200, 200}, {60, 90, 140}, {40, 120, 60}}));
+  appendCylinder(t.mesh, {0.f, h, 0.f}, r + 0.01f, 0.02f, 16, {50, 50, 50});  // rim
+}
+
+void television(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.45f, 0.7f), h = 2 * hx * 0.58f;
+  appendBox(t.mesh, {-hx, 0.f, 0.f}, {hx, h, 0.05f}, {30, 30, 32});
+  appendBox(t.mesh, {-hx + 0.015f, 0.015f, 0.05f}, {hx - 0.015f, h - 0.015f, 0.055f}, {12, 12, 15});
+}
+
+void whiteboard(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.6f, 1.0f), h = u(rng, 0.8f, 1.1f);
+  appendBox(t.mesh, {-hx, 0.f, 0.f}, {hx, h, 0.02f}, {180, 180, 185});                      // frame
+  appendBox(t.mesh, {-hx + 0.02f, 0.02f, 0.02f}, {hx - 0.02f, h - 0.02f, 0.025f}, {245, 245, 245});
+  appendBox(t.mesh, {-hx + 0.1f, -0.03f, 0.f}, {hx - 0.1f, 0.f, 0.07f}, {170, 170, 175});   // pen tray
+}
+
+void sink(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.3f, 0.45f), hz = u(rng, 0.22f, 0.27f), h = u(rng, 0.8f, 0.88f);
+  const Rgb body = paint(rng), basin = {235, 235, 238};
+  appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, h - 0.12f, hz - 0.02f}, body);
+  // basin rim as four bars around a recessed bottom
+  appendBox(t.mesh, {-hx, h - 0.12f, -hz}, {hx, h - 0.1f, hz}, basin);
+  appendBox(t.mesh, {-hx, h - 0.1f, -hz}, {hx, h, -hz + 0.1f}, basin);
+  appendBox(t.mesh, {-hx, h - 0.1f, hz - 0.05f}, {hx, h, hz}, basin);
+  appendBox(t.mesh, {-hx, h - 0.1f, -hz + 0.1f}, {-hx + 0.05f, h, hz - 0.05f}, basin);
+  appendBox(t.mesh, {hx - 0.05f, h - 0.1f, -hz + 0.1f}, {hx, h, hz - 0.05f}, basin);
+  appendCylinder(t.mesh, {0.f, h, -hz + 0.05f}, 0.015f, 0.15f, 8, metal(rng));  // tap
+}
+
+void toilet(Template& t, Rng& rng) {
+  const float w = u(rng, 0.18f, 0.2f), d = u(rng, 0.6f, 0.7f);
+  const Rgb c = {240, 240, 242};
+  appendBox(t.mesh, {-0.11f, 0.f, -0.5f * d + 0.2f}, {0.11f, 0.3f, 0.5f * d - 0.1f}, c);              // pedestal
+  appendBox(t.mesh, {-w, 0.3f, -0.5f * d + 0.2f}, {w, 0.4f, 0.5f * d}, c);                            // bowl
+  appendBox(t.mesh, {-w - 0.02f, 0.3f, -0.5f * d}, {w + 0.02f, u(rng, 0.75f, 0.85f), -0.5f * d + 0.2f}, c);  // tank
+  appendBox(t.mesh, {-w, 0.4f, -0.5f * d + 0.2f}, {w, 0.42f, 0.5f * d}, {225, 225, 228});            // seat
+}
+
+void bathtub(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.75f, 0.85f), hz = u(rng, 0.34f, 0.4f), h = u(rng, 0.5f, 0.58f), wall = 0.07f;
+  const Rgb c = {238, 238, 240};
+  appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, 0.12f, hz}, c);  // bottom
+  appendBox(t.mesh, {-hx, 0.12f, -hz}, {hx, h, -hz + wall}, c);
+  appendBox(t.mesh, {-hx, 0.12f, hz - wall}, {hx, h, hz}, c);
+  appendBox(t.mesh, {-hx, 0.12f, -hz + wall}, {-hx + wall, h, hz - wall}, c);
+  appendBox(t.mesh, {hx - wall, 0.12f, -hz + wall}, {hx, h, hz - wall}, c);
+  appendCylinder(t.mesh, {hx - 0.15f, h, -hz + 0.035f}, 0.015f, 0.12f, 8, metal(rng));  // tap
+}
+
+void refrigerator(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.3f, 0.45f), hz = u(rng, 0.3f, 0.35f), h = u(rng, 1.6f, 1.9f);
+  const Rgb c = pick(rng, {{235, 235, 235}, {190, 190, 195}, {60, 60, 60}}, 5.0);
+  appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, h, hz - 0.04f}, c);
+  const float split = u(rng, 0.55f, 0.65f) * h;
+  appendBox(t.mesh, {-hx + 0.005f, 0.02f, hz - 0.04f}, {hx - 0.005f, split - 0.005f, hz}, darker(c, 0.95));
+  appendBox(t.mesh, {-hx + 0.005f, split + 0.005f, hz - 0.04f}, {hx - 0.005f, h - 0.01f, hz}, darker(c, 0.95));
+  appendBox(t.mesh, {hx - 0.08f, split - 0.4f, hz}, {hx - 0.06f, split - 0.1f, hz + 0.03f}, metal(rng));
+  appendBox(t.mesh, {hx - 0.08f, split + 0.1f, hz}, {hx - 0.06f, split + 0.4f, hz + 0.03f}, metal(rng));
+}
+
+void shelves(Template& t, Rng& rng) {
+  const float hx = u(rng, 0.4f, 0.6f), hz = u(rng, 0.18f, 0.24f), th = 0.025f;
+  const int boards = 3 + static_cast<int>(rng.index(2));
+  const float gap = u(rng, 0.36f, 0.42f), h = 0.08f + boards * gap;
+  const Rgb post = rng.uniform() < 0.5 ? metal(rng) : wood(rng), board = rng.uniform() < 0.5 ? wood(rng) : paint(rng);
+  for (int i = 0; i < 4; ++i) {
+    const float x = (i & 1) ? hx - 0.03f : -hx, z = (i & 2) ? hz - 0.03f : -hz;
+    appendBox(t.mesh, {x, 0.f, z}, {x + 0.03f, h, z + 0.03f}, post);
+  }
+  for (int i = 0; i < boards; ++i) {
+    const float y = 0.08f + i * gap;
+    appendBox(t.mesh, {-hx, y - th, -hz}, {hx, y, hz}, board);
+    if (i + 1 < boards) t.shelf_levels.push_back(y);
+  }
+  t.support_height = 0.08f + (boards - 1) * gap;
+  t.support_half = {hx - 0.06f, hz - 0.04f};
+  t.shelf_clearance = gap - th - 0.02f;
+}
+
+void clutter(Template& t, Rng& rng) {
+  // a few loose pieces leaning together: cables, a crate, a folded mat, a stack of paper
+  const int n = 2 + static_cast<int>(rng.index(3));
+  float y = 0.f;
+  for (int i = 0; i < n; ++i) {
+    const float hx = u(rng, 0.12f, 0.35f), hz = u(rng, 0.1f, 0.28f), h = u(rng, 0.04f, 0.22f);
+    const Rgb c = rng.uniform() < 0.5 ? plastic(rng) : pick(rng, {{150, 140, 130}, {90, 80, 70}, {200, 195, 185}}, 15.0);
+    appendYawedBox(t.mesh, {u(rng, -0.06f, 0.06f), y + 0.5f * h, u(rng, -0.06f, 0.06f)}, {hx, 0.5f * h, hz}, u(rng, -kPi, kPi), c);
+    y += h;
+  }
+}
+
 }  // namespace
+
+bool isPropKind(Kind kind) {
+  switch (kind) {
+    case Kind::kBottle:
+    case Kind::kCup:
+    case Kind::kMonitor:
+    case Kind::kKeyboard:
+    case Kind::kPillow:
+    case Kind::kTowel:
+    case Kind::kClothes: return true;
+    default: return false;
+  }
+}
 
 std::int32_t classOf(Kind kind) {
   switch (kind) {
@@ -378,6 +573,25 @@ std::int32_t classOf(Kind kind) {
     case Kind::kDoor: return 8;
     case Kind::kWindow: return 9;
     case Kind::kPicture: return 11;
+    case Kind::kBottle:
+    case Kind::kCup:
+    case Kind::kMonitor:
+    case Kind::kKeyboard:
+    case Kind::kPlant: return 40;
+    case Kind::kPillow: return 18;
+    case Kind::kBag: return 37;
+    case Kind::kTowel: return 27;
+    case Kind::kClothes: return 21;
+    case Kind::kBin: return 39;
+    case Kind::kTelevision: return 25;
+    case Kind::kWhiteboard: return 30;
+    case Kind::kSink: return 34;
+    case Kind::kToilet: return 33;
+    case Kind::kBathtub: return 36;
+    case Kind::kRefrigerator: return 24;
+    case Kind::kShelves: return 15;
+    case Kind::kClutter: return 0;
+    case Kind::kWallBlock: return 1;
   }
   return 0;
 }
@@ -389,7 +603,15 @@ bool isStaticKind(Kind kind) {
     case Kind::kCounter:
     case Kind::kDoor:
     case Kind::kWindow:
-    case Kind::kPicture: return true;
+    case Kind::kPicture:
+    case Kind::kTelevision:
+    case Kind::kWhiteboard:
+    case Kind::kSink:
+    case Kind::kToilet:
+    case Kind::kBathtub:
+    case Kind::kRefrigerator:
+    case Kind::kShelves:
+    case Kind::kWallBlock: return true;
     default: return false;
   }
 }
@@ -416,6 +638,25 @@ const char* kindName(Kind kind) {
     case Kind::kDoor: return "door";
     case Kind::kWindow: return "window";
     case Kind::kPicture: return "picture";
+    case Kind::kBottle: return "bottle";
+    case Kind::kCup: return "cup";
+    case Kind::kMonitor: return "monitor";
+    case Kind::kKeyboard: return "keyboard";
+    case Kind::kPillow: return "pillow";
+    case Kind::kBag: return "bag";
+    case Kind::kTowel: return "towel";
+    case Kind::kClothes: return "clothes";
+    case Kind::kPlant: return "plant";
+    case Kind::kBin: return "bin";
+    case Kind::kTelevision: return "television";
+    case Kind::kWhiteboard: return "whiteboard";
+    case Kind::kSink: return "sink";
+    case Kind::kToilet: return "toilet";
+    case Kind::kBathtub: return "bathtub";
+    case Kind::kRefrigerator: return "refrigerator";
+    case Kind::kShelves: return "shelves";
+    case Kind::kClutter: return "clutter";
+    case Kind::kWallBlock: return "wall.block";
   }
   return "?";
 }
@@ -447,6 +688,25 @@ Template makeTemplate(Kind kind, Rng& rng, const std::string& name) {
     case Kind::kDoor: door(t, rng); break;
     case Kind::kWindow: window(t, rng); break;
     case Kind::kPicture: picture(t, rng); break;
+    case Kind::kBottle: bottle(t, rng); break;
+    case Kind::kCup: cup(t, rng); break;
+    case Kind::kMonitor: monitor(t, rng); break;
+    case Kind::kKeyboard: keyboard(t, rng); break;
+    case Kind::kPillow: pillow(t, rng); break;
+    case Kind::kBag: bag(t, rng); break;
+    case Kind::kTowel: towel(t, rng); break;
+    case Kind::kClothes: clothes(t, rng); break;
+    case Kind::kPlant: plant(t, rng); break;
+    case Kind::kBin: bin(t, rng); break;
+    case Kind::kTelevision: television(t, rng); break;
+    case Kind::kWhiteboard: whiteboard(t, rng); break;
+    case Kind::kSink: sink(t, rng); break;
+    case Kind::kToilet: toilet(t, rng); break;
+    case Kind::kBathtub: bathtub(t, rng); break;
+    case Kind::kRefrigerator: refrigerator(t, rng); break;
+    case Kind::kShelves: shelves(t, rng); break;
+    case Kind::kClutter: clutter(t, rng); break;
+    case Kind::kWallBlock: throw InvalidArgument("makeTemplate: a wall block is made by makeWallBlock");
   }
   t.bounds = boundsOf(t.mesh.vertices.positions);
   return t;
@@ -470,6 +730,17 @@ Template makeFloor(float half_x, float half_z, float thickness, Rgb color, const
   t.class_id = 2;
   t.is_static = true;
   appendBox(t.mesh, {-half_x, -thickness, -half_z}, {half_x, 0.f, half_z}, color);
+  t.bounds = boundsOf(t.mesh.vertices.positions);
+  return t;
+}
+
+Template makeWallBlock(float half_x, float half_z, float height, Rgb color, const std::string& name) {
+  Template t;
+  t.name = name;
+  t.kind = Kind::kWallBlock;
+  t.class_id = 1;
+  t.is_static = true;
+  appendBox(t.mesh, {-half_x, 0.f, -half_z}, {half_x, height, half_z}, color);
   t.bounds = boundsOf(t.mesh.vertices.positions);
   return t;
 }

@@ -71,6 +71,13 @@ class Placer {
     return true;
   }
 
+  // One object resting on the existing instance `carrier` (or on the floor for kNoInstance), when it fits.
+  bool tryAddOne(int tmpl, const Pose& pose, std::int32_t carrier) {
+    if (!poseFits(l_.templates, l_.objects, l_.room, l_.keep_out, tmpl, pose, {}, carrier, p_.margin)) return false;
+    l_.objects.push_back({l_.next_instance++, tmpl, pose, carrier});
+    return true;
+  }
+
   // Repeats `make` (which draws a new candidate group) until one fits or attempts run out.
   template <typename Make>
   bool place(Make make) {
@@ -102,6 +109,16 @@ class Placer {
     const float rad = 0.5f * Eigen::Vector2f(t.bounds.size().x(), t.bounds.size().z()).norm();
     const float hx = std::max(0.f, c.support_half.x() - rad), hz = std::max(0.f, c.support_half.y() - rad);
     return onTop(c, carrier_pose, f(rng_, -hx, hx), f(rng_, -hz, hz), yaw);
+  }
+
+  // A random spot for `item` on the surface of `carrier` at height `level` (object frame of the carrier).
+  Pose randomOnLevel(int carrier, const Pose& carrier_pose, int item, float level) {
+    const Template& c = tmpl(carrier);
+    const Template& t = tmpl(item);
+    const float yaw = f(rng_, -kPi, kPi);
+    const float rad = 0.5f * Eigen::Vector2f(t.bounds.size().x(), t.bounds.size().z()).norm();
+    const float hx = std::max(0.f, c.support_half.x() - rad), hz = std::max(0.f, c.support_half.y() - rad);
+    return carrier_pose * Pose::floor(c.support_center.x() + f(rng_, -hx, hx), c.support_center.y() + f(rng_, -hz, hz), yaw, level);
   }
 
   Rng& rng() { return rng_; }
@@ -138,6 +155,15 @@ void addStructure(Placer& pl, const RoomParams& p) {
   }
   l.templates.push_back(makeFloor(0.5f * r.width + t, 0.5f * r.depth + t, 0.05f, floor_color, "floor.0"));
   l.objects.push_back({l.next_instance++, static_cast<int>(l.templates.size()) - 1, Pose::identity(), kNoInstance});
+  if (p.l_shape_probability > 0.f && rng.uniform() < p.l_shape_probability) {
+    // a corner of the rectangle filled with solid wall: the room is L-shaped; furniture, doors and the
+    // camera stay out of it (it is an obstacle like any object)
+    const float bx = 0.5f * r.width * f(rng, p.l_shape_min, p.l_shape_max), bz = 0.5f * r.depth * f(rng, p.l_shape_min, p.l_shape_max);
+    const float sx = rng.uniform() < 0.5 ? -1.f : 1.f, sz = rng.uniform() < 0.5 ? -1.f : 1.f;
+    l.templates.push_back(makeWallBlock(bx + 0.5f * t, bz + 0.5f * t, r.height, wall_color, "wall.block"));
+    const float cx = sx * (0.5f * r.width + 0.5f * t - bx), cz = sz * (0.5f * r.depth + 0.5f * t - bz);
+    l.objects.push_back({l.next_instance++, static_cast<int>(l.templates.size()) - 1, Pose::floor(cx, cz, 0.f), kNoInstance});
+  }
 
   // Doors, each with a swing area in front of it that stays free of furniture.
   const int doors = p.doors.draw(rng);
@@ -309,6 +335,122 @@ void addPictures(Placer& pl, int n) {
   }
 }
 
+
+// ---- The clutter of real rooms (cluttered presets) ----
+
+void addFitting(Placer& pl, Kind kind) {
+  const Room& r = pl.layout().room;
+  const int t = pl.templateFor(kind, false);
+  pl.place([&] {
+    const Template& tt = pl.tmpl(t);
+    const int w = pl.randomWall();
+    return std::vector<Placer::Member>{{t, wallPose(r, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), 0.01f), -1, false}};
+  });
+}
+
+void addOnWall(Placer& pl, Kind kind, float y0, float y1) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  const int t = pl.templateFor(kind, false);
+  const float y = f(rng, y0, y1);
+  if (y + pl.tmpl(t).bounds.max.y() > r.height - 0.1f) return;
+  pl.place([&] {
+    const int w = pl.randomWall();
+    return std::vector<Placer::Member>{{t, wallPose(r, w, pl.tmpl(t), pl.randomAlong(w, pl.tmpl(t).bounds.max.x()), 0.01f, y), -1, false}};
+  });
+}
+
+// Prop kinds that suit a support of `kind`.
+std::vector<Kind> propsFor(Kind kind) {
+  switch (kind) {
+    case Kind::kDesk: return {Kind::kMonitor, Kind::kKeyboard, Kind::kCup, Kind::kBottle, Kind::kBooks, Kind::kPlant, Kind::kBox, Kind::kBag};
+    case Kind::kTable:
+    case Kind::kCoffeeTable: return {Kind::kCup, Kind::kBottle, Kind::kBooks, Kind::kPlant, Kind::kBag, Kind::kBox, Kind::kClothes};
+    case Kind::kNightStand: return {Kind::kBooks, Kind::kCup, Kind::kBottle, Kind::kPlant};
+    case Kind::kBed: return {Kind::kPillow, Kind::kClothes, Kind::kBag, Kind::kTowel, Kind::kBooks};
+    case Kind::kSofa: return {Kind::kPillow, Kind::kPillow, Kind::kClothes, Kind::kBag};
+    case Kind::kCounter: return {Kind::kBottle, Kind::kCup, Kind::kTowel, Kind::kPlant, Kind::kBox};
+    case Kind::kCabinet: return {Kind::kPlant, Kind::kBooks, Kind::kBox, Kind::kBottle};
+    case Kind::kShelves:
+    case Kind::kBookshelf: return {Kind::kBooks, Kind::kBox, Kind::kBottle, Kind::kPlant, Kind::kCup, Kind::kTowel, Kind::kClothes, Kind::kBag};
+    default: return {};
+  }
+}
+
+// A prop template of `kind`: often one more copy of one already in the room.
+int propTemplate(Placer& pl, Kind kind, float copy_probability) {
+  return pl.templateFor(kind, pl.rng().uniform() < copy_probability);
+}
+
+// Up to `n` things of `kinds` on the support of instance `carrier` at `level`, each tried a few times.
+void dressSurface(Placer& pl, const ObjectState carrier, float level, float clearance, int n, const std::vector<Kind>& kinds,
+                  float copy_probability) {
+  Rng& rng = pl.rng();
+  for (int i = 0; i < n; ++i) {
+    const int t = propTemplate(pl, kinds[rng.index(kinds.size())], copy_probability);
+    if (pl.tmpl(t).bounds.max.y() > clearance) continue;
+    for (int a = 0; a < 25; ++a)
+      if (pl.tryAddOne(t, pl.randomOnLevel(carrier.template_index, carrier.pose, t, level), carrier.instance)) break;
+  }
+}
+
+void addProps(Placer& pl, const RoomParams& p) {
+  Layout& l = pl.layout();
+  Rng& rng = pl.rng();
+  const std::vector<ObjectState> furniture = l.objects;  // supports placed so far (props do not carry props)
+  for (const ObjectState& o : furniture) {
+    const Template& t = pl.tmpl(o.template_index);
+    if (t.support_height <= 0.f || o.carrier != kNoInstance || t.class_id == 0) continue;
+    const std::vector<Kind> kinds = propsFor(t.kind);
+    if (kinds.empty()) continue;
+    const float top_clearance = t.kind == Kind::kBookshelf ? 0.f : l.room.height - 0.3f - static_cast<float>(o.pose.t.y()) - t.support_height;
+    std::vector<std::pair<float, float>> levels;  // (height, clearance)
+    for (float y : t.shelf_levels) levels.push_back({y, t.shelf_clearance});
+    levels.push_back({t.support_height, std::min(0.6f, top_clearance)});
+    for (const auto& [y, clear] : levels) dressSurface(pl, o, y, clear, p.props_per_support.draw(rng), kinds, p.prop_copy_probability);
+  }
+  static constexpr Kind kFloor[] = {Kind::kBag, Kind::kBin, Kind::kPlant, Kind::kBox, Kind::kBin, Kind::kBag};
+  for (int i = p.floor_props.draw(rng); i > 0; --i) {
+    const Kind k = kFloor[rng.index(std::size(kFloor))];
+    const int t = propTemplate(pl, k, p.prop_copy_probability);
+    const bool near_wall = rng.uniform() < 0.7;
+    pl.place([&] {
+      const Template& tt = pl.tmpl(t);
+      if (near_wall) {
+        const int w = pl.randomWall();
+        return std::vector<Placer::Member>{{t, wallPose(l.room, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), f(rng, 0.02f, 0.15f)), -1, false}};
+      }
+      return std::vector<Placer::Member>{{t, pl.freePose(f(rng, -kPi, kPi)), -1, false}};
+    });
+  }
+}
+
+// Unannotated things: on a random support (carried: they move and vanish with it) or on the floor.
+void addClutter(Placer& pl, const RoomParams& p) {
+  Layout& l = pl.layout();
+  Rng& rng = pl.rng();
+  for (int i = p.clutter.draw(rng); i > 0; --i) {
+    const int t = pl.templateFor(Kind::kClutter, false);
+    std::vector<ObjectState> supports;
+    for (const ObjectState& o : l.objects)
+      if (pl.tmpl(o.template_index).support_height > 0.f && o.carrier == kNoInstance && pl.tmpl(o.template_index).kind != Kind::kBookshelf)
+        supports.push_back(o);
+    if (!supports.empty() && rng.uniform() < p.clutter_on_support) {
+      const ObjectState s = supports[rng.index(supports.size())];
+      for (int a = 0; a < 20; ++a)
+        if (pl.tryAddOne(t, pl.randomOnLevel(s.template_index, s.pose, t, pl.tmpl(s.template_index).support_height), s.instance)) break;
+      continue;
+    }
+    const bool near_wall = rng.uniform() < 0.5;
+    pl.place([&] {
+      const Template& tt = pl.tmpl(t);
+      if (!near_wall) return std::vector<Placer::Member>{{t, pl.freePose(f(rng, -kPi, kPi)), -1, false}};
+      const int w = pl.randomWall();
+      return std::vector<Placer::Member>{{t, wallPose(l.room, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), f(rng, 0.01f, 0.3f)), -1, false}};
+    });
+  }
+}
+
 }  // namespace
 
 ObjectBox objectBox(const Template& t, const Pose& pose) {
@@ -372,7 +514,7 @@ bool poseFits(const std::vector<Template>& templates, std::span<const ObjectStat
   for (const auto& o : objects) {
     if (o.instance == carrier || std::find(ignore.begin(), ignore.end(), o.instance) != ignore.end()) continue;
     const Template& ot = templates[static_cast<std::size_t>(o.template_index)];
-    if (ot.class_id == 1 || ot.class_id == 2) continue;  // walls and floor: bounded by insideRoom
+    if ((ot.class_id == 1 && ot.kind != Kind::kWallBlock) || ot.class_id == 2) continue;  // walls and floor: bounded by insideRoom
     // carried objects of the tested object's carrier may sit close to it, but not inside it
     if (boxesOverlap(box, objectBox(ot, o.pose), (structure && isRoomStructure(ot)) ? 0.1f : margin)) return false;
   }
@@ -388,6 +530,10 @@ Layout generateLayout(const RoomParams& p, Rng& rng) {
   Placer pl(l, rng, p);
   addStructure(pl, p);
   // big groups first, so they find room
+  static constexpr Kind kFittings[] = {Kind::kRefrigerator, Kind::kSink, Kind::kToilet, Kind::kBathtub};
+  const int fittings = p.fittings.draw(rng);
+  const std::size_t first_fitting = fittings > 0 ? static_cast<std::size_t>(rng.index(std::size(kFittings))) : 0;
+  for (int i = 0; i < fittings; ++i) addFitting(pl, kFittings[(first_fitting + static_cast<std::size_t>(i)) % std::size(kFittings)]);
   for (int i = p.beds.draw(rng); i > 0; --i) addBedSet(pl);
   for (int i = p.dining_sets.draw(rng); i > 0; --i) addDiningSet(pl, p);
   for (int i = p.lounges.draw(rng); i > 0; --i) addLounge(pl);
@@ -399,6 +545,11 @@ Layout generateLayout(const RoomParams& p, Rng& rng) {
   for (int i = p.boxes.draw(rng); i > 0; --i) addLoose(pl, Kind::kBox, rng.uniform() < 0.5);
   for (int i = p.others.draw(rng); i > 0; --i) addLoose(pl, Kind::kOtherFurniture, false);
   addPictures(pl, p.pictures.draw(rng));
+  for (int i = p.shelves.draw(rng); i > 0; --i) addFitting(pl, Kind::kShelves);
+  for (int i = p.televisions.draw(rng); i > 0; --i) addOnWall(pl, Kind::kTelevision, 1.0f, 1.3f);
+  for (int i = p.whiteboards.draw(rng); i > 0; --i) addOnWall(pl, Kind::kWhiteboard, 0.9f, 1.1f);
+  if (p.clutter.max > 0) addClutter(pl, p);  // before the props, so that some of it sits on the supports
+  if (p.props_per_support.max > 0 || p.floor_props.max > 0) addProps(pl, p);
 
   // Templates that ended up unused (a group that never fitted) are dropped, indices remapped.
   std::vector<int> used(l.templates.size(), -1);

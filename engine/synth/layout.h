@@ -78,6 +78,20 @@ struct RoomParams {
   IntRange boxes{0, 3}, others{0, 2}, floor_lamps{0, 1};
   float margin = 0.03f;                      // metres between footprints
   int attempts = 150;                        // tries per group before it is skipped
+  // The clutter of real rooms (all off by default; the cluttered presets turn them on). Nothing below
+  // draws a random number while it is off, so rooms of the other presets do not change.
+  float l_shape_probability = 0.f;           // a solid block of wall cuts a corner off: an L-shaped room
+  float l_shape_min = 0.3f, l_shape_max = 0.45f;  // size of that block, share of the room's width and depth
+  IntRange fittings{0, 0};                   // fixed fittings against walls, in turn: refrigerator, sink,
+                                             // toilet, bathtub (the first drawn at random)
+  IntRange shelves{0, 0};                    // open shelves against walls, props on every board
+  IntRange televisions{0, 0}, whiteboards{0, 0};  // on walls
+  IntRange props_per_support{0, 0};          // small things on each support surface (desk, table, night
+                                             // stand, counter, cabinet, bed, sofa, each board of shelves)
+  IntRange floor_props{0, 0};                // bags, bins, plants, boxes on the floor
+  IntRange clutter{0, 0};                    // unannotated things (class 0, no instance id in the scans)
+  float clutter_on_support = 0.5f;           // share of them resting on a support (they move with it)
+  float prop_copy_probability = 0.4f;        // a prop is one more copy of a template already in the room
 };
 
 struct Layout {

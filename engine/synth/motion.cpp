@@ -11,7 +11,8 @@ namespace {
 
 constexpr double kRadToDeg = 57.29577951308232;
 
-bool movable(const Template& t) { return !t.is_static && !isRoomStructure(t); }
+// Unannotated clutter (class 0) is never picked: it only rides along on what it rests on.
+bool movable(const Template& t) { return !t.is_static && !isRoomStructure(t) && t.class_id != 0; }
 
 // Everything resting on `instance`, directly or on something that rests on it.
 std::vector<std::int32_t> carriedBy(const std::vector<ObjectState>& objects, std::int32_t instance) {
@@ -180,8 +181,11 @@ Step advanceStep(const Step& prev, const Step& first, std::vector<Template>& tem
 
   // Swaps of identical objects (same template), each with what rests on it.
   for (int i = p.swaps.draw(rng); i > 0; --i) {
-    std::map<int, std::vector<std::int32_t>> by_template;
-    for (std::int32_t c : m.candidates(true)) by_template[m.find(c)->template_index].push_back(c);
+    std::map<int, std::vector<std::int32_t>> by_template;  // by template, or by kind for swap_similar
+    for (std::int32_t c : m.candidates(true)) {
+      const int t = m.find(c)->template_index;
+      by_template[p.swap_similar ? static_cast<int>(templates[static_cast<std::size_t>(t)].kind) : t].push_back(c);
+    }
     std::vector<std::vector<std::int32_t>> groups;
     for (auto& [t, g] : by_template)
       if (g.size() >= 2) groups.push_back(g);
@@ -213,7 +217,8 @@ Step advanceStep(const Step& prev, const Step& first, std::vector<Template>& tem
     std::vector<int> copyable;
     for (std::size_t t = 0; t < templates.size(); ++t) {
       const Template& tt = templates[t];
-      if (movable(tt) && tt.kind != Kind::kTableLamp && tt.kind != Kind::kBooks && tt.kind != Kind::kBed && tt.kind != Kind::kSofa)
+      if (movable(tt) && tt.kind != Kind::kTableLamp && tt.kind != Kind::kBooks && tt.kind != Kind::kBed && tt.kind != Kind::kSofa &&
+          !isPropKind(tt.kind))
         copyable.push_back(static_cast<int>(t));
     }
     int ti = -1;
@@ -243,6 +248,9 @@ Step advanceStep(const Step& prev, const Step& first, std::vector<Template>& tem
   }
 
   s.changed_since_0 = changedSince(first, s);
+  std::erase_if(s.changed_since_0, [&](std::int32_t id) {
+    return templates[static_cast<std::size_t>(s.find(id)->template_index)].class_id == 0;
+  });
   return s;
 }
 

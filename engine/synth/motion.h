@@ -1,7 +1,8 @@
 #pragma once
-// Changes between time steps: objects move, identical objects swap places, objects disappear and new
-// ones appear; the rest stay exactly where they were. Objects resting on another (a lamp on a night
-// stand, books on a desk) move with it ("carried") and vanish with it. Static classes never change.
+// Changes between time steps: objects move, identical (or, with swap_similar, similar) objects swap
+// places, objects disappear and new ones appear; the rest stay exactly where they were. Objects resting
+// on another (a lamp on a night stand, books on a desk) move with it ("carried") and vanish with it.
+// Static classes never change; unannotated clutter (class 0) only moves with what it rests on.
 // After every change the layout rules still hold: no interpenetration, door swing areas free.
 #include <cstdint>
 #include <span>
@@ -39,12 +40,14 @@ struct MotionParams {
   float max_distance = 3.0f;
   float carrier_move_probability = 0.4f;  // a move picks an object with things on it, when there is one
   float copy_probability = 0.5f;          // a new object is one more copy of a template already there
+  bool swap_similar = false;              // swaps also pair objects of the same kind that differ in shape
   float margin = 0.03f;                   // metres between footprints
   int attempts = 300;                     // tries per change before it is dropped
 };
 
 // Step k from step k-1 (`prev`); `first` is step 0. May add templates (new objects) and consumes
-// instance ids from `next_instance` (never reused).
+// instance ids from `next_instance` (never reused). `changed_since_0` leaves out unannotated objects
+// (class 0): their points carry no instance, so no metric can score them.
 Step advanceStep(const Step& prev, const Step& first, std::vector<Template>& templates, const Room& room,
                  std::span<const ObjectBox> keep_out, const MotionParams& params, Rng& rng, std::int32_t& next_instance);
 

@@ -404,13 +404,66 @@ ScanResult scanMesh(const TriangleMesh& mesh, std::span<const Pose> path, const 
   return out;
 }
 
+void varyScan(PointCloud& cloud, const ScanVariationParams& v, int k, std::uint64_t seed) {
+  if (!(v.noise_min >= 0.f && v.noise_min <= v.noise_max) || !(v.color_gain >= 0.f && v.color_gain < 1.f) ||
+      !(v.missing_min >= 0.f && v.missing_min <= v.missing_max && v.missing_max < 1.f))
+    throw InvalidArgument("varyScan: needs 0 <= noise_min <= noise_max, 0 <= color_gain < 1, 0 <= missing_min <= missing_max < 1");
+  Rng rng(seed);
+  const double sigma = rng.uniform(v.noise_min, v.noise_max);
+  double gain[3];
+  for (double& g : gain) g = rng.uniform(1.0 - v.color_gain, 1.0 + v.color_gain);
+  const double missing = rng.uniform(v.missing_min, v.missing_max);
+  const bool wedge = rng.uniform() < 0.5;
+  const double angle0 = rng.uniform(0.0, 2 * kPi);
+  const std::size_t n = cloud.size();
+  if (v.noise_max > 0.f)
+    for (std::size_t i = 0; i < n; ++i) {
+      PixelRng r{hashIndex(seed, i)};
+      cloud.positions[i] += Vec3f(static_cast<float>(sigma * r.normal()), static_cast<float>(sigma * r.normal()), static_cast<float>(sigma * r.normal()));
+    }
+  if (v.color_gain > 0.f && cloud.hasColors())
+    for (auto& c : cloud.colors)
+      for (std::size_t ch = 0; ch < 3; ++ch) c[ch] = byte(c[ch] * gain[ch]);
+  if (k < 1 || !(v.missing_max > 0.f) || n == 0) return;
+  // The missing region: a wedge around a point near the middle of the room, or a disc around a random
+  // point; its size is the quantile of the points' key that leaves out exactly the drawn share.
+  const Aabb box = boundsOf(cloud.positions);
+  const Vec3f mid = box.center();
+  const Vec3f apex(static_cast<float>(mid.x() + rng.uniform(-0.25, 0.25) * box.size().x()), 0.f,
+                   static_cast<float>(mid.z() + rng.uniform(-0.25, 0.25) * box.size().z()));
+  const Vec3f centre = cloud.positions[rng.index(n)];
+  std::vector<double> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3f& p = cloud.positions[i];
+    if (wedge) {
+      double a = std::atan2(static_cast<double>(p.z() - apex.z()), static_cast<double>(p.x() - apex.x())) - angle0;
+      a = std::fmod(a + 4 * kPi, 2 * kPi);
+      key[i] = a;
+    } else {
+      key[i] = std::hypot(static_cast<double>(p.x() - centre.x()), static_cast<double>(p.z() - centre.z()));
+    }
+  }
+  std::vector<double> sorted = key;
+  const auto cut = static_cast<std::size_t>(missing * static_cast<double>(n));
+  if (cut == 0) return;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(cut - 1), sorted.end());
+  const double threshold = sorted[cut - 1];
+  std::vector<std::uint32_t> keep;
+  keep.reserve(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (key[i] > threshold) keep.push_back(static_cast<std::uint32_t>(i));
+  cloud = subset(cloud, keep);
+}
+
 ScanResult scanScene(const SyntheticScene& scene, int k, const ScanParams& params, std::uint64_t seed) {
   if (k < 0 || k >= static_cast<int>(scene.steps.size())) throw InvalidArgument("scanScene: no step " + std::to_string(k));
   const std::vector<ObjectBox> boxes = stepBoxes(scene, k);
   const auto uk = static_cast<std::uint64_t>(k);
   const std::vector<Pose> path = cameraPath(scene.room, boxes, params.path, hashIndex(seed, 0xCA3E7A00 + uk));
-  if (uk < scene.meshes.size()) return scanMesh(scene.meshes[uk], path, params, hashIndex(seed, 0x5CA40000 + uk));
-  return scanMesh(stepMesh(scene, k), path, params, hashIndex(seed, 0x5CA40000 + uk));  // a scene built by hand
+  ScanResult out = uk < scene.meshes.size() ? scanMesh(scene.meshes[uk], path, params, hashIndex(seed, 0x5CA40000 + uk))
+                                            : scanMesh(stepMesh(scene, k), path, params, hashIndex(seed, 0x5CA40000 + uk));  // a scene built by hand
+  if (params.variation.enabled()) varyScan(out.cloud, params.variation, k, hashIndex(seed, 0x7A41A000 + uk));
+  return out;
 }
 
 }  // namespace rescan::synth

@@ -49,6 +49,21 @@ struct PathParams {
   float body_radius = 0.25f;                 // metres kept free around the camera (the person)
 };
 
+// How one scan of a sequence differs from the others, as real rescans do (off by default; the
+// cluttered presets turn it on). Drawn per scan from its own stream, after the capture.
+struct ScanVariationParams {
+  float noise_min = 0.f, noise_max = 0.f;      // metres: every point moves by isotropic Gaussian noise of a
+                                               // standard deviation drawn per scan in [min, max]
+  float color_gain = 0.f;                      // each colour channel scaled by a gain drawn in [1 - g, 1 + g]
+  float missing_min = 0.f, missing_max = 0.f;  // share of the points a rescan (step k >= 1) misses: a wedge
+                                               // seen from a point in the room, or a disc on the floor plan
+  bool enabled() const { return noise_max > 0.f || color_gain > 0.f || missing_max > 0.f; }
+};
+
+// Applies `params` to a fused scan of step k (k >= 1 for the missing region), randomness from `seed`.
+// Points keep their order (the missing ones removed); normals and labels are kept.
+void varyScan(PointCloud& cloud, const ScanVariationParams& params, int k, std::uint64_t seed);
+
 struct ScanParams {
   CameraParams camera;
   NoiseParams noise;
@@ -58,6 +73,7 @@ struct ScanParams {
   bool estimate_normals = true;
   int normal_neighbours = 12;  // k of the PCA normal estimate (radius 5 x spacing)
   int batch_frames = 8;        // frames ray-cast together (memory bound); results do not depend on it
+  ScanVariationParams variation;  // applied by scanScene
 };
 
 // Standard deviation of the axial depth noise at depth z (metres).
@@ -89,7 +105,8 @@ struct ScanResult {
 // Poisson-disk subsampled at `spacing`, normals estimated from the fused points and turned towards the
 // camera that first saw each point.
 ScanResult scanMesh(const TriangleMesh& mesh, std::span<const Pose> path, const ScanParams& params, std::uint64_t seed);
-// Step k of `scene` along its own camera path (seeded by seed and k).
+// Step k of `scene` along its own camera path (seeded by seed and k), then varyScan when
+// params.variation is enabled.
 ScanResult scanScene(const SyntheticScene& scene, int k, const ScanParams& params, std::uint64_t seed);
 
 }  // namespace rescan::synth

@@ -43,7 +43,8 @@ TriangleMesh stepMesh(const SyntheticScene& scene, int k) {
     const Template& t = scene.templates[static_cast<std::size_t>(o.template_index)];
     TriangleMesh part = t.mesh;
     part.vertices.class_id.assign(part.vertices.size(), t.class_id);
-    part.vertices.instance_id.assign(part.vertices.size(), o.instance);
+    // unannotated clutter (class 0) has no instance in the scans, as in a real annotated scan
+    part.vertices.instance_id.assign(part.vertices.size(), t.class_id == 0 ? kNoInstance : o.instance);
     appendTransformed(m, part, o.pose);
   }
   return m;
@@ -61,7 +62,9 @@ std::map<std::int32_t, std::vector<std::int32_t>> equivalentInstances(const Synt
   const auto& objects = scene.steps.at(static_cast<std::size_t>(k)).objects;
   for (const auto& a : objects)
     for (const auto& b : objects)
-      if (a.instance != b.instance && a.template_index == b.template_index) out[a.instance].push_back(b.instance);
+      if (a.instance != b.instance && a.template_index == b.template_index &&
+          scene.templates[static_cast<std::size_t>(a.template_index)].class_id != 0)  // unannotated: no instance
+        out[a.instance].push_back(b.instance);
   for (auto& [base, eq] : out) std::sort(eq.begin(), eq.end());
   return out;
 }

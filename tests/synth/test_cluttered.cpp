@@ -1,0 +1,215 @@
+// The cluttered presets: rooms like real annotated rescans (many objects and classes, props that ride on
+// their supports, unannotated clutter), mesh-vertex spacing, and rescans that differ (a missing region,
+// noise, colour gain); scanStatistics on a hand-made cloud. Small cameras keep the scans fast.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "engine/core/error.h"
+#include "engine/synth/dataset_writer.h"
+#include "engine/synth/scan_stats.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::synth {
+namespace {
+
+bool annotatedObject(const Template& t) { return t.class_id != 0 && t.class_id != 1 && t.class_id != 2; }
+
+const SyntheticScene& clutteredScene(int index) {
+  static std::map<int, SyntheticScene> scenes;
+  auto it = scenes.find(index);
+  if (it == scenes.end())
+    it = scenes.emplace(index, generateScene(presetSceneParams(Preset::kCluttered, index), hashIndex(11, static_cast<std::uint64_t>(index)), "c")).first;
+  return it->second;
+}
+
+TEST(Cluttered, RoomsHoldManyObjectsInManyClasses) {
+  for (int index = 0; index < 5; ++index) {
+    const SyntheticScene& s = clutteredScene(index);
+    std::size_t objects = 0, carried = 0, clutter = 0;
+    std::set<std::int32_t> classes;
+    for (const auto& o : s.steps[0].objects) {
+      const Template& t = s.templates[static_cast<std::size_t>(o.template_index)];
+      if (t.class_id > 0) classes.insert(t.class_id);
+      if (t.class_id == 0) ++clutter;
+      if (!annotatedObject(t)) continue;
+      ++objects;
+      carried += o.carrier != kNoInstance;
+    }
+    SCOPED_TRACE("room " + std::to_string(index));
+    // (the real-room range is 41-62 objects in 13-24 classes; some crowded rooms place fewer)
+    EXPECT_GE(objects, 30u);
+    EXPECT_LE(objects, 65u);
+    EXPECT_GE(classes.size(), 18u);
+    EXPECT_GE(carried, 8u);  // props on desks, tables, shelves, beds, sofas
+    EXPECT_GE(clutter, 3u);
+    EXPECT_EQ(s.steps.size(), 4u);
+    const float w = s.room.width, d = s.room.depth;
+    EXPECT_LE(std::max(w, d), 7.5f);
+    EXPECT_GE(s.room.height, 2.5f);
+    EXPECT_LE(s.room.height, 3.2f);
+  }
+}
+
+TEST(Cluttered, PropsRideOnAMovedSupportAndVanishWithARemovedOne) {
+  // Over the five rooms' steps: every carried change follows its carrier's motion exactly, and whatever
+  // rested on a removed object is removed with it.
+  std::size_t rides = 0;
+  for (int index = 0; index < 5; ++index) {
+    const SyntheticScene& s = clutteredScene(index);
+    for (std::size_t k = 1; k < s.steps.size(); ++k) {
+      const Step& prev = s.steps[k - 1];
+      const Step& now = s.steps[k];
+      std::set<std::int32_t> removed;
+      for (const auto& c : now.changes)
+        if (c.type == ChangeType::kRemoved) removed.insert(c.instance);
+      for (const auto& o : prev.objects)
+        if (o.carrier != kNoInstance && removed.count(o.carrier)) {
+          EXPECT_TRUE(removed.count(o.instance)) << o.instance;
+        }
+      for (const auto& c : now.changes) {
+        if (c.type != ChangeType::kCarried) continue;
+        const ObjectState *a0 = prev.find(c.instance), *a1 = now.find(c.instance), *b0 = prev.find(c.other), *b1 = now.find(c.other);
+        ASSERT_TRUE(a0 && a1 && b0 && b1);
+        // the prop's pose relative to its support is unchanged
+        const Pose rel0 = b0->pose.inverse() * a0->pose, rel1 = b1->pose.inverse() * a1->pose;
+        EXPECT_LT(rel0.distanceTo(rel1), 1e-5);
+        if (b0->pose.floorDistanceTo(b1->pose) > 0.3) ++rides;
+      }
+    }
+  }
+  EXPECT_GE(rides, 5u);
+}
+
+TEST(Cluttered, UnannotatedClutterHasNoInstanceAndIsNeverScoredAsChanged) {
+  const SyntheticScene& s = clutteredScene(1);
+  const TriangleMesh& m = s.meshes[0];
+  std::size_t unannotated = 0;
+  for (std::size_t i = 0; i < m.vertices.size(); ++i)
+    if (m.vertices.class_id[i] == 0) {
+      ++unannotated;
+      EXPECT_EQ(m.vertices.instance_id[i], kNoInstance);
+    }
+  EXPECT_GT(unannotated, 0u);
+  for (std::size_t k = 0; k < s.steps.size(); ++k) {
+    for (std::int32_t id : s.steps[k].changed_since_0)
+      EXPECT_NE(s.templates[static_cast<std::size_t>(s.steps[k].find(id)->template_index)].class_id, 0);
+    for (const auto& [base, eq] : equivalentInstances(s, static_cast<int>(k)))
+      EXPECT_NE(s.templates[static_cast<std::size_t>(s.steps[k].find(base)->template_index)].class_id, 0);
+  }
+}
+
+TEST(Cluttered, ScanStatisticsOfASmallCaptureLookLikeARealRoom) {
+  // One step of one room with a small camera (fast); the spacing and unannotated share do not depend on it.
+  ScanParams p = presetScanParams(Preset::kCluttered);
+  p.camera.width = 192;
+  p.camera.height = 144;
+  p.path.max_frames = 40;
+  const SyntheticScene& s = clutteredScene(0);
+  const ScanResult r = scanScene(s, 1, p, 5);
+  const ScanStats st = scanStatistics(r.cloud);
+  EXPECT_GT(st.points, 20000u);
+  EXPECT_GE(st.median_spacing, 0.025);
+  EXPECT_LE(st.median_spacing, 0.031);
+  EXPECT_GE(st.objects, 15u);  // a small capture: fewer objects seen than by a full scan
+  EXPECT_GE(st.classes, 12u);
+  EXPECT_GT(st.small_object_share, 0.1);
+  EXPECT_GT(st.unannotated_share, 0.01);
+  EXPECT_LT(st.unannotated_share, 0.1);
+
+  // --spacing: a coarser spacing gives a proportionally coarser cloud
+  const ScanResult coarse = scanScene(s, 1, scanParamsWithSpacing(Preset::kCluttered, 0.05f), 5);
+  const ScanStats sc = scanStatistics(coarse.cloud);
+  EXPECT_GE(sc.median_spacing, 0.05);
+  EXPECT_LE(sc.median_spacing, 0.062);
+  EXPECT_LT(sc.points, st.points);
+}
+
+TEST(Cluttered, RescansMissARegionAndAreNoisy) {
+  PointCloud c;
+  for (int x = 0; x < 100; ++x)
+    for (int z = 0; z < 100; ++z) {
+      c.positions.emplace_back(0.05f * x, 0.f, 0.05f * z);
+      c.colors.push_back({100, 100, 100});
+      c.class_id.push_back(2);
+      c.instance_id.push_back(0);
+    }
+  ScanVariationParams v;
+  v.noise_min = v.noise_max = 0.004f;
+  v.color_gain = 0.05f;
+  v.missing_min = 0.05f;
+  v.missing_max = 0.15f;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    PointCloud a = c;
+    varyScan(a, v, 1, seed);
+    const double missing = 1.0 - static_cast<double>(a.size()) / static_cast<double>(c.size());
+    EXPECT_GE(missing, 0.049);
+    EXPECT_LE(missing, 0.151);
+    PointCloud b = c;
+    varyScan(b, v, 1, seed);
+    EXPECT_EQ(a.positions, b.positions);  // deterministic
+    for (const auto& col : a.colors) {
+      EXPECT_GE(col[0], 95);
+      EXPECT_LE(col[0], 105);
+    }
+  }
+  PointCloud first = c;
+  varyScan(first, v, 0, 3);  // step 0 is complete
+  ASSERT_EQ(first.size(), c.size());
+  double sq = 0.0;
+  for (std::size_t i = 0; i < c.size(); ++i) sq += (first.positions[i] - c.positions[i]).squaredNorm();
+  EXPECT_NEAR(std::sqrt(sq / (3.0 * static_cast<double>(c.size()))), 0.004, 0.0003);
+  ScanVariationParams bad;
+  bad.noise_min = 0.01f;
+  bad.noise_max = 0.005f;
+  EXPECT_THROW(varyScan(first, bad, 1, 1), InvalidArgument);
+}
+
+TEST(Cluttered, DatasetOptionsAreChecked) {
+  DatasetParams p;
+  p.out = fixtures::freshDir();
+  p.preset = Preset::kCluttered;
+  p.steps = 13;
+  EXPECT_THROW(writeDataset(p), InvalidArgument);
+  p.steps = 0;
+  p.spacing = 0.5f;
+  EXPECT_THROW(writeDataset(p), InvalidArgument);
+  EXPECT_EQ(parsePreset("cluttered-long"), Preset::kClutteredLong);
+  EXPECT_EQ(presetSteps(Preset::kClutteredLong, 0), 10);
+  EXPECT_EQ(presetSteps(Preset::kCluttered, 2), 4);
+  // the long sequence starts as the short one does
+  const SceneParams a = presetSceneParams(Preset::kCluttered, 1), b = presetSceneParams(Preset::kClutteredLong, 1);
+  const SyntheticScene sa = generateScene(a, 3, "a"), sb = generateScene(b, 3, "b");
+  ASSERT_EQ(sb.steps.size(), 10u);
+  for (std::size_t k = 0; k < sa.steps.size(); ++k) EXPECT_EQ(sa.steps[k].objects.size(), sb.steps[k].objects.size());
+}
+
+TEST(ScanStats, HandMadeCloud) {
+  // A 10 x 10 grid 2 cm apart: spacing 0.02. Instances: wall 0 (class 1, 40 points: not an object),
+  // object 1 (class 5, 50 points), object 2 (class 40, 5 points); 5 unannotated points (class 0).
+  PointCloud c;
+  for (int i = 0; i < 100; ++i) {
+    c.positions.emplace_back(0.02f * static_cast<float>(i % 10), 0.f, 0.02f * static_cast<float>(i / 10));
+    const std::int32_t cls = i < 40 ? 1 : i < 90 ? 5 : i < 95 ? 40 : 0;
+    c.class_id.push_back(cls);
+    c.instance_id.push_back(i < 40 ? 0 : i < 90 ? 1 : i < 95 ? 2 : kNoInstance);
+  }
+  ScanStatsParams p;
+  p.small_object_points = 10;
+  const ScanStats s = scanStatistics(c, p);
+  EXPECT_EQ(s.points, 100u);
+  EXPECT_NEAR(s.median_spacing, 0.02, 1e-6);
+  EXPECT_EQ(s.objects, 2u);
+  EXPECT_EQ(s.classes, 3u);
+  EXPECT_DOUBLE_EQ(s.small_object_share, 0.5);
+  EXPECT_DOUBLE_EQ(s.median_object_points, 27.5);
+  EXPECT_DOUBLE_EQ(s.unannotated_share, 0.05);
+  PointCloud unlabelled;
+  unlabelled.positions = c.positions;
+  EXPECT_THROW(scanStatistics(unlabelled), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescan::synth
