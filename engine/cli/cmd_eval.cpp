@@ -52,6 +52,7 @@ std::string renderReport(const eval::EvalReport& r, const EvalOptions& o) {
        o.predictions.c_str());
 
   os << overallTable(r);
+  os << "\n" << byStepTable(r);
 
   // Per scene and per step.
   auto scopeHeader = [&](const char* title, bool step) {

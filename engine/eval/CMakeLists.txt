@@ -2,6 +2,6 @@
 # evaluation and the ScanNet-layout export (evaluate.cpp, export.cpp: io + store), and the no-motion
 # baseline (baseline.cpp: points::GridIndex).
 rescan_library(rescan_eval
-  SOURCES metrics.cpp evaluate.cpp export.cpp baseline.cpp
+  SOURCES metrics.cpp changes.cpp evaluate.cpp export.cpp baseline.cpp
   DEPS rescan_core rescan_store rescan_io rescan_points
   PRIVATE_DEPS nlohmann_json::nlohmann_json TBB::tbb)

@@ -139,6 +139,9 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
   for (const store::Scene* scene : scenes) {
     std::optional<std::map<int, std::vector<std::int32_t>>> changed;
     if (params.use_truth && scene->truth) changed = loadChangedSince0(*scene->truth);
+    std::optional<std::map<int, TruthChanges>> truth_changes;  // read once the first step record turns up
+    std::optional<std::map<std::int32_t, std::int32_t>> prev_map;  // uid -> GT instance in the previous scan
+    int prev_k = 0;
     for (const store::Step& step : scene->steps) {
       if (!evaluated(step)) continue;
       ++done;
@@ -154,6 +157,19 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
                         s.equivalences ? &*s.equivalences : nullptr,
                         s.changed};
       counts.push_back(countStep(labels, scene->name, step.k));
+      if (params.use_truth && params.score_changes && scene->truth) {
+        std::map<std::int32_t, std::int32_t> now = uidToGtInstance(s.pred.instance_id, s.gt.instance_id);
+        if (const std::optional<stdfs::path> record = stepRecordPath(predictions, scene->name, step.k)) {
+          if (!truth_changes) truth_changes = loadTruthChanges(*scene->truth, params.change_truth);
+          auto t = truth_changes->find(step.k);
+          if (t == truth_changes->end()) throw IoError(scene->truth->string() + ": no entry for step " + std::to_string(step.k));
+          // step 1: model uids are the instance ids of the labelled scan 0 (identity)
+          const auto* before = step.k == 1 ? nullptr : (prev_map && prev_k == step.k - 1 ? &*prev_map : nullptr);
+          counts.back().changes = scoreChanges(loadReportedChanges(*record), now, before, t->second);
+        }
+        prev_map = std::move(now);
+      }
+      prev_k = step.k;
     }
   }
   if (counts.empty())

@@ -25,6 +25,10 @@ struct DatasetEvalParams {
   MetricParams metrics;             // variants and min_region_size; class names come from the dataset
   std::vector<std::string> scenes;  // evaluate only these scenes (empty: every scene of scene_list.txt)
   bool use_truth = true;            // read <scene>/truth.json for the moved-object metric when present
+  // With truth.json, also score the change report of each step whose step record lies beside the
+  // predictions (stepRecordPath, changes.h); `change_truth` decides which true moves count.
+  bool score_changes = true;
+  TruthChangeParams change_truth;
   int last_step = -1;               // evaluate only steps 1..last_step of each scene (-1: every step)
   // Warn (never fail) when prediction points lie more than this far from the GT point of the same
   // index, a sign of a prediction written in another point order. Metres; <= 0 disables the check.
@@ -36,6 +40,7 @@ struct DatasetEvalParams {
 // Throws IoError naming the file for: a missing prediction of a step, an unreadable or malformed PLY,
 // a prediction or GT file without class/instance labels, a prediction whose point count differs from its
 // GT scan, a malformed equivalence file or truth.json, a truth.json without an entry for an evaluated step.
+// A malformed step record or truth.json change list also throws IoError naming the file.
 // Throws InvalidArgument for a --scene name that is not in the dataset.
 EvalReport evaluateDataset(const std::filesystem::path& dataset_root, const std::filesystem::path& predictions,
                            const DatasetEvalParams& params = {});

@@ -129,6 +129,8 @@ std::vector<InstanceIoU> instanceTransfer(std::map<std::int64_t, std::map<std::i
     r.tp = tp_it == row.end() ? 0 : tp_it->second;
     r.gt_points = row_total;
     r.fn = row_total - r.tp;
+    auto none = row.find(0);  // predicted without an instance (the swaps never move column 0)
+    r.unlabelled = none == row.end() ? 0 : none->second;
     auto cs = col_sum.find(g);
     r.fp = (cs == col_sum.end() ? 0 : cs->second) - r.tp;
     r.iou = static_cast<double>(r.tp) / static_cast<double>(r.tp + r.fp + r.fn);
@@ -331,13 +333,22 @@ SemanticInstanceResult semanticInstance(std::span<const StepCounts* const> steps
 InstanceTransferResult instanceTransferScope(std::span<const StepCounts* const> steps) {
   InstanceTransferResult r;
   double scan_sum = 0.0, moved_sum = 0.0;
+  double bin_sum[3] = {0.0, 0.0, 0.0};
+  for (int b = 0; b < 3; ++b) r.moved_by_size.push_back({kSizeBinEdges[b], kSizeBinEdges[b + 1], kUndefined, 0});
   for (const StepCounts* s : steps) {
     if (s->has_changed) ++r.scans_with_truth;
     if (s->instances.empty()) continue;
     double sum = 0.0;
     for (const auto& i : s->instances) {
       sum += i.iou;
-      if (i.changed) moved_sum += i.iou, ++r.moved_instances;
+      r.labelled_points += i.gt_points;
+      r.unlabelled_points += i.unlabelled;
+      r.wrong_points += i.gt_points - i.tp - i.unlabelled;
+      if (i.changed) {
+        moved_sum += i.iou, ++r.moved_instances;
+        for (int b = 0; b < 3; ++b)
+          if (i.gt_points >= kSizeBinEdges[b] && i.gt_points < kSizeBinEdges[b + 1]) bin_sum[b] += i.iou, ++r.moved_by_size[b].moved_instances;
+      }
     }
     scan_sum += sum / static_cast<double>(s->instances.size());
     ++r.scans;
@@ -345,6 +356,30 @@ InstanceTransferResult instanceTransferScope(std::span<const StepCounts* const> 
   }
   if (r.scans) r.mean = scan_sum / static_cast<double>(r.scans);
   if (r.moved_instances) r.moved_mean = moved_sum / static_cast<double>(r.moved_instances);
+  for (int b = 0; b < 3; ++b)
+    if (r.moved_by_size[b].moved_instances) r.moved_by_size[b].moved_mean = bin_sum[b] / static_cast<double>(r.moved_by_size[b].moved_instances);
+  r.unlabelled_rate = ratio(r.unlabelled_points, r.labelled_points);
+  r.wrong_instance_rate = ratio(r.wrong_points, r.labelled_points);
+  return r;
+}
+
+ChangeScore changeScore(const ChangeCounts& c) {
+  return {c, ratio(c.correct, c.reported), ratio(c.correct, c.truth)};
+}
+
+ChangeReportResult changeReportScope(std::span<const StepCounts* const> steps) {
+  ChangeReportResult r;
+  StepChangeCounts sum;
+  for (const StepCounts* s : steps)
+    if (s->changes) sum += *s->changes, ++r.scans;
+  if (r.scans == 0) return r;
+  ChangeCounts all = sum.moved;
+  all += sum.disappeared;
+  all += sum.appeared;
+  r.moved = changeScore(sum.moved);
+  r.disappeared = changeScore(sum.disappeared);
+  r.appeared = changeScore(sum.appeared);
+  r.all = changeScore(all);
   return r;
 }
 
@@ -355,6 +390,7 @@ ScopeResult scope(std::span<const StepCounts* const> steps, const MetricParams& 
   for (const ClassVariant& v : params.variants)
     r.variants.push_back({v.name, semanticLabel(steps, v, params.classes), semanticInstance(steps, v, params)});
   r.instance_transfer = instanceTransferScope(steps);
+  r.change_report = changeReportScope(steps);
   return r;
 }
 
@@ -552,6 +588,13 @@ EvalReport computeReport(std::span<const StepCounts> steps, const MetricParams& 
     sr.instances = s->instances;
     report.steps.push_back(std::move(sr));
   }
+  std::map<int, std::vector<const StepCounts*>> by_k;
+  for (const StepCounts* s : all) by_k[s->k].push_back(s);
+  for (const auto& [k, list] : by_k) {
+    ScopeResult r = scope(list, params);
+    r.k = k;
+    report.by_step.push_back(std::move(r));
+  }
   return report;
 }
 
@@ -572,7 +615,28 @@ nlohmann::json scopeJson(const ScopeResult& s) {
                             {"instances", it.instances},
                             {"moved_mean", num(it.moved_mean)},
                             {"moved_instances", it.moved_instances},
-                            {"scans_with_truth", it.scans_with_truth}};
+                            {"scans_with_truth", it.scans_with_truth},
+                            {"labelled_points", it.labelled_points},
+                            {"unlabelled_points", it.unlabelled_points},
+                            {"wrong_points", it.wrong_points},
+                            {"unlabelled_rate", num(it.unlabelled_rate)},
+                            {"wrong_instance_rate", num(it.wrong_instance_rate)}};
+  nlohmann::json bins = nlohmann::json::array();
+  for (const auto& b : it.moved_by_size) {
+    nlohmann::json jb{{"min_points", b.min_points}, {"moved_mean", num(b.moved_mean)}, {"moved_instances", b.moved_instances}};
+    if (b.max_points != std::numeric_limits<std::uint64_t>::max()) jb["max_points"] = b.max_points;  // exclusive
+    bins.push_back(jb);
+  }
+  j["instance_transfer"]["moved_by_size"] = bins;
+  const auto& cr = s.change_report;
+  if (cr.scans > 0) {
+    auto score = [](const ChangeScore& c) {
+      return nlohmann::json{{"precision", num(c.precision)}, {"recall", num(c.recall)}, {"reported", c.counts.reported},
+                            {"correct", c.counts.correct}, {"truth", c.counts.truth}};
+    };
+    j["change_report"] = {{"scans", cr.scans}, {"moved", score(cr.moved)}, {"disappeared", score(cr.disappeared)},
+                          {"appeared", score(cr.appeared)}, {"all", score(cr.all)}};
+  }
   for (const auto& v : s.variants) {
     nlohmann::json jv;
     jv["semantic_label"] = {{"mean_iou", num(v.semantic_label.mean_iou)},
@@ -617,7 +681,12 @@ std::string toJson(const EvalReport& report, int indent) {
       {"semantic_label", "one confusion matrix over all points of all scans; mean over classes with defined IoU"},
       {"semantic_instance", "ScanNet AP pooled over all scans; ap = mean over IoU 0.50..0.90 (ScanNet's nine)"},
       {"instance_transfer", "mean over scans of the per-scan mean IoU over GT instances"},
-      {"moved_mean", "mean over all GT instances in changed_since_0, pooled over the scope's steps"}};
+      {"moved_mean", "mean over all GT instances in changed_since_0, pooled over the scope's steps"},
+      {"moved_by_size", "moved_mean of the changed instances with min_points <= GT points in that scan < max_points"},
+      {"unlabelled_rate", "GT points with an instance predicted without one, over all GT points with an instance (lower is better)"},
+      {"wrong_instance_rate", "GT points with an instance predicted with another instance's id (lower is better)"},
+      {"change_report", "the step records' moved/disappeared/appeared against truth.json, relative to the previous step"},
+      {"by_step", "each step index k pooled over every scene"}};
   j["overall"] = scopeJson(report.overall);
   j["scenes"] = nlohmann::json::array();
   for (const auto& s : report.scenes) j["scenes"].push_back(scopeJson(s));
@@ -633,10 +702,13 @@ std::string toJson(const EvalReport& report, int indent) {
                                  {"tp", i.tp},
                                  {"fp", i.fp},
                                  {"fn", i.fn},
+                                 {"unlabelled", i.unlabelled},
                                  {"iou", i.iou},
                                  {"changed", i.changed}});
     j["steps"].push_back(js);
   }
+  j["by_step"] = nlohmann::json::array();
+  for (const auto& s : report.by_step) j["by_step"].push_back(scopeJson(s));
   return j.dump(indent);
 }
 

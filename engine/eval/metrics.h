@@ -1,5 +1,5 @@
 #pragma once
-// Rescan's evaluation metrics (paper section 5 "Metrics", BRIEF section 5) over plain per-point label
+// Rescan's evaluation metrics (paper section 5 "Metrics"; docs/eval_format.md) over plain per-point label
 // arrays, index aligned with the ground-truth scan:
 //   Semantic Label      one class confusion matrix over all points of all evaluated scans (ScanNet
 //                       evaluate_semantic_label): GT classes outside the variant ignored, a prediction
@@ -9,7 +9,11 @@
 //   Instance Transfer   per scan, confusion over instance values (instance + 1, 0 = none), classes ignored,
 //                       equivalence swaps; IoU per GT instance; mean per scan; mean over scans.
 //   Moved-object        the Instance Transfer IoU of the GT instances listed in truth.json's
-//   Instance Transfer   `changed_since_0` of the step; mean over all such instances of all steps.
+//   Instance Transfer   `changed_since_0` of the step; mean over all such instances of all steps; also
+//                       by the instance's size in that scan (< 300, 300-3000, > 3000 GT points).
+//   Unlabelled and      the share of GT points with an instance that the prediction leaves without one,
+//   wrong-instance rate and that it gives another instance's id (after the equivalence swaps).
+//   Change report       the step record's moved / disappeared / appeared against truth.json (changes.h).
 //
 // Evaluation is two-phase so that a whole dataset never has to be in memory: countStep() reduces one scan
 // to small histograms (StepCounts); computeReport() turns any number of them into the metrics.
@@ -23,6 +27,7 @@
 
 #include "engine/core/class_table.h"
 #include "engine/core/point_cloud.h"
+#include "engine/eval/changes.h"
 #include "engine/store/dataset.h"
 
 namespace rescan::eval {
@@ -75,6 +80,7 @@ struct InstanceIoU {
                               // equivalence swapped another interchangeable id into place)
   std::uint64_t gt_points = 0;
   std::uint64_t tp = 0, fp = 0, fn = 0;
+  std::uint64_t unlabelled = 0;  // of its GT points, those predicted without an instance (part of fn)
   double iou = 0.0;      // tp / (tp + fp + fn)
   bool changed = false;  // listed in changed_since_0 of this step
 };
@@ -115,6 +121,7 @@ struct StepCounts {
   std::vector<MaskOverlap> overlaps;    // sorted by (mask, segment)
   std::vector<InstanceIoU> instances;   // GT instances (id >= 0), sorted by id
   bool has_changed = false;             // StepLabels::changed was given
+  std::optional<StepChangeCounts> changes;  // the change report scored (set by the caller; changes.h)
 };
 
 // Reduces one scan. Throws InvalidArgument when the four arrays differ in size or an instance id is
@@ -169,6 +176,15 @@ struct VariantResult {
   SemanticInstanceResult semantic_instance;
 };
 
+// Moved-object Instance Transfer of the changed instances of one size class.
+struct SizeBin {
+  std::uint64_t min_points = 0, max_points = 0;  // GT points of the instance in that scan: [min, max)
+  double moved_mean = kUndefined;
+  std::size_t moved_instances = 0;
+};
+// The size classes: fewer than 300 points, 300-3000, more than 3000 (min_points, max_points).
+inline constexpr std::uint64_t kSizeBinEdges[4] = {0, 300, 3001, std::numeric_limits<std::uint64_t>::max()};
+
 struct InstanceTransferResult {
   double mean = kUndefined;   // mean over scans of the per-scan mean IoU over GT instances
   std::size_t scans = 0;      // scans that have at least one GT instance (others are skipped)
@@ -178,6 +194,24 @@ struct InstanceTransferResult {
   double moved_mean = kUndefined;
   std::size_t moved_instances = 0;
   std::size_t scans_with_truth = 0;
+  std::vector<SizeBin> moved_by_size;  // the three classes of kSizeBinEdges
+  // Pooled over the GT points with an instance of every scan of the scope (lower is better):
+  std::uint64_t labelled_points = 0;   // GT points with an instance
+  std::uint64_t unlabelled_points = 0, wrong_points = 0;
+  double unlabelled_rate = kUndefined;      // unlabelled_points / labelled_points
+  double wrong_instance_rate = kUndefined;  // wrong_points / labelled_points (another instance's id)
+};
+
+// Precision and recall of one kind of change over a scope.
+struct ChangeScore {
+  ChangeCounts counts;
+  double precision = kUndefined;  // correct / reported; undefined when nothing was reported
+  double recall = kUndefined;     // correct / truth; undefined when nothing changed that way
+};
+struct ChangeReportResult {
+  std::size_t scans = 0;  // scans of the scope whose change report was scored
+  ChangeScore moved, disappeared, appeared;
+  ChangeScore all;        // the three kinds pooled
 };
 
 // The metrics of one scope: the whole evaluation, one scene, or one step.
@@ -188,6 +222,7 @@ struct ScopeResult {
   std::uint64_t points = 0;
   std::vector<VariantResult> variants;  // in MetricParams::variants order
   InstanceTransferResult instance_transfer;
+  ChangeReportResult change_report;
 };
 
 struct StepResult {
@@ -200,9 +235,10 @@ struct EvalReport {
   ScopeResult overall;
   std::vector<ScopeResult> scenes;  // in first-appearance order of the steps
   std::vector<StepResult> steps;    // in the given order
+  std::vector<ScopeResult> by_step; // step k pooled over every scene (scene empty, k set), ascending k
 };
 
-// The metrics over `steps` (pooled as described at the top), per scene and per step.
+// The metrics over `steps` (pooled as described at the top), per scene, per step and per step index.
 EvalReport computeReport(std::span<const StepCounts> steps, const MetricParams& params = {});
 // The metrics of one scope only (no per-scene / per-step breakdown).
 ScopeResult computeScope(std::span<const StepCounts> steps, const MetricParams& params = {});

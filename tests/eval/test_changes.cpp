@@ -1,0 +1,182 @@
+// The change report scored against the truth, and the failure scores (unlabelled and wrong-instance
+// rates, moved-object IT by size, per step index), on tiny inputs with hand-computed values.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "engine/core/error.h"
+#include "engine/core/fs.h"
+#include "engine/eval/changes.h"
+#include "engine/eval/metrics.h"
+#include "tests/support/fixtures.h"
+
+namespace rescan::eval {
+namespace {
+
+constexpr std::int32_t N = kNoInstance;
+
+TEST(Changes, UidMapsToTheMajorityGtInstance) {
+  // uid 3: GT 5 x2, GT 6 x1 -> 5; uid 4: GT 6 and GT 7 once each -> 6 (tie: smaller); uid 8: only on
+  // unannotated GT points -> no entry; predicted "no instance" points do not vote.
+  const std::vector<std::int32_t> pred{3, 3, 3, 4, 4, 8, N};
+  const std::vector<std::int32_t> gt{5, 5, 6, 7, 6, N, 5};
+  const auto m = uidToGtInstance(pred, gt);
+  EXPECT_EQ(m.size(), 2u);
+  EXPECT_EQ(m.at(3), 5);
+  EXPECT_EQ(m.at(4), 6);
+  EXPECT_THROW(uidToGtInstance(pred, std::vector<std::int32_t>{1}), InvalidArgument);
+}
+
+TEST(Changes, KnownFalseMoveHalvesThePrecision) {
+  // Truth: 5 moved, 9 disappeared, 12 appeared. Report: 5 moved (right), 7 moved (a false move: 7 stayed),
+  // 9 disappeared (right), uid 20 appeared on GT 12's points (right), uid 21 appeared on nothing (false).
+  TruthChanges truth{{5}, {9}, {12}};
+  const std::vector<ReportedChange> report{{5, ReportedKind::kMoved},
+                                           {7, ReportedKind::kMoved},
+                                           {9, ReportedKind::kDisappeared},
+                                           {20, ReportedKind::kAppeared},
+                                           {21, ReportedKind::kAppeared}};
+  const std::map<std::int32_t, std::int32_t> now{{5, 5}, {7, 7}, {20, 12}};
+  const StepChangeCounts c = scoreChanges(report, now, nullptr, truth);
+  EXPECT_EQ(c.moved.reported, 2u);
+  EXPECT_EQ(c.moved.correct, 1u);
+  EXPECT_EQ(c.moved.truth, 1u);
+  EXPECT_EQ(c.disappeared.reported, 1u);
+  EXPECT_EQ(c.disappeared.correct, 1u);
+  EXPECT_EQ(c.appeared.reported, 2u);
+  EXPECT_EQ(c.appeared.correct, 1u);
+
+  // Pooled: precision 3 / 5, recall 3 / 3; moved precision 1 / 2.
+  StepCounts s;
+  s.changes = c;
+  const std::vector<StepCounts> steps{s};
+  const ScopeResult r = computeScope(steps);
+  EXPECT_EQ(r.change_report.scans, 1u);
+  EXPECT_DOUBLE_EQ(r.change_report.moved.precision, 0.5);
+  EXPECT_DOUBLE_EQ(r.change_report.moved.recall, 1.0);
+  EXPECT_DOUBLE_EQ(r.change_report.all.precision, 0.6);
+  EXPECT_DOUBLE_EQ(r.change_report.all.recall, 1.0);
+}
+
+TEST(Changes, DisappearedUidsAreMatchedInThePreviousScanAndCreditedOnce) {
+  // uid 30 (a new object of an earlier step) covered GT 4 in scan k-1; reported disappeared twice
+  // (the second is false), and uid 31 is not in scan k-1 at all (false).
+  TruthChanges truth{{}, {4}, {}};
+  const std::vector<ReportedChange> report{{30, ReportedKind::kDisappeared}, {30, ReportedKind::kDisappeared}, {31, ReportedKind::kDisappeared}};
+  const std::map<std::int32_t, std::int32_t> before{{30, 4}}, now{};
+  const StepChangeCounts c = scoreChanges(report, now, &before, truth);
+  EXPECT_EQ(c.disappeared.reported, 3u);
+  EXPECT_EQ(c.disappeared.correct, 1u);
+  EXPECT_EQ(c.disappeared.truth, 1u);
+  // nothing moved and nothing reported as moved: both undefined
+  StepCounts s;
+  s.changes = c;
+  const std::vector<StepCounts> steps{s};
+  const ScopeResult r = computeScope(steps);
+  EXPECT_TRUE(std::isnan(r.change_report.moved.precision));
+  EXPECT_TRUE(std::isnan(r.change_report.moved.recall));
+  EXPECT_NEAR(r.change_report.disappeared.precision, 1.0 / 3.0, 1e-12);
+}
+
+TEST(Changes, TruthThresholdsAndUnannotatedObjects) {
+  // Step 1: 2 moved 0.5 m (counts), 3 carried 1 cm and 2 degrees (below both thresholds), 4 turned 10
+  // degrees in place (counts), 6 removed, 8 new, 9 unannotated clutter carried 0.5 m (class 0: left out).
+  const auto dir = fixtures::freshDir();
+  const std::string truth = R"({"steps": [
+    {"k": 0, "objects": [{"instance": 2, "class": 5}, {"instance": 3, "class": 40}, {"instance": 4, "class": 5},
+                         {"instance": 6, "class": 29}, {"instance": 9, "class": 0}], "changes": []},
+    {"k": 1, "objects": [{"instance": 2, "class": 5}, {"instance": 3, "class": 40}, {"instance": 4, "class": 5},
+                         {"instance": 8, "class": 39}, {"instance": 9, "class": 0}],
+     "changes": [{"instance": 2, "type": "moved", "distance": 0.5, "yaw_deg": 0},
+                 {"instance": 3, "type": "carried", "on": 2, "distance": 0.01, "yaw_deg": 2},
+                 {"instance": 4, "type": "moved", "distance": 0.0, "yaw_deg": 10},
+                 {"instance": 6, "type": "removed"}, {"instance": 8, "type": "new"},
+                 {"instance": 9, "type": "carried", "on": 2, "distance": 0.5, "yaw_deg": 0}]}]})";
+  fs::writeFileAtomic(dir / "truth.json", truth);
+  const auto t = loadTruthChanges(dir / "truth.json");
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_EQ(t.at(1).moved, (std::vector<std::int32_t>{2, 4}));
+  EXPECT_EQ(t.at(1).disappeared, (std::vector<std::int32_t>{6}));
+  EXPECT_EQ(t.at(1).appeared, (std::vector<std::int32_t>{8}));
+
+  fs::writeFileAtomic(dir / "bad.json", R"({"steps": [{"k": 0, "objects": []}, {"k": 1, "objects": [], "changes": [{"instance": 5, "type": "moved"}]}]})");
+  EXPECT_THROW(loadTruthChanges(dir / "bad.json"), IoError);
+}
+
+TEST(Changes, StepRecordChanges) {
+  const auto dir = fixtures::freshDir();
+  fs::writeFileAtomic(dir / "s" / "steps" / "s_1.json",
+                      R"({"changes": [{"uid": 1, "change": "moved"}, {"uid": 2, "change": "unchanged"}, {"uid": 3, "change": "appeared"}]})");
+  const auto path = stepRecordPath(dir, "s", 1);
+  ASSERT_TRUE(path.has_value());
+  EXPECT_FALSE(stepRecordPath(dir, "s", 2).has_value());
+  const auto c = loadReportedChanges(*path);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].uid, 1);
+  EXPECT_EQ(c[1].kind, ReportedKind::kAppeared);
+  fs::writeFileAtomic(dir / "bad.json", R"({"changes": [{"uid": 1, "change": "teleported"}]})");
+  EXPECT_THROW(loadReportedChanges(dir / "bad.json"), IoError);
+}
+
+// n points of GT instance g predicted as p (class 5 throughout).
+void add(std::vector<std::int32_t>& gi, std::vector<std::int32_t>& pi, std::size_t n, std::int32_t g, std::int32_t p) {
+  gi.insert(gi.end(), n, g);
+  pi.insert(pi.end(), n, p);
+}
+
+TEST(FailureScores, KnownUnlabelledAndWrongPoints) {
+  // GT instance 0: 10 points, 6 right, 3 predicted without an instance, 1 given instance 1.
+  // GT instance 1: 10 points, all right. 5 unannotated GT points (N) predicted as 1: not counted.
+  // Labelled GT points 20: unlabelled 3 / 20 = 0.15, wrong 1 / 20 = 0.05.
+  std::vector<std::int32_t> gi, pi;
+  add(gi, pi, 6, 0, 0);
+  add(gi, pi, 3, 0, N);
+  add(gi, pi, 1, 0, 1);
+  add(gi, pi, 10, 1, 1);
+  add(gi, pi, 5, N, 1);
+  const std::vector<std::int32_t> cls(gi.size(), 5);
+  const StepCounts s = countStep({cls, gi, cls, pi, nullptr, std::vector<std::int32_t>{0}}, "s", 1);
+  EXPECT_EQ(s.instances.at(0).unlabelled, 3u);
+  const std::vector<StepCounts> steps{s};
+  const ScopeResult r = computeScope(steps);
+  EXPECT_EQ(r.instance_transfer.labelled_points, 20u);
+  EXPECT_DOUBLE_EQ(r.instance_transfer.unlabelled_rate, 0.15);
+  EXPECT_DOUBLE_EQ(r.instance_transfer.wrong_instance_rate, 0.05);
+  // the changed instance 0 (10 points) is in the smallest size class: IoU tp / (tp + fp + fn) = 6 / (6 + 0 + 4)
+  ASSERT_EQ(r.instance_transfer.moved_by_size.size(), 3u);
+  EXPECT_EQ(r.instance_transfer.moved_by_size[0].moved_instances, 1u);
+  EXPECT_NEAR(r.instance_transfer.moved_by_size[0].moved_mean, 6.0 / 10.0, 1e-12);
+  EXPECT_TRUE(std::isnan(r.instance_transfer.moved_by_size[1].moved_mean));
+}
+
+TEST(FailureScores, SizeBinsAndStepIndexPooling) {
+  // Scene a step 1: changed instance 0 with 300 points, all right (bin 300-3000, IoU 1).
+  // Scene b step 1: changed instance 0 with 3001 points, none predicted (bin > 3000, IoU 0).
+  // Scene a step 2: changed instance 0 with 299 points, all right (bin < 300, IoU 1).
+  auto step = [](std::size_t n, bool right, const std::string& scene, int k) {
+    std::vector<std::int32_t> gi(n, 0), pi(n, right ? 0 : N), cls(n, 5);
+    return countStep({cls, gi, cls, pi, nullptr, std::vector<std::int32_t>{0}}, scene, k);
+  };
+  const std::vector<StepCounts> steps{step(300, true, "a", 1), step(3001, false, "b", 1), step(299, true, "a", 2)};
+  const EvalReport r = computeReport(steps);
+  const auto& bins = r.overall.instance_transfer.moved_by_size;
+  EXPECT_EQ(bins[0].moved_instances, 1u);
+  EXPECT_EQ(bins[1].moved_instances, 1u);
+  EXPECT_EQ(bins[2].moved_instances, 1u);
+  EXPECT_DOUBLE_EQ(bins[0].moved_mean, 1.0);
+  EXPECT_DOUBLE_EQ(bins[1].moved_mean, 1.0);
+  EXPECT_DOUBLE_EQ(bins[2].moved_mean, 0.0);
+  ASSERT_EQ(r.by_step.size(), 2u);
+  EXPECT_EQ(r.by_step[0].k, 1);
+  EXPECT_EQ(r.by_step[0].scans, 2u);
+  EXPECT_DOUBLE_EQ(r.by_step[0].instance_transfer.moved_mean, 0.5);
+  EXPECT_DOUBLE_EQ(r.by_step[0].instance_transfer.unlabelled_rate, 3001.0 / 3301.0);
+  EXPECT_EQ(r.by_step[1].k, 2);
+  EXPECT_DOUBLE_EQ(r.by_step[1].instance_transfer.moved_mean, 1.0);
+  const std::string json = toJson(r);
+  EXPECT_NE(json.find("\"by_step\""), std::string::npos);
+  EXPECT_NE(json.find("\"unlabelled_rate\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace rescan::eval
