@@ -100,6 +100,7 @@ void runBatchCommand(const BatchOptions& o) {
     report.baseline = std::move(scores.baseline);
   }
   const std::filesystem::path out = o.out;
+  if (pipeline::writeByStepPlot(report, out / "report_by_step.png")) report.by_step_plot = "report_by_step.png";
   fs::writeFileAtomic(out / "report.json", pipeline::reportJson(report));
   fs::writeFileAtomic(out / "report.md", pipeline::reportMarkdown(report));
 

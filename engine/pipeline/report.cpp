@@ -13,6 +13,8 @@
 
 #include "engine/eval/baseline.h"
 #include "engine/eval/evaluate.h"
+#include "render/plot.h"
+#include "render/png.h"
 
 namespace rescan::pipeline {
 
@@ -54,7 +56,31 @@ json scopeJson(const eval::ScopeResult& s) {
   j["instance_transfer"] = num(s.instance_transfer.mean);
   j["moved_instance_transfer"] = num(s.instance_transfer.moved_mean);
   j["moved_instances"] = s.instance_transfer.moved_instances;
+  json bins = json::array();
+  for (const auto& b : s.instance_transfer.moved_by_size)
+    bins.push_back({{"min_points", b.min_points}, {"moved_mean", num(b.moved_mean)}, {"moved_instances", b.moved_instances}});
+  j["moved_by_size"] = bins;
+  j["unlabelled_rate"] = num(s.instance_transfer.unlabelled_rate);
+  j["wrong_instance_rate"] = num(s.instance_transfer.wrong_instance_rate);
+  const auto& cr = s.change_report;
+  if (cr.scans > 0) {
+    auto pr = [](const eval::ChangeScore& c) {
+      return json{{"precision", num(c.precision)}, {"recall", num(c.recall)}, {"reported", c.counts.reported},
+                  {"correct", c.counts.correct}, {"truth", c.counts.truth}};
+    };
+    j["change_report"] = {{"moved", pr(cr.moved)}, {"disappeared", pr(cr.disappeared)}, {"appeared", pr(cr.appeared)}, {"all", pr(cr.all)}};
+  }
   return j;
+}
+
+std::string failureCells(const eval::ScopeResult* s) {
+  if (!s) return "| - | - | - | - | - | - | - | - |";
+  const auto& it = s->instance_transfer;
+  auto bin = [&](std::size_t b) { return b < it.moved_by_size.size() ? f3(it.moved_by_size[b].moved_mean) : std::string("-"); };
+  const auto& cr = s->change_report;
+  auto pr = [&](const eval::ChangeScore& c) { return cr.scans ? f3(c.precision) + " / " + f3(c.recall) : std::string("-"); };
+  return "| " + bin(0) + " | " + bin(1) + " | " + bin(2) + " | " + f3(it.unlabelled_rate) + " | " + f3(it.wrong_instance_rate) + " | " +
+         pr(cr.moved) + " | " + pr(cr.disappeared) + " | " + pr(cr.appeared) + " |";
 }
 
 std::string metricCells(const eval::ScopeResult* s) {
@@ -132,6 +158,17 @@ std::string reportJson(const ReportInput& in) {
   j["failed"] = b.failed;
   if (in.ours) j["overall"] = scopeJson(in.ours->overall);
   if (in.baseline) j["baseline_overall"] = scopeJson(in.baseline->overall);
+  if (in.ours) {
+    json by_step = json::array();
+    for (const auto& s : in.ours->by_step) {
+      json e{{"k", s.k}, {"metrics", scopeJson(s)}};
+      if (in.baseline)
+        for (const auto& bs : in.baseline->by_step)
+          if (bs.k == s.k) e["baseline"] = scopeJson(bs);
+      by_step.push_back(e);
+    }
+    j["by_step"] = by_step;
+  }
   json paper = json::array();
   for (const auto& p : paperNumbers())
     paper.push_back({{"method", p.method}, {"semantic_label", p.semantic_label}, {"ap50", p.ap50},
@@ -195,6 +232,33 @@ std::string reportMarkdown(const ReportInput& in) {
   os << "\nSL = Semantic Label (mean class IoU), AP50 = Semantic Instance AP at IoU 0.5, IT = Instance Transfer; "
         "the paper's rows are on its own dataset, for reference only.\n\n";
 
+  // Where it fails: small moved objects, points left unlabelled or given to another instance, and the
+  // change report against the truth (docs/eval_format.md).
+  const char* fail_head =
+      "| moved IT < 300 pts | 300-3000 | > 3000 | unlabelled rate | wrong-instance rate | moved P / R | disappeared P / R | "
+      "appeared P / R |\n";
+  os << "## Where it fails (overall; rates: lower is better)\n\n| method " << fail_head
+     << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  if (in.ours) os << "| **Rescan engine** " << failureCells(&in.ours->overall) << "\n";
+  if (in.baseline) os << "| no-motion baseline " << failureCells(&in.baseline->overall) << "\n";
+  os << "\nP / R = precision / recall of the change report (the step records) against truth.json, each step against the one "
+        "before; the baseline writes no change report.\n\n";
+
+  if (in.ours && !in.ours->by_step.empty()) {
+    os << "## By step (all scenes pooled per step k)\n\n";
+    if (!in.by_step_plot.empty()) os << "![metrics by step](" << in.by_step_plot << ")\n\n";
+    os << "| k | method | scans | SL nyu40 | AP50 nyu40 | SL scannet | AP50 scannet | IT | moved IT " << fail_head;
+    os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& s : in.ours->by_step) {
+      os << "| " << s.k << " | engine | " << s.scans << " " << metricCells(&s) << " " << failureCells(&s).substr(2) << "\n";
+      if (in.baseline)
+        for (const auto& bs : in.baseline->by_step)
+          if (bs.k == s.k)
+            os << "| " << bs.k << " | baseline | " << bs.scans << " " << metricCells(&bs) << " " << failureCells(&bs).substr(2) << "\n";
+    }
+    os << "\n";
+  }
+
   os << "## Per scene\n\n";
   os << "| scene | steps | SL nyu40 | AP50 nyu40 | SL scannet | AP50 scannet | IT | moved IT | baseline IT | "
         "baseline moved IT | pictures |\n";
@@ -224,6 +288,52 @@ std::string reportMarkdown(const ReportInput& in) {
   std::snprintf(buf, sizeof buf, "| **step** | **%.2f** |\n", total);
   os << buf;
   return os.str();
+}
+
+bool writeByStepPlot(const ReportInput& in, const std::filesystem::path& png) {
+  if (!in.ours || in.ours->by_step.empty()) return false;
+  std::vector<double> x;
+  for (const auto& s : in.ours->by_step) x.push_back(s.k);
+  using Get = double (*)(const eval::ScopeResult&);
+  struct Metric {
+    const char* title;
+    Get get;
+  };
+  static const Metric kMetrics[] = {
+      {"Semantic Label (nyu40)", [](const eval::ScopeResult& s) { const auto* v = variant(s, "nyu40"); return v ? v->semantic_label.mean_iou : eval::kUndefined; }},
+      {"Semantic Instance AP50 (nyu40)", [](const eval::ScopeResult& s) { const auto* v = variant(s, "nyu40"); return v ? v->semantic_instance.ap50 : eval::kUndefined; }},
+      {"Instance Transfer", [](const eval::ScopeResult& s) { return s.instance_transfer.mean; }},
+      {"Moved-object IT", [](const eval::ScopeResult& s) { return s.instance_transfer.moved_mean; }},
+      {"Moved IT, under 300 points", [](const eval::ScopeResult& s) {
+         return s.instance_transfer.moved_by_size.empty() ? eval::kUndefined : s.instance_transfer.moved_by_size[0].moved_mean; }},
+      {"Unlabelled rate (lower: better)", [](const eval::ScopeResult& s) { return s.instance_transfer.unlabelled_rate; }},
+      {"Wrong-instance rate (lower: better)", [](const eval::ScopeResult& s) { return s.instance_transfer.wrong_instance_rate; }},
+      {"Change report precision", [](const eval::ScopeResult& s) { return s.change_report.scans ? s.change_report.all.precision : eval::kUndefined; }},
+      {"Change report recall", [](const eval::ScopeResult& s) { return s.change_report.scans ? s.change_report.all.recall : eval::kUndefined; }},
+  };
+  std::vector<render::PlotPanel> panels;
+  for (const Metric& m : kMetrics) {
+    render::PlotPanel panel;
+    panel.title = m.title;
+    panel.x = x;
+    render::PlotSeries ours{"engine", {200, 50, 40}, {}}, base{"no-motion baseline", {60, 90, 170}, {}};
+    for (const auto& s : in.ours->by_step) {
+      ours.values.push_back(m.get(s));
+      double b = eval::kUndefined;
+      if (in.baseline)
+        for (const auto& bs : in.baseline->by_step)
+          if (bs.k == s.k) b = m.get(bs);
+      base.values.push_back(b);
+    }
+    panel.series.push_back(std::move(ours));
+    if (in.baseline) panel.series.push_back(std::move(base));
+    panels.push_back(std::move(panel));
+  }
+  render::PlotParams pp;
+  pp.title = "Metrics by step k (all scenes pooled), " + in.dataset;
+  pp.columns = 3;
+  render::writePng(render::plotPanels(panels, pp), png);
+  return true;
 }
 
 }  // namespace rescan::pipeline

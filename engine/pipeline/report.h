@@ -21,6 +21,7 @@ struct ReportInput {
   std::optional<eval::EvalReport> baseline;    // the no-motion baseline on the same scenes
   // Per scene (same order as batch->scenes): picture paths relative to the report's folder (may be empty).
   std::vector<std::vector<std::string>> pictures;
+  std::string by_step_plot;  // the writeByStepPlot picture relative to the report's folder (empty: none)
 };
 
 // The paper's numbers on its own 13-scene dataset (BRIEF section 5): Semantic Label, Semantic Instance
@@ -47,5 +48,11 @@ BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesyst
 
 std::string reportMarkdown(const ReportInput& input);
 std::string reportJson(const ReportInput& input);
+
+// Each metric by step index k (pooled over scenes), the engine beside the no-motion baseline, as a PNG:
+// Semantic Label and AP50 (nyu40), Instance Transfer, moved-object IT (all, and objects under 300 points),
+// unlabelled and wrong-instance rates, change-report precision and recall. Returns false (and writes
+// nothing) when `input.ours` has no step to plot. Throws IoError naming the path when it cannot be written.
+bool writeByStepPlot(const ReportInput& input, const std::filesystem::path& png);
 
 }  // namespace rescan::pipeline
