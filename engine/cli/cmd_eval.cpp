@@ -1,5 +1,5 @@
-// rescan eval <dataset> <predictions>: the paper's three metrics plus the moved-object metric, as tables
-// (stdout) and optionally every number as JSON. rescan export-eval: the ScanNet text layout.
+// rescan eval <dataset> <predictions>: the paper's three metrics plus the moved-object metric and the
+// failure scores (docs/eval_format.md), as tables (stdout) and optionally every number as JSON. rescan export-eval: the ScanNet text layout.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -114,7 +114,9 @@ void runEval(const EvalOptions& o) {
 void addEvalCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("eval",
                                  "Score predictions against a dataset's ground truth: Semantic Label, Semantic "
-                                 "Instance, Instance Transfer and moved-object Instance Transfer (steps k >= 1)");
+                                 "Instance, Instance Transfer and moved-object Instance Transfer (steps k >= 1), overall, "
+                                 "per scene and by step; moved IT by object size, unlabelled and wrong-instance rates, "
+                                 "and the change report (step records beside the predictions) against truth.json");
   auto o = std::make_shared<EvalOptions>();
   cmd->add_option("dataset", o->dataset, "Dataset root (scene_list.txt, <scene>/gt_segmentation/)")->required();
   cmd->add_option("predictions", o->predictions,
