@@ -13,6 +13,11 @@ constexpr Kind kAllKinds[] = {Kind::kChairFourLeg, Kind::kChairSpindle, Kind::kC
                               Kind::kDesk,         Kind::kSofa,         Kind::kBed,         Kind::kNightStand, Kind::kTableLamp,
                               Kind::kFloorLamp,    Kind::kBox,          Kind::kBooks,       Kind::kOtherFurniture, Kind::kCabinet,
                               Kind::kBookshelf,    Kind::kCounter,      Kind::kDoor,        Kind::kWindow,     Kind::kPicture};
+// The props and fittings of the cluttered presets (kWallBlock is made by makeWallBlock).
+constexpr Kind kClutterKinds[] = {Kind::kBottle, Kind::kCup,        Kind::kMonitor,    Kind::kKeyboard, Kind::kPillow,
+                                  Kind::kBag,    Kind::kTowel,      Kind::kClothes,    Kind::kPlant,    Kind::kBin,
+                                  Kind::kTelevision, Kind::kWhiteboard, Kind::kSink, Kind::kToilet, Kind::kBathtub,
+                                  Kind::kRefrigerator, Kind::kShelves, Kind::kClutter};
 
 // Every undirected edge used by exactly two faces, in opposite directions: a closed, consistently wound mesh
 // (parts are disjoint vertex sets, so this holds per part).
@@ -40,7 +45,9 @@ double signedVolume(const TriangleMesh& m) {
 TEST(Furniture, EveryKindIsClosedOutwardAndStandsOnTheFloor) {
   for (std::uint64_t seed = 0; seed < 8; ++seed) {
     Rng rng(seed);
-    for (Kind k : kAllKinds) {
+    std::vector<Kind> kinds(std::begin(kAllKinds), std::end(kAllKinds));
+    kinds.insert(kinds.end(), std::begin(kClutterKinds), std::end(kClutterKinds));
+    for (Kind k : kinds) {
       const Template t = makeTemplate(k, rng, "t");
       const std::string what = std::string(kindName(k)) + " seed " + std::to_string(seed);
       ASSERT_FALSE(t.mesh.empty()) << what;
@@ -53,13 +60,16 @@ TEST(Furniture, EveryKindIsClosedOutwardAndStandsOnTheFloor) {
       const Aabb& b = t.bounds;
       EXPECT_TRUE(b.min == boundsOf(t.mesh.vertices.positions).min && b.max == boundsOf(t.mesh.vertices.positions).max) << what;
       // floor-standing kinds rest on y = 0; wall-mounted ones start at their own origin
-      if (k != Kind::kWindow) {
+      if (k != Kind::kWindow && k != Kind::kWhiteboard) {  // a sill or a pen tray below the origin
         EXPECT_NEAR(b.min.y(), 0.f, 1e-6f) << what;
       }
       EXPECT_LT(b.size().maxCoeff(), 2.7f) << what;
       EXPECT_GT(b.size().minCoeff(), 0.005f) << what;
       if (t.support_height > 0.f) {
-        EXPECT_NEAR(t.support_height, b.max.y(), 0.01f) << what << ": things rest on the top";
+        if (k == Kind::kSofa || k == Kind::kBed || k == Kind::kShelves)  // the seat, the mattress, the top board
+          EXPECT_LE(t.support_height, b.max.y()) << what;
+        else
+          EXPECT_NEAR(t.support_height, b.max.y(), 0.01f) << what << ": things rest on the top";
         EXPECT_LE(t.support_half.x(), 0.5f * b.size().x());
         EXPECT_LE(t.support_half.y(), 0.5f * b.size().z());
       }
