@@ -7,7 +7,9 @@
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
 #include "engine/eval/changes.h"
+#include "engine/eval/evaluate.h"
 #include "engine/eval/metrics.h"
+#include "tests/eval/eval_fixtures.h"
 #include "tests/support/fixtures.h"
 
 namespace rescan::eval {
@@ -76,6 +78,47 @@ TEST(Changes, DisappearedUidsAreMatchedInThePreviousScanAndCreditedOnce) {
   EXPECT_TRUE(std::isnan(r.change_report.moved.precision));
   EXPECT_TRUE(std::isnan(r.change_report.moved.recall));
   EXPECT_NEAR(r.change_report.disappeared.precision, 1.0 / 3.0, 1e-12);
+}
+
+TEST(Changes, DisappearedObjectsOfADatasetAreScoredAgainstTheRemovalsOfTheirStep) {
+  // Step 0: chair 1, cup 2, box 3 and a wall (instance 0). Step 1: the cup is removed, chair 4 is new.
+  // Step 2: chair 4 is removed. The engine's step 1 record: 2 disappeared (right: a step-1 uid is the
+  // GT instance of scan 0), 3 disappeared (false: the box stayed), chair 4 appeared as uid 10 (right).
+  // Its step 2 record: 10 disappeared (right: uid 10 covered GT 4 in scan 1), 3 disappeared (false).
+  using testing::Part;
+  const auto dir = fixtures::freshDir();
+  const PointCloud g0 = testing::lineCloud({{200, 1, 0}, {100, 5, 1}, {50, 40, 2}, {80, 29, 3}});
+  const PointCloud g1 = testing::lineCloud({{200, 1, 0}, {100, 5, 1}, {80, 29, 3}, {90, 5, 4}});
+  const PointCloud g2 = testing::lineCloud({{200, 1, 0}, {100, 5, 1}, {80, 29, 3}});
+  const std::string truth = R"({"steps": [
+    {"k": 0, "objects": [{"instance": 0, "class": 1}, {"instance": 1, "class": 5}, {"instance": 2, "class": 40}, {"instance": 3, "class": 29}],
+     "changes": [], "changed_since_0": []},
+    {"k": 1, "objects": [{"instance": 0, "class": 1}, {"instance": 1, "class": 5}, {"instance": 3, "class": 29}, {"instance": 4, "class": 5}],
+     "changes": [{"instance": 2, "type": "removed"}, {"instance": 4, "type": "new"}], "changed_since_0": [2, 4]},
+    {"k": 2, "objects": [{"instance": 0, "class": 1}, {"instance": 1, "class": 5}, {"instance": 3, "class": 29}],
+     "changes": [{"instance": 4, "type": "removed"}], "changed_since_0": [2, 4]}]})";
+  testing::writeDataset(dir / "data", {{"D", {g0, g1, g2}, {}, truth}});
+  // predictions: right labels, the new chair as uid 10
+  PointCloud p1 = g1, p2 = g2;
+  for (auto& i : p1.instance_id)
+    if (i == 4) i = 10;
+  std::filesystem::create_directories(dir / "pred");
+  io::writePly((dir / "pred" / "D_1.ply").string(), p1);
+  io::writePly((dir / "pred" / "D_2.ply").string(), p2);
+  fs::writeFileAtomic(dir / "pred" / "steps" / "D_1.json",
+                      R"({"changes": [{"uid": 2, "change": "disappeared"}, {"uid": 3, "change": "disappeared"}, {"uid": 10, "change": "appeared"}]})");
+  fs::writeFileAtomic(dir / "pred" / "steps" / "D_2.json",
+                      R"({"changes": [{"uid": 10, "change": "disappeared"}, {"uid": 3, "change": "disappeared"}]})");
+  const EvalReport r = evaluateDataset(dir / "data", dir / "pred");
+  const ChangeReportResult& c = r.overall.change_report;
+  EXPECT_EQ(c.scans, 2u);
+  EXPECT_DOUBLE_EQ(c.disappeared.precision, 0.5);  // 2 of 4 reported
+  EXPECT_DOUBLE_EQ(c.disappeared.recall, 1.0);     // 2 of 2 removals
+  EXPECT_DOUBLE_EQ(c.appeared.precision, 1.0);
+  EXPECT_DOUBLE_EQ(c.appeared.recall, 1.0);
+  ASSERT_EQ(r.by_step.size(), 2u);
+  EXPECT_DOUBLE_EQ(r.by_step[1].change_report.disappeared.precision, 0.5);
+  EXPECT_DOUBLE_EQ(r.by_step[1].change_report.disappeared.recall, 1.0);
 }
 
 TEST(Changes, TruthThresholdsAndUnannotatedObjects) {
