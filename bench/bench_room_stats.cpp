@@ -1,9 +1,12 @@
 // How hard the synthetic rooms are, beside real annotated rescans: for one seed, every scan of the first
-// scenes of the cluttered and the paper presets is generated in memory and measured (points a scan,
+// scenes of a cluttered preset (cluttered or cluttered-long) and of the paper preset is generated in
+// memory and measured (points a scan,
 // median point spacing, annotated objects, classes, share of objects under 300 points, median points an
 // object, unannotated share; engine/synth/scan_stats.h). Prints one table: the real-room range (the
 // ScanNet rescans the cluttered preset is modelled on), then the range (min-max over scans) of each preset.
-//   bench_room_stats [--seed N] [--scenes N] [--paper-scenes N] [--steps N]
+//   bench_room_stats [--preset cluttered|cluttered-long] [--seed N] [--scenes N] [--paper-scenes N] [--steps N]
+// (--scenes defaults to the preset's count; --paper-scenes 0 leaves the paper column out). Every scan's
+// statistics also go to stderr, one line each.
 // Not a timing benchmark: a plain program beside the others (it defines its own main).
 #include <algorithm>
 #include <cstdio>
@@ -49,14 +52,18 @@ PresetStats measure(synth::Preset preset, std::uint64_t seed, int scenes, int st
       out.median_object.add(st.median_object_points);
       out.unannotated_pct.add(100.0 * st.unannotated_share);
       ++out.scans;
-      std::fprintf(stderr, "bench_room_stats: %s step %d: %zu points, %zu objects, %zu classes\n", scene.name.c_str(), k, st.points,
-                   st.objects, st.classes);
+      std::fprintf(stderr,
+                   "bench_room_stats: %s step %d: %zu points, spacing %.2f cm, %zu objects, %zu classes, %.0f %% under 300 points, "
+                   "median %.0f points an object, %.1f %% unannotated (room %.2f x %.2f x %.2f m)\n",
+                   scene.name.c_str(), k, st.points, 100.0 * st.median_spacing, st.objects, st.classes, 100.0 * st.small_object_share,
+                   st.median_object_points, 100.0 * st.unannotated_share, scene.room.width, scene.room.depth, scene.room.height);
     }
   }
   return out;
 }
 
 std::string cell(const Range& r, const char* f) {
+  if (r.lo > r.hi) return "-";  // no scans
   char a[32], b[32];
   std::snprintf(a, sizeof a, f, r.lo);
   std::snprintf(b, sizeof b, f, r.hi);
@@ -67,23 +74,31 @@ std::string cell(const Range& r, const char* f) {
 
 int main(int argc, char** argv) {
   std::uint64_t seed = 1;
-  int scenes = 5, paper_scenes = 2, steps = 0;
+  int scenes = 0, paper_scenes = 2, steps = 0;
+  std::string preset_name = "cluttered";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--seed") seed = std::strtoull(argv[i + 1], nullptr, 10);
     else if (a == "--scenes") scenes = std::atoi(argv[i + 1]);
     else if (a == "--paper-scenes") paper_scenes = std::atoi(argv[i + 1]);
     else if (a == "--steps") steps = std::atoi(argv[i + 1]);
+    else if (a == "--preset") preset_name = argv[i + 1];
     else {
-      std::fprintf(stderr, "bench_room_stats: unknown option '%s' (--seed, --scenes, --paper-scenes, --steps)\n", a.c_str());
+      std::fprintf(stderr, "bench_room_stats: unknown option '%s' (--preset, --seed, --scenes, --paper-scenes, --steps)\n", a.c_str());
       return 2;
     }
   }
-  const PresetStats c = measure(synth::Preset::kCluttered, seed, scenes, steps);
+  if (preset_name != "cluttered" && preset_name != "cluttered-long") {
+    std::fprintf(stderr, "bench_room_stats: --preset must be cluttered or cluttered-long, not '%s'\n", preset_name.c_str());
+    return 2;
+  }
+  const synth::Preset preset = synth::parsePreset(preset_name);
+  if (scenes <= 0) scenes = synth::presetSceneCount(preset);
+  const PresetStats c = measure(preset, seed, scenes, steps);
   const PresetStats p = measure(synth::Preset::kPaper, seed, paper_scenes, 0);
-  std::printf("Room statistics, seed %llu (min-max over scans; cluttered: %zu scans of %d scenes, paper: %zu scans of %d scenes)\n\n",
-              static_cast<unsigned long long>(seed), c.scans, scenes, p.scans, paper_scenes);
-  std::printf("| %-36s | %-16s | %-16s | %-16s |\n", "statistic", "real rooms", "cluttered", "paper");
+  std::printf("Room statistics, seed %llu (min-max over scans; %s: %zu scans of %d scenes, paper: %zu scans of %d scenes)\n\n",
+              static_cast<unsigned long long>(seed), preset_name.c_str(), c.scans, scenes, p.scans, paper_scenes);
+  std::printf("| %-36s | %-16s | %-16s | %-16s |\n", "statistic", "real rooms", preset_name.c_str(), "paper");
   std::printf("| %-36s | %-16s | %-16s | %-16s |\n", "---", "---", "---", "---");
   auto row = [](const char* name, const char* real, const std::string& a, const std::string& b) {
     std::printf("| %-36s | %-16s | %-16s | %-16s |\n", name, real, a.c_str(), b.c_str());

@@ -50,7 +50,7 @@ void addSynthCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("synth", "Write a synthetic rescan benchmark (rooms scanned again and again while furniture moves)");
   auto o = std::make_shared<SynthOptions>();
   cmd->add_option("--preset", o->preset,
-                  "tiny (1 scene, seconds), paper (13 scenes, 45 scans), large (big rooms, 40+ objects), cluttered (5 rooms "
+                  "tiny (1 scene, seconds), paper (13 scenes, 45 scans), large (big rooms, 40+ objects), cluttered (8 rooms "
                   "like real annotated rescans: 40-65 objects, props, unannotated clutter, 2.5 cm, 4 steps), "
                   "cluttered-long (3 of those rooms, 10 steps each)")
       ->check(CLI::IsMember({"tiny", "paper", "large", "cluttered", "cluttered-long"}))

@@ -56,7 +56,7 @@ int presetSceneCount(Preset p) {
     case Preset::kTiny: return 1;
     case Preset::kPaper: return 13;
     case Preset::kLarge: return 2;
-    case Preset::kCluttered: return 5;
+    case Preset::kCluttered: return 8;
     case Preset::kClutteredLong: return 3;
   }
   return 1;
@@ -79,8 +79,10 @@ SceneParams clutteredSceneParams(int index, int steps) {
   s.steps = steps;
   RoomParams& r = s.room;
   MotionParams& m = s.motion;
-  r.min_width = r.min_depth = 5.0f;
+  r.min_width = r.min_depth = 4.5f;
   r.max_width = r.max_depth = 7.5f;
+  r.min_surface = 102.f;  // floor + walls, m²: about 75-115 k points a full capture at 2.5 cm (a rescan
+  r.max_surface = 110.f;  // misses some, and a region is left out of a capture over 100 k)
   r.min_height = 2.5f;
   r.max_height = 3.2f;
   r.l_shape_probability = 0.3f;
@@ -103,9 +105,13 @@ SceneParams clutteredSceneParams(int index, int steps) {
   r.shelves = {1, 2};
   r.televisions = {0, 1};
   r.whiteboards = {0, 1};
-  r.props_per_support = {4, 6};
-  r.floor_props = {5, 8};
-  r.clutter = {11, 15};
+  r.props_per_support = {1, 6};
+  r.floor_props = {3, 6};
+  r.objects = {50, 58};          // a rescan misses some: 41-62 a scan
+  r.small_prop_share = 0.15f;    // with pictures and hidden furniture, 15-40 % of the objects under 300 points
+  r.small_prop_area = 0.45f;
+  r.class_budget = 23;           // a new object may add one more: 13-24 a scan
+  r.clutter = {4, 6};            // about 1-3 % of the points; the scan tops it up to 4-5 %
   r.clutter_on_support = 0.5f;
   switch (index % 5) {
     case 0:  // bedroom with a desk and a wash corner
@@ -137,7 +143,8 @@ SceneParams clutteredSceneParams(int index, int steps) {
   m.moves = {1, 8};
   m.swaps = {0, 2};
   m.removals = {0, 2};
-  m.additions = {0, 1};
+  m.additions = {0, 2};
+  m.remove_unloaded = true;
   m.min_distance = 0.3f;
   m.max_distance = 2.0f;
   m.carrier_move_probability = 0.6f;
@@ -275,7 +282,7 @@ ScanParams presetScanParams(Preset p) {
     // mesh-vertex density (2.5 cm) from a coarser camera; partial, noisy, re-coloured rescans
     s.camera.width = 384;
     s.camera.height = 288;
-    s.path.min_frames = 40;
+    s.path.min_frames = 90;  // small rooms too are walked slowly enough to see most surfaces
     s.path.max_frames = 140;
     s.spacing = 0.025f;
     s.fusion_voxel = 0.012f;
@@ -284,6 +291,10 @@ ScanParams presetScanParams(Preset p) {
     s.variation.color_gain = 0.04f;
     s.variation.missing_min = 0.05f;
     s.variation.missing_max = 0.15f;
+    s.variation.points_min = 72000;
+    s.variation.points_max = 100000;
+    s.variation.unannotated_min = 0.042f;
+    s.variation.unannotated_max = 0.048f;
     return s;
   }
   // a full-room walk takes 40-140 frames: 512 x 384 pixels keep it fast and still sample every surface

@@ -17,7 +17,7 @@ enum class Preset {
   kLarge,  // 2 scenes of 8-10 m rooms with 40+ objects, 4 steps each, 640x480, 1 cm
   // Rooms like real annotated rescans (docs/truth_format.md "Cluttered presets"): 40-65 objects in 20+
   // classes, props on every support, 5 % unannotated clutter, 2.5 cm spacing, partial noisy rescans.
-  kCluttered,      // 5 scenes, 4 steps each
+  kCluttered,      // 8 scenes, 4 steps each
   kClutteredLong,  // the same rooms, one 10-step sequence each (its first 4 steps are kCluttered's)
 };
 // "tiny" | "paper" | "large" | "cluttered" | "cluttered-long"; InvalidArgument otherwise

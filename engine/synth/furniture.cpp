@@ -382,7 +382,7 @@ void cup(Template& t, Rng& rng) {
 }
 
 void monitor(Template& t, Rng& rng) {
-  const float hx = u(rng, 0.24f, 0.32f), h = u(rng, 0.3f, 0.4f), stem = u(rng, 0.1f, 0.14f);
+  const float hx = u(rng, 0.26f, 0.34f), h = u(rng, 0.32f, 0.42f), stem = u(rng, 0.1f, 0.14f);
   const Rgb body = metal(rng), screen = {25, 25, 30};
   appendBox(t.mesh, {-0.1f, 0.f, -0.09f}, {0.1f, 0.015f, 0.09f}, body);       // foot
   appendBox(t.mesh, {-0.025f, 0.015f, -0.04f}, {0.025f, stem + 0.05f, -0.015f}, body);
@@ -397,14 +397,14 @@ void keyboard(Template& t, Rng& rng) {
 }
 
 void pillow(Template& t, Rng& rng) {
-  const float hx = u(rng, 0.2f, 0.3f), hz = u(rng, 0.16f, 0.22f), h = u(rng, 0.08f, 0.14f);
+  const float hx = u(rng, 0.24f, 0.34f), hz = u(rng, 0.2f, 0.27f), h = u(rng, 0.1f, 0.16f);
   const Rgb c = fabric(rng);
   appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, h, hz}, c);
   appendBox(t.mesh, {-hx + 0.03f, h, -hz + 0.03f}, {hx - 0.03f, h + 0.02f, hz - 0.03f}, c);  // puffed middle
 }
 
 void bag(Template& t, Rng& rng) {
-  const float hx = u(rng, 0.15f, 0.25f), hz = u(rng, 0.07f, 0.13f), h = u(rng, 0.25f, 0.4f);
+  const float hx = u(rng, 0.2f, 0.3f), hz = u(rng, 0.09f, 0.15f), h = u(rng, 0.32f, 0.48f);
   const Rgb c = pick(rng, {{40, 40, 45}, {120, 70, 40}, {60, 80, 130}, {150, 40, 40}, {90, 100, 70}}, 10.0);
   appendBox(t.mesh, {-hx, 0.f, -hz}, {hx, h, hz}, c);
   appendBox(t.mesh, {-0.6f * hx, h, -0.01f}, {-0.5f * hx, h + 0.1f, 0.01f}, darker(c));  // handle
@@ -413,7 +413,7 @@ void bag(Template& t, Rng& rng) {
 }
 
 void towel(Template& t, Rng& rng) {
-  const float hx = u(rng, 0.15f, 0.22f), hz = u(rng, 0.1f, 0.16f);
+  const float hx = u(rng, 0.2f, 0.3f), hz = u(rng, 0.14f, 0.2f);
   const int n = 1 + static_cast<int>(rng.index(3));
   const Rgb c = pick(rng, {{245, 245, 245}, {200, 60, 60}, {70, 120, 180}, {230, 210, 160}}, 8.0);
   for (int i = 0; i < n; ++i) appendBox(t.mesh, {-hx, i * 0.04f, -hz}, {hx, (i + 1) * 0.04f - 0.002f, hz}, i % 2 ? darker(c, 0.92) : c);
@@ -423,14 +423,14 @@ void clothes(Template& t, Rng& rng) {
   const int n = 2 + static_cast<int>(rng.index(3));
   float y = 0.f;
   for (int i = 0; i < n; ++i) {
-    const float hx = u(rng, 0.12f, 0.25f), hz = u(rng, 0.1f, 0.2f), th = u(rng, 0.02f, 0.05f);
+    const float hx = u(rng, 0.18f, 0.32f), hz = u(rng, 0.15f, 0.26f), th = u(rng, 0.03f, 0.06f);
     appendYawedBox(t.mesh, {u(rng, -0.05f, 0.05f), y + 0.5f * th, u(rng, -0.05f, 0.05f)}, {hx, 0.5f * th, hz}, u(rng, -0.6f, 0.6f), fabric(rng));
     y += th;
   }
 }
 
 void plant(Template& t, Rng& rng) {
-  const bool big = rng.uniform() < 0.4;
+  const bool big = rng.uniform() < 0.6;
   const float pr = big ? u(rng, 0.12f, 0.18f) : u(rng, 0.05f, 0.08f), ph = big ? u(rng, 0.25f, 0.35f) : u(rng, 0.08f, 0.12f);
   appendCylinder(t.mesh, {0.f, 0.f, 0.f}, pr, ph, 14, pick(rng, {{170, 90, 60}, {230, 230, 225}, {60, 60, 60}}, 8.0));
   const Rgb leaf = pick(rng, {{50, 120, 50}, {70, 140, 60}, {40, 100, 60}}, 12.0);
@@ -443,7 +443,7 @@ void plant(Template& t, Rng& rng) {
 }
 
 void bin(Template& t, Rng& rng) {
-  const float r = u(rng, 0.12f, 0.17f), h = u(rng, 0.28f, 0.42f);
+  const float r = u(rng, 0.15f, 0.2f), h = u(rng, 0.36f, 0.5f);
   appendCylinder(t.mesh, {0.f, 0.f, 0.f}, r, h, 16, pick(rng, {{60, 60, 60}, {200, 200, 200}, {60, 90, 140}, {40, 120, 60}}));
   appendCylinder(t.mesh, {0.f, h, 0.f}, r + 0.01f, 0.02f, 16, {50, 50, 50});  // rim
 }

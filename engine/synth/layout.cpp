@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <set>
 #include <string>
 
 namespace rescan::synth {
@@ -123,6 +124,7 @@ class Placer {
 
   Rng& rng() { return rng_; }
   Layout& layout() { return l_; }
+  const Layout& layoutConst() const { return l_; }
 
  private:
   Layout& l_;
@@ -382,21 +384,74 @@ int propTemplate(Placer& pl, Kind kind, float copy_probability) {
   return pl.templateFor(kind, pl.rng().uniform() < copy_probability);
 }
 
-// Up to `n` things of `kinds` on the support of instance `carrier` at `level`, each tried a few times.
-void dressSurface(Placer& pl, const ObjectState carrier, float level, float clearance, int n, const std::vector<Kind>& kinds,
-                  float copy_probability) {
-  Rng& rng = pl.rng();
-  for (int i = 0; i < n; ++i) {
-    const int t = propTemplate(pl, kinds[rng.index(kinds.size())], copy_probability);
-    if (pl.tmpl(t).bounds.max.y() > clearance) continue;
-    for (int a = 0; a < 25; ++a)
-      if (pl.tryAddOne(t, pl.randomOnLevel(carrier.template_index, carrier.pose, t, level), carrier.instance)) break;
+// Annotated objects of the room so far: not walls, floor or unannotated clutter (as scanStatistics counts).
+int annotatedObjects(const Placer& pl) {
+  int n = 0;
+  for (const ObjectState& o : pl.layoutConst().objects) {
+    const std::int32_t c = pl.tmpl(o.template_index).class_id;
+    n += c != 0 && c != 1 && c != 2;
   }
+  return n;
 }
+
+// The box of a template seen from above and the sides, m²: about what a scan of it can show.
+float shownArea(const Template& t) {
+  const Vec3f s = t.bounds.size();
+  return s.x() * s.z() + 2.f * (s.x() + s.z()) * s.y();
+}
+
+// Which prop kinds a room may use: those of classes it already has, and of new classes while there are
+// fewer than class_budget (in a random order, so rooms differ in which).
+std::vector<Kind> allowedPropKinds(Placer& pl, const RoomParams& p, std::vector<Kind> kinds) {
+  if (p.class_budget <= 0) return kinds;
+  std::set<std::int32_t> classes;
+  for (const ObjectState& o : pl.layoutConst().objects)
+    if (pl.tmpl(o.template_index).class_id > 0) classes.insert(pl.tmpl(o.template_index).class_id);
+  Rng& rng = pl.rng();
+  for (std::size_t i = kinds.size(); i > 1; --i) std::swap(kinds[i - 1], kinds[rng.index(i)]);
+  std::vector<Kind> out;
+  for (Kind k : kinds) {
+    const std::int32_t c = classOf(k);
+    if (classes.count(c) || static_cast<int>(classes.size()) < p.class_budget) {
+      classes.insert(c);
+      out.push_back(k);
+    }
+  }
+  return out;
+}
+
+bool allowed(const std::vector<Kind>& kinds, Kind k) { return std::find(kinds.begin(), kinds.end(), k) != kinds.end(); }
 
 void addProps(Placer& pl, const RoomParams& p) {
   Layout& l = pl.layout();
   Rng& rng = pl.rng();
+  static constexpr Kind kAll[] = {Kind::kMonitor, Kind::kKeyboard, Kind::kCup,    Kind::kBottle, Kind::kBooks,  Kind::kPlant,
+                                  Kind::kBox,     Kind::kBag,      Kind::kClothes, Kind::kPillow, Kind::kTowel, Kind::kBin};
+  const std::vector<Kind> ok = allowedPropKinds(pl, p, std::vector<Kind>(std::begin(kAll), std::end(kAll)));
+  const int target = p.objects.max > 0 ? p.objects.draw(rng) : 0;
+  const int have = annotatedObjects(pl);
+  const int small_cap = target > 0 ? static_cast<int>(std::lround(p.small_prop_share * std::max(0, target - have))) : 1 << 30;
+  int small = 0;
+  auto full = [&] { return target > 0 && annotatedObjects(pl) >= target; };
+  // A prop template of one of `kinds` (allowed, and small only while the cap allows), or -1.
+  auto pickProp = [&](const std::vector<Kind>& kinds) {
+    for (int a = 0; a < 6; ++a) {
+      const Kind k = kinds[rng.index(kinds.size())];
+      if (!allowed(ok, k)) continue;
+      const int t = propTemplate(pl, k, p.prop_copy_probability);
+      if (shownArea(pl.tmpl(t)) < p.small_prop_area && small >= small_cap) continue;
+      return t;
+    }
+    return -1;
+  };
+
+  // support levels: (carrier, height, clearance, kinds)
+  struct Level {
+    ObjectState carrier;
+    float y, clearance;
+    std::vector<Kind> kinds;
+  };
+  std::vector<Level> levels;
   const std::vector<ObjectState> furniture = l.objects;  // supports placed so far (props do not carry props)
   for (const ObjectState& o : furniture) {
     const Template& t = pl.tmpl(o.template_index);
@@ -404,25 +459,52 @@ void addProps(Placer& pl, const RoomParams& p) {
     const std::vector<Kind> kinds = propsFor(t.kind);
     if (kinds.empty()) continue;
     const float top_clearance = t.kind == Kind::kBookshelf ? 0.f : l.room.height - 0.3f - static_cast<float>(o.pose.t.y()) - t.support_height;
-    std::vector<std::pair<float, float>> levels;  // (height, clearance)
-    for (float y : t.shelf_levels) levels.push_back({y, t.shelf_clearance});
-    levels.push_back({t.support_height, std::min(0.6f, top_clearance)});
-    for (const auto& [y, clear] : levels) dressSurface(pl, o, y, clear, p.props_per_support.draw(rng), kinds, p.prop_copy_probability);
+    for (float y : t.shelf_levels) levels.push_back({o, y, t.shelf_clearance, kinds});
+    levels.push_back({o, t.support_height, std::min(0.6f, top_clearance), kinds});
   }
+
   static constexpr Kind kFloor[] = {Kind::kBag, Kind::kBin, Kind::kPlant, Kind::kBox, Kind::kBin, Kind::kBag};
-  for (int i = p.floor_props.draw(rng); i > 0; --i) {
-    const Kind k = kFloor[rng.index(std::size(kFloor))];
-    const int t = propTemplate(pl, k, p.prop_copy_probability);
+  const std::vector<Kind> floor_kinds(std::begin(kFloor), std::end(kFloor));
+  auto floorProp = [&] {
+    const int t = pickProp(floor_kinds);
+    if (t < 0) return;
     const bool near_wall = rng.uniform() < 0.7;
-    pl.place([&] {
-      const Template& tt = pl.tmpl(t);
-      if (near_wall) {
-        const int w = pl.randomWall();
-        return std::vector<Placer::Member>{{t, wallPose(l.room, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), f(rng, 0.02f, 0.15f)), -1, false}};
+    if (pl.place([&] {
+          const Template& tt = pl.tmpl(t);
+          if (near_wall) {
+            const int w = pl.randomWall();
+            return std::vector<Placer::Member>{{t, wallPose(l.room, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), f(rng, 0.02f, 0.15f)), -1, false}};
+          }
+          return std::vector<Placer::Member>{{t, pl.freePose(f(rng, -kPi, kPi)), -1, false}};
+        }) &&
+        shownArea(pl.tmpl(t)) < p.small_prop_area)
+      ++small;
+  };
+  // One prop on `lv`, tried at a few spots; whether it was placed.
+  auto levelProp = [&](const Level& lv) {
+    const int t = pickProp(lv.kinds);
+    if (t < 0 || pl.tmpl(t).bounds.max.y() > lv.clearance) return false;
+    for (int a = 0; a < 25; ++a)
+      if (pl.tryAddOne(t, pl.randomOnLevel(lv.carrier.template_index, lv.carrier.pose, t, lv.y), lv.carrier.instance)) {
+        small += shownArea(pl.tmpl(t)) < p.small_prop_area;
+        return true;
       }
-      return std::vector<Placer::Member>{{t, pl.freePose(f(rng, -kPi, kPi)), -1, false}};
-    });
+    return false;
+  };
+
+  if (target <= 0) {  // a drawn number of props on every level and the floor
+    for (int i = p.floor_props.draw(rng); i > 0; --i) floorProp();
+    for (const Level& lv : levels)
+      for (int i = p.props_per_support.draw(rng); i > 0; --i) levelProp(lv);
+    return;
   }
+  for (int i = p.floor_props.draw(rng); i > 0 && !full(); --i) floorProp();
+  for (int round = 0; round < p.props_per_support.max && !full(); ++round)
+    for (const Level& lv : levels) {
+      if (full()) break;
+      levelProp(lv);
+    }
+  for (int a = 0; a < 40 && !full(); ++a) floorProp();
 }
 
 // Unannotated things: on a random support (carried: they move and vanish with it) or on the floor.
@@ -526,6 +608,14 @@ Layout generateLayout(const RoomParams& p, Rng& rng) {
   l.room.width = f(rng, p.min_width, p.max_width);
   l.room.depth = f(rng, p.min_depth, p.max_depth);
   l.room.height = f(rng, p.min_height, p.max_height);
+  if (p.max_surface > 0.f) {
+    // scale k of width and depth so that floor + walls = S: w d k^2 + 2 (w + d) h k - S = 0
+    const float S = f(rng, p.min_surface, p.max_surface);
+    const double a = static_cast<double>(l.room.width) * l.room.depth, b = 2.0 * (l.room.width + l.room.depth) * l.room.height;
+    const double k = (-b + std::sqrt(b * b + 4.0 * a * S)) / (2.0 * a);
+    l.room.width = std::clamp(static_cast<float>(k * l.room.width), p.min_width, p.max_width);
+    l.room.depth = std::clamp(static_cast<float>(k * l.room.depth), p.min_depth, p.max_depth);
+  }
   l.room.wall_thickness = p.wall_thickness;
   Placer pl(l, rng, p);
   addStructure(pl, p);

@@ -92,6 +92,20 @@ struct RoomParams {
   IntRange clutter{0, 0};                    // unannotated things (class 0, no instance id in the scans)
   float clutter_on_support = 0.5f;           // share of them resting on a support (they move with it)
   float prop_copy_probability = 0.4f;        // a prop is one more copy of a template already in the room
+  // Room size and object counts held to what a scan of it should hold (all off by default):
+  float min_surface = 0.f, max_surface = 0.f;  // m², floor plus walls: when max_surface > 0 the drawn width
+                                             // and depth are scaled (aspect kept, then clamped to their
+                                             // ranges) to a surface drawn in this range, since the points
+                                             // of a scan grow with it
+  IntRange objects{0, 0};                    // annotated objects a room (not walls, floor, clutter): props
+                                             // go round the support levels, one a level a round (up to
+                                             // props_per_support.max rounds), then onto the floor, until
+                                             // the drawn count is reached; {0, 0}: props_per_support only
+  float small_prop_share = 1.f;              // at most this share of the objects count's props are small
+  float small_prop_area = 0.3f;              // m²: a prop whose bounding box shows less (top and sides)
+                                             // is small (a cup, bottle, keyboard, a few books)
+  int class_budget = 0;                      // classes a room at most (walls and floor included): prop
+                                             // kinds of classes beyond it are left out; 0: no limit
 };
 
 struct Layout {

@@ -174,7 +174,8 @@ Step advanceStep(const Step& prev, const Step& first, std::vector<Template>& tem
 
   // Removals first: they free floor space for the moves.
   for (int i = p.removals.draw(rng); i > 0; --i) {
-    const auto c = m.candidates(false);
+    auto c = m.candidates(false);
+    if (p.remove_unloaded) std::erase_if(c, [&](std::int32_t x) { return !carriedBy(s.objects, x).empty(); });
     if (c.empty()) break;
     m.remove(pickOne(c, rng));
   }

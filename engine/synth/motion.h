@@ -41,6 +41,8 @@ struct MotionParams {
   float carrier_move_probability = 0.4f;  // a move picks an object with things on it, when there is one
   float copy_probability = 0.5f;          // a new object is one more copy of a template already there
   bool swap_similar = false;              // swaps also pair objects of the same kind that differ in shape
+  bool remove_unloaded = false;           // removals pick only objects with nothing resting on them, so a
+                                          // long sequence does not empty the room's supports
   float margin = 0.03f;                   // metres between footprints
   int attempts = 300;                     // tries per change before it is dropped
 };

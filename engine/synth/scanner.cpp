@@ -404,29 +404,12 @@ ScanResult scanMesh(const TriangleMesh& mesh, std::span<const Pose> path, const 
   return out;
 }
 
-void varyScan(PointCloud& cloud, const ScanVariationParams& v, int k, std::uint64_t seed) {
-  if (!(v.noise_min >= 0.f && v.noise_min <= v.noise_max) || !(v.color_gain >= 0.f && v.color_gain < 1.f) ||
-      !(v.missing_min >= 0.f && v.missing_min <= v.missing_max && v.missing_max < 1.f))
-    throw InvalidArgument("varyScan: needs 0 <= noise_min <= noise_max, 0 <= color_gain < 1, 0 <= missing_min <= missing_max < 1");
-  Rng rng(seed);
-  const double sigma = rng.uniform(v.noise_min, v.noise_max);
-  double gain[3];
-  for (double& g : gain) g = rng.uniform(1.0 - v.color_gain, 1.0 + v.color_gain);
-  const double missing = rng.uniform(v.missing_min, v.missing_max);
-  const bool wedge = rng.uniform() < 0.5;
-  const double angle0 = rng.uniform(0.0, 2 * kPi);
+namespace {
+
+// Leaves out the points of a region: a wedge around a point near the middle of the room, or a disc around
+// a random point; its size is the quantile of the points' key that leaves out exactly `missing`.
+void missRegion(PointCloud& cloud, double missing, bool wedge, double angle0, Rng& rng) {
   const std::size_t n = cloud.size();
-  if (v.noise_max > 0.f)
-    for (std::size_t i = 0; i < n; ++i) {
-      PixelRng r{hashIndex(seed, i)};
-      cloud.positions[i] += Vec3f(static_cast<float>(sigma * r.normal()), static_cast<float>(sigma * r.normal()), static_cast<float>(sigma * r.normal()));
-    }
-  if (v.color_gain > 0.f && cloud.hasColors())
-    for (auto& c : cloud.colors)
-      for (std::size_t ch = 0; ch < 3; ++ch) c[ch] = byte(c[ch] * gain[ch]);
-  if (k < 1 || !(v.missing_max > 0.f) || n == 0) return;
-  // The missing region: a wedge around a point near the middle of the room, or a disc around a random
-  // point; its size is the quantile of the points' key that leaves out exactly the drawn share.
   const Aabb box = boundsOf(cloud.positions);
   const Vec3f mid = box.center();
   const Vec3f apex(static_cast<float>(mid.x() + rng.uniform(-0.25, 0.25) * box.size().x()), 0.f,
@@ -455,13 +438,101 @@ void varyScan(PointCloud& cloud, const ScanVariationParams& v, int k, std::uint6
   cloud = subset(cloud, keep);
 }
 
+// Until the unannotated share (class 0, no instance) reaches one drawn in [unannotated_min, max]: the wall
+// and floor points nearest to a random one of them, a patch at a time, lose their labels.
+void unannotatePatches(PointCloud& cloud, const ScanVariationParams& v, std::uint64_t seed) {
+  Rng rng(seed);
+  const double target = rng.uniform(v.unannotated_min, v.unannotated_max);
+  const std::size_t n = cloud.size();
+  std::size_t have = 0;
+  std::vector<std::uint32_t> structure;  // walls and floor
+  for (std::size_t i = 0; i < n; ++i) {
+    have += cloud.class_id[i] == 0 && cloud.instance_id[i] == kNoInstance;
+    if (cloud.class_id[i] == 1 || cloud.class_id[i] == 2) structure.push_back(static_cast<std::uint32_t>(i));
+  }
+  auto need = static_cast<std::ptrdiff_t>(std::llround(target * static_cast<double>(n))) - static_cast<std::ptrdiff_t>(have);
+  std::vector<double> d2(structure.size());
+  while (need > 0 && !structure.empty()) {
+    // a patch of 0.4-1.2 % of the scan (a few square metres at mesh-vertex density), the last one smaller
+    const auto size = std::min<std::ptrdiff_t>(
+        {need, static_cast<std::ptrdiff_t>(structure.size()), std::max<std::ptrdiff_t>(1, static_cast<std::ptrdiff_t>(rng.uniform(0.004, 0.012) * static_cast<double>(n)))});
+    const Vec3f c = cloud.positions[structure[rng.index(structure.size())]];
+    std::vector<std::size_t> order(structure.size());
+    for (std::size_t j = 0; j < structure.size(); ++j) {
+      order[j] = j;
+      d2[j] = static_cast<double>((cloud.positions[structure[j]] - c).squaredNorm());
+    }
+    std::nth_element(order.begin(), order.begin() + (size - 1), order.end(),
+                     [&](std::size_t x, std::size_t y) { return d2[x] != d2[y] ? d2[x] < d2[y] : structure[x] < structure[y]; });
+    std::vector<char> taken(structure.size(), 0);
+    for (std::ptrdiff_t j = 0; j < size; ++j) {
+      const std::uint32_t i = structure[order[static_cast<std::size_t>(j)]];
+      cloud.class_id[i] = 0;
+      cloud.instance_id[i] = kNoInstance;
+      taken[order[static_cast<std::size_t>(j)]] = 1;
+    }
+    std::vector<std::uint32_t> rest;
+    rest.reserve(structure.size() - static_cast<std::size_t>(size));
+    for (std::size_t j = 0; j < structure.size(); ++j)
+      if (!taken[j]) rest.push_back(structure[j]);
+    structure = std::move(rest);
+    d2.resize(structure.size());
+    need -= size;
+  }
+}
+
+}  // namespace
+
+void varyScan(PointCloud& cloud, const ScanVariationParams& v, int k, std::uint64_t seed) {
+  if (!(v.noise_min >= 0.f && v.noise_min <= v.noise_max) || !(v.color_gain >= 0.f && v.color_gain < 1.f) ||
+      !(v.missing_min >= 0.f && v.missing_min <= v.missing_max && v.missing_max < 1.f))
+    throw InvalidArgument("varyScan: needs 0 <= noise_min <= noise_max, 0 <= color_gain < 1, 0 <= missing_min <= missing_max < 1");
+  if (!(v.unannotated_min >= 0.f && v.unannotated_min <= v.unannotated_max && v.unannotated_max < 1.f))
+    throw InvalidArgument("varyScan: needs 0 <= unannotated_min <= unannotated_max < 1");
+  Rng rng(seed);
+  const double sigma = rng.uniform(v.noise_min, v.noise_max);
+  double gain[3];
+  for (double& g : gain) g = rng.uniform(1.0 - v.color_gain, 1.0 + v.color_gain);
+  const double missing = rng.uniform(v.missing_min, v.missing_max);
+  const bool wedge = rng.uniform() < 0.5;
+  const double angle0 = rng.uniform(0.0, 2 * kPi);
+  const std::size_t n = cloud.size();
+  if (v.noise_max > 0.f)
+    for (std::size_t i = 0; i < n; ++i) {
+      PixelRng r{hashIndex(seed, i)};
+      cloud.positions[i] += Vec3f(static_cast<float>(sigma * r.normal()), static_cast<float>(sigma * r.normal()), static_cast<float>(sigma * r.normal()));
+    }
+  if (v.color_gain > 0.f && cloud.hasColors())
+    for (auto& c : cloud.colors)
+      for (std::size_t ch = 0; ch < 3; ++ch) c[ch] = byte(c[ch] * gain[ch]);
+  double miss = k >= 1 ? missing : 0.0;
+  if (v.points_max > 0 && n > 0) {
+    const double nd = static_cast<double>(n);
+    const double lo = 1.0 - static_cast<double>(v.points_max) / nd, hi = 1.0 - static_cast<double>(v.points_min) / nd;
+    if (k >= 1) miss = std::clamp(std::clamp(miss, lo, std::max(lo, hi)), static_cast<double>(v.missing_min), static_cast<double>(v.missing_max));
+    else if (lo > 0.0) miss = std::min(lo, static_cast<double>(v.missing_max));
+  }
+  if (v.missing_max > 0.f && miss > 0.0 && n > 0) missRegion(cloud, miss, wedge, angle0, rng);
+  if (v.unannotated_max > 0.f && cloud.hasClasses() && cloud.hasInstances()) unannotatePatches(cloud, v, hashIndex(seed, 0x0A770000));
+}
+
 ScanResult scanScene(const SyntheticScene& scene, int k, const ScanParams& params, std::uint64_t seed) {
   if (k < 0 || k >= static_cast<int>(scene.steps.size())) throw InvalidArgument("scanScene: no step " + std::to_string(k));
   const std::vector<ObjectBox> boxes = stepBoxes(scene, k);
   const auto uk = static_cast<std::uint64_t>(k);
+  const TriangleMesh built = uk < scene.meshes.size() ? TriangleMesh{} : stepMesh(scene, k);  // a scene built by hand
+  const TriangleMesh& mesh = uk < scene.meshes.size() ? scene.meshes[uk] : built;
   const std::vector<Pose> path = cameraPath(scene.room, boxes, params.path, hashIndex(seed, 0xCA3E7A00 + uk));
-  ScanResult out = uk < scene.meshes.size() ? scanMesh(scene.meshes[uk], path, params, hashIndex(seed, 0x5CA40000 + uk))
-                                            : scanMesh(stepMesh(scene, k), path, params, hashIndex(seed, 0x5CA40000 + uk));  // a scene built by hand
+  ScanResult out = scanMesh(mesh, path, params, hashIndex(seed, 0x5CA40000 + uk));
+  // A walk that saw too little of the room for the wanted points (points_min, before the missing region)
+  // is walked again on another path, as an operator would; the fullest capture is kept.
+  const ScanVariationParams& v = params.variation;
+  const double want = static_cast<double>(v.points_min) / (1.0 - static_cast<double>(v.missing_min));
+  for (std::uint64_t retry = 1; v.points_min > 0 && retry <= 3 && static_cast<double>(out.cloud.size()) < want; ++retry) {
+    const std::vector<Pose> again = cameraPath(scene.room, boxes, params.path, hashIndex(seed, 0xCA3E7A00 + uk + (retry << 32)));
+    ScanResult r = scanMesh(mesh, again, params, hashIndex(seed, 0x5CA40000 + uk + (retry << 32)));
+    if (r.cloud.size() > out.cloud.size()) out = std::move(r);
+  }
   if (params.variation.enabled()) varyScan(out.cloud, params.variation, k, hashIndex(seed, 0x7A41A000 + uk));
   return out;
 }

@@ -57,11 +57,21 @@ struct ScanVariationParams {
   float color_gain = 0.f;                      // each colour channel scaled by a gain drawn in [1 - g, 1 + g]
   float missing_min = 0.f, missing_max = 0.f;  // share of the points a rescan (step k >= 1) misses: a wedge
                                                // seen from a point in the room, or a disc on the floor plan
-  bool enabled() const { return noise_max > 0.f || color_gain > 0.f || missing_max > 0.f; }
+  std::size_t points_min = 0, points_max = 0;  // when points_max > 0, the missing share is moved (within
+                                               // [missing_min, missing_max]) towards leaving this many points;
+                                               // a first scan (k = 0) with more than points_max misses a region too;
+                                               // scanScene walks again (up to 3 other paths) when a capture has
+                                               // under points_min / (1 - missing_min)
+  float unannotated_min = 0.f, unannotated_max = 0.f;  // share of the points without annotation (class 0,
+                                               // no instance) a scan has at least, drawn per scan: when the
+                                               // unannotated objects give less, patches of wall and floor
+                                               // are left unannotated too, as annotators skip bits of them
+  bool enabled() const { return noise_max > 0.f || color_gain > 0.f || missing_max > 0.f || unannotated_max > 0.f; }
 };
 
 // Applies `params` to a fused scan of step k (k >= 1 for the missing region), randomness from `seed`.
-// Points keep their order (the missing ones removed); normals and labels are kept.
+// Points keep their order (the missing ones removed); normals are kept, and labels but for the wall and
+// floor patches left unannotated.
 void varyScan(PointCloud& cloud, const ScanVariationParams& params, int k, std::uint64_t seed);
 
 struct ScanParams {

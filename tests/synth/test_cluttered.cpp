@@ -39,15 +39,22 @@ TEST(Cluttered, RoomsHoldManyObjectsInManyClasses) {
       carried += o.carrier != kNoInstance;
     }
     SCOPED_TRACE("room " + std::to_string(index));
-    // (the real-room range is 41-62 objects in 13-24 classes; some crowded rooms place fewer)
-    EXPECT_GE(objects, 30u);
-    EXPECT_LE(objects, 65u);
-    EXPECT_GE(classes.size(), 18u);
+    // 50-58 drawn (a crowded room may place a few fewer), at most 23 classes: a scan then shows the
+    // real-room range of 41-62 objects in 13-24 classes
+    EXPECT_GE(objects, 46u);
+    EXPECT_LE(objects, 58u);
+    EXPECT_GE(classes.size(), 15u);
+    EXPECT_LE(classes.size(), 23u);
     EXPECT_GE(carried, 8u);  // props on desks, tables, shelves, beds, sofas
     EXPECT_GE(clutter, 3u);
+    EXPECT_LE(clutter, 6u);
     EXPECT_EQ(s.steps.size(), 4u);
     const float w = s.room.width, d = s.room.depth;
     EXPECT_LE(std::max(w, d), 7.5f);
+    EXPECT_GE(std::min(w, d), 4.5f);
+    const float surface = w * d + 2.f * (w + d) * s.room.height;  // floor + walls
+    EXPECT_GE(surface, 101.9f);
+    EXPECT_LE(surface, 110.1f);
     EXPECT_GE(s.room.height, 2.5f);
     EXPECT_LE(s.room.height, 3.2f);
   }
@@ -106,18 +113,19 @@ TEST(Cluttered, ScanStatisticsOfASmallCaptureLookLikeARealRoom) {
   ScanParams p = presetScanParams(Preset::kCluttered);
   p.camera.width = 192;
   p.camera.height = 144;
+  p.path.min_frames = 30;
   p.path.max_frames = 40;
   const SyntheticScene& s = clutteredScene(0);
   const ScanResult r = scanScene(s, 1, p, 5);
   const ScanStats st = scanStatistics(r.cloud);
   EXPECT_GT(st.points, 20000u);
-  EXPECT_GE(st.median_spacing, 0.025);
-  EXPECT_LE(st.median_spacing, 0.031);
+  EXPECT_GE(st.median_spacing, 0.023);  // the real-room range: 2.3-2.9 cm
+  EXPECT_LE(st.median_spacing, 0.029);
   EXPECT_GE(st.objects, 15u);  // a small capture: fewer objects seen than by a full scan
   EXPECT_GE(st.classes, 12u);
   EXPECT_GT(st.small_object_share, 0.1);
-  EXPECT_GT(st.unannotated_share, 0.01);
-  EXPECT_LT(st.unannotated_share, 0.1);
+  EXPECT_GE(st.unannotated_share, 0.042);  // topped up to a share drawn in 4.2-4.8 %
+  EXPECT_LE(st.unannotated_share, 0.0481);
 
   // --spacing: a coarser spacing gives a proportionally coarser cloud
   const ScanResult coarse = scanScene(s, 1, scanParamsWithSpacing(Preset::kCluttered, 0.05f), 5);
@@ -165,6 +173,53 @@ TEST(Cluttered, RescansMissARegionAndAreNoisy) {
   bad.noise_min = 0.01f;
   bad.noise_max = 0.005f;
   EXPECT_THROW(varyScan(first, bad, 1, 1), InvalidArgument);
+}
+
+TEST(Cluttered, RescansKeepTheirPointsInABandAndAFixedUnannotatedShare) {
+  // 10 000 floor points (class 2, instance 0), the first 200 unannotated (2 %).
+  PointCloud c;
+  for (int x = 0; x < 100; ++x)
+    for (int z = 0; z < 100; ++z) {
+      const bool loose = c.size() < 200;
+      c.positions.emplace_back(0.05f * x, 0.f, 0.05f * z);
+      c.class_id.push_back(loose ? 0 : 2);
+      c.instance_id.push_back(loose ? kNoInstance : 0);
+    }
+  ScanVariationParams v;
+  v.missing_min = 0.05f;
+  v.missing_max = 0.15f;
+  v.points_min = 8000;
+  v.points_max = 8800;
+  v.unannotated_min = 0.042f;
+  v.unannotated_max = 0.048f;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    PointCloud a = c;
+    varyScan(a, v, 1, seed);
+    // the missing share moves into [0.12, 0.2] to leave 8000-8800 points, and stays within [0.05, 0.15]
+    EXPECT_GE(a.size(), 8499u);
+    EXPECT_LE(a.size(), 8800u);
+    std::size_t unannotated = 0, floor = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      unannotated += a.class_id[i] == 0 && a.instance_id[i] == kNoInstance;
+      floor += a.class_id[i] == 2;
+      EXPECT_EQ(a.class_id[i] == 0, a.instance_id[i] == kNoInstance);
+    }
+    const double share = static_cast<double>(unannotated) / static_cast<double>(a.size());
+    EXPECT_GE(share, 0.042);
+    EXPECT_LE(share, 0.0481);
+    EXPECT_EQ(unannotated + floor, a.size());
+  }
+  // a first scan over points_max misses a region too; one already unannotated enough is left as it is
+  PointCloud first = c;
+  v.points_max = 9000;
+  v.unannotated_min = v.unannotated_max = 0.01f;
+  varyScan(first, v, 0, 2);
+  EXPECT_EQ(first.size(), 9000u);
+  std::size_t unannotated = 0;
+  for (std::size_t i = 0; i < first.size(); ++i) unannotated += first.class_id[i] == 0;
+  EXPECT_LE(unannotated, 200u);
+  v.unannotated_max = 0.005f;
+  EXPECT_THROW(varyScan(first, v, 1, 1), InvalidArgument);  // min > max
 }
 
 TEST(Cluttered, DatasetOptionsAreChecked) {
