@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <set>
 #include <string>
 
 namespace rescan::synth {
@@ -71,6 +72,13 @@ class Placer {
     return true;
   }
 
+  // One object resting on the existing instance `carrier` (or on the floor for kNoInstance), when it fits.
+  bool tryAddOne(int tmpl, const Pose& pose, std::int32_t carrier) {
+    if (!poseFits(l_.templates, l_.objects, l_.room, l_.keep_out, tmpl, pose, {}, carrier, p_.margin)) return false;
+    l_.objects.push_back({l_.next_instance++, tmpl, pose, carrier});
+    return true;
+  }
+
   // Repeats `make` (which draws a new candidate group) until one fits or attempts run out.
   template <typename Make>
   bool place(Make make) {
@@ -104,8 +112,19 @@ class Placer {
     return onTop(c, carrier_pose, f(rng_, -hx, hx), f(rng_, -hz, hz), yaw);
   }
 
+  // A random spot for `item` on the surface of `carrier` at height `level` (object frame of the carrier).
+  Pose randomOnLevel(int carrier, const Pose& carrier_pose, int item, float level) {
+    const Template& c = tmpl(carrier);
+    const Template& t = tmpl(item);
+    const float yaw = f(rng_, -kPi, kPi);
+    const float rad = 0.5f * Eigen::Vector2f(t.bounds.size().x(), t.bounds.size().z()).norm();
+    const float hx = std::max(0.f, c.support_half.x() - rad), hz = std::max(0.f, c.support_half.y() - rad);
+    return carrier_pose * Pose::floor(c.support_center.x() + f(rng_, -hx, hx), c.support_center.y() + f(rng_, -hz, hz), yaw, level);
+  }
+
   Rng& rng() { return rng_; }
   Layout& layout() { return l_; }
+  const Layout& layoutConst() const { return l_; }
 
  private:
   Layout& l_;
@@ -138,6 +157,15 @@ void addStructure(Placer& pl, const RoomParams& p) {
   }
   l.templates.push_back(makeFloor(0.5f * r.width + t, 0.5f * r.depth + t, 0.05f, floor_color, "floor.0"));
   l.objects.push_back({l.next_instance++, static_cast<int>(l.templates.size()) - 1, Pose::identity(), kNoInstance});
+  if (p.l_shape_probability > 0.f && rng.uniform() < p.l_shape_probability) {
+    // a corner of the rectangle filled with solid wall: the room is L-shaped; furniture, doors and the
+    // camera stay out of it (it is an obstacle like any object)
+    const float bx = 0.5f * r.width * f(rng, p.l_shape_min, p.l_shape_max), bz = 0.5f * r.depth * f(rng, p.l_shape_min, p.l_shape_max);
+    const float sx = rng.uniform() < 0.5 ? -1.f : 1.f, sz = rng.uniform() < 0.5 ? -1.f : 1.f;
+    l.templates.push_back(makeWallBlock(bx + 0.5f * t, bz + 0.5f * t, r.height, wall_color, "wall.block"));
+    const float cx = sx * (0.5f * r.width + 0.5f * t - bx), cz = sz * (0.5f * r.depth + 0.5f * t - bz);
+    l.objects.push_back({l.next_instance++, static_cast<int>(l.templates.size()) - 1, Pose::floor(cx, cz, 0.f), kNoInstance});
+  }
 
   // Doors, each with a swing area in front of it that stays free of furniture.
   const int doors = p.doors.draw(rng);
@@ -309,6 +337,203 @@ void addPictures(Placer& pl, int n) {
   }
 }
 
+
+// ---- The clutter of real rooms (cluttered presets) ----
+
+void addFitting(Placer& pl, Kind kind) {
+  const Room& r = pl.layout().room;
+  const int t = pl.templateFor(kind, false);
+  pl.place([&] {
+    const Template& tt = pl.tmpl(t);
+    const int w = pl.randomWall();
+    return std::vector<Placer::Member>{{t, wallPose(r, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), 0.01f), -1, false}};
+  });
+}
+
+void addOnWall(Placer& pl, Kind kind, float y0, float y1) {
+  const Room& r = pl.layout().room;
+  Rng& rng = pl.rng();
+  const int t = pl.templateFor(kind, false);
+  const float y = f(rng, y0, y1);
+  if (y + pl.tmpl(t).bounds.max.y() > r.height - 0.1f) return;
+  pl.place([&] {
+    const int w = pl.randomWall();
+    return std::vector<Placer::Member>{{t, wallPose(r, w, pl.tmpl(t), pl.randomAlong(w, pl.tmpl(t).bounds.max.x()), 0.01f, y), -1, false}};
+  });
+}
+
+// Prop kinds that suit a support of `kind`.
+std::vector<Kind> propsFor(Kind kind) {
+  switch (kind) {
+    case Kind::kDesk: return {Kind::kMonitor, Kind::kKeyboard, Kind::kCup, Kind::kBottle, Kind::kBooks, Kind::kPlant, Kind::kBox, Kind::kBag};
+    case Kind::kTable:
+    case Kind::kCoffeeTable: return {Kind::kCup, Kind::kBottle, Kind::kBooks, Kind::kPlant, Kind::kBag, Kind::kBox, Kind::kClothes};
+    case Kind::kNightStand: return {Kind::kBooks, Kind::kCup, Kind::kBottle, Kind::kPlant};
+    case Kind::kBed: return {Kind::kPillow, Kind::kClothes, Kind::kBag, Kind::kTowel, Kind::kBooks};
+    case Kind::kSofa: return {Kind::kPillow, Kind::kPillow, Kind::kClothes, Kind::kBag};
+    case Kind::kCounter: return {Kind::kBottle, Kind::kCup, Kind::kTowel, Kind::kPlant, Kind::kBox};
+    case Kind::kCabinet: return {Kind::kPlant, Kind::kBooks, Kind::kBox, Kind::kBottle};
+    case Kind::kShelves:
+    case Kind::kBookshelf: return {Kind::kBooks, Kind::kBox, Kind::kBottle, Kind::kPlant, Kind::kCup, Kind::kTowel, Kind::kClothes, Kind::kBag};
+    default: return {};
+  }
+}
+
+// A prop template of `kind`: often one more copy of one already in the room.
+int propTemplate(Placer& pl, Kind kind, float copy_probability) {
+  return pl.templateFor(kind, pl.rng().uniform() < copy_probability);
+}
+
+// Annotated objects of the room so far: not walls, floor or unannotated clutter (as scanStatistics counts).
+int annotatedObjects(const Placer& pl) {
+  int n = 0;
+  for (const ObjectState& o : pl.layoutConst().objects) {
+    const std::int32_t c = pl.tmpl(o.template_index).class_id;
+    n += c != 0 && c != 1 && c != 2;
+  }
+  return n;
+}
+
+// The box of a template seen from above and the sides, m²: about what a scan of it can show.
+float shownArea(const Template& t) {
+  const Vec3f s = t.bounds.size();
+  return s.x() * s.z() + 2.f * (s.x() + s.z()) * s.y();
+}
+
+// Which prop kinds a room may use: those of classes it already has, and of new classes while there are
+// fewer than class_budget (in a random order, so rooms differ in which).
+std::vector<Kind> allowedPropKinds(Placer& pl, const RoomParams& p, std::vector<Kind> kinds) {
+  if (p.class_budget <= 0) return kinds;
+  std::set<std::int32_t> classes;
+  for (const ObjectState& o : pl.layoutConst().objects)
+    if (pl.tmpl(o.template_index).class_id > 0) classes.insert(pl.tmpl(o.template_index).class_id);
+  Rng& rng = pl.rng();
+  for (std::size_t i = kinds.size(); i > 1; --i) std::swap(kinds[i - 1], kinds[rng.index(i)]);
+  std::vector<Kind> out;
+  for (Kind k : kinds) {
+    const std::int32_t c = classOf(k);
+    if (classes.count(c) || static_cast<int>(classes.size()) < p.class_budget) {
+      classes.insert(c);
+      out.push_back(k);
+    }
+  }
+  return out;
+}
+
+bool allowed(const std::vector<Kind>& kinds, Kind k) { return std::find(kinds.begin(), kinds.end(), k) != kinds.end(); }
+
+void addProps(Placer& pl, const RoomParams& p) {
+  Layout& l = pl.layout();
+  Rng& rng = pl.rng();
+  static constexpr Kind kAll[] = {Kind::kMonitor, Kind::kKeyboard, Kind::kCup,    Kind::kBottle, Kind::kBooks,  Kind::kPlant,
+                                  Kind::kBox,     Kind::kBag,      Kind::kClothes, Kind::kPillow, Kind::kTowel, Kind::kBin};
+  const std::vector<Kind> ok = allowedPropKinds(pl, p, std::vector<Kind>(std::begin(kAll), std::end(kAll)));
+  const int target = p.objects.max > 0 ? p.objects.draw(rng) : 0;
+  const int have = annotatedObjects(pl);
+  const int small_cap = target > 0 ? static_cast<int>(std::lround(p.small_prop_share * std::max(0, target - have))) : 1 << 30;
+  int small = 0;
+  auto full = [&] { return target > 0 && annotatedObjects(pl) >= target; };
+  // A prop template of one of `kinds` (allowed, and small only while the cap allows), or -1.
+  auto pickProp = [&](const std::vector<Kind>& kinds) {
+    for (int a = 0; a < 6; ++a) {
+      const Kind k = kinds[rng.index(kinds.size())];
+      if (!allowed(ok, k)) continue;
+      const int t = propTemplate(pl, k, p.prop_copy_probability);
+      if (shownArea(pl.tmpl(t)) < p.small_prop_area && small >= small_cap) continue;
+      return t;
+    }
+    return -1;
+  };
+
+  // support levels: (carrier, height, clearance, kinds)
+  struct Level {
+    ObjectState carrier;
+    float y, clearance;
+    std::vector<Kind> kinds;
+  };
+  std::vector<Level> levels;
+  const std::vector<ObjectState> furniture = l.objects;  // supports placed so far (props do not carry props)
+  for (const ObjectState& o : furniture) {
+    const Template& t = pl.tmpl(o.template_index);
+    if (t.support_height <= 0.f || o.carrier != kNoInstance || t.class_id == 0) continue;
+    const std::vector<Kind> kinds = propsFor(t.kind);
+    if (kinds.empty()) continue;
+    const float top_clearance = t.kind == Kind::kBookshelf ? 0.f : l.room.height - 0.3f - static_cast<float>(o.pose.t.y()) - t.support_height;
+    for (float y : t.shelf_levels) levels.push_back({o, y, t.shelf_clearance, kinds});
+    levels.push_back({o, t.support_height, std::min(0.6f, top_clearance), kinds});
+  }
+
+  static constexpr Kind kFloor[] = {Kind::kBag, Kind::kBin, Kind::kPlant, Kind::kBox, Kind::kBin, Kind::kBag};
+  const std::vector<Kind> floor_kinds(std::begin(kFloor), std::end(kFloor));
+  auto floorProp = [&] {
+    const int t = pickProp(floor_kinds);
+    if (t < 0) return;
+    const bool near_wall = rng.uniform() < 0.7;
+    if (pl.place([&] {
+          const Template& tt = pl.tmpl(t);
+          if (near_wall) {
+            const int w = pl.randomWall();
+            return std::vector<Placer::Member>{{t, wallPose(l.room, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), f(rng, 0.02f, 0.15f)), -1, false}};
+          }
+          return std::vector<Placer::Member>{{t, pl.freePose(f(rng, -kPi, kPi)), -1, false}};
+        }) &&
+        shownArea(pl.tmpl(t)) < p.small_prop_area)
+      ++small;
+  };
+  // One prop on `lv`, tried at a few spots; whether it was placed.
+  auto levelProp = [&](const Level& lv) {
+    const int t = pickProp(lv.kinds);
+    if (t < 0 || pl.tmpl(t).bounds.max.y() > lv.clearance) return false;
+    for (int a = 0; a < 25; ++a)
+      if (pl.tryAddOne(t, pl.randomOnLevel(lv.carrier.template_index, lv.carrier.pose, t, lv.y), lv.carrier.instance)) {
+        small += shownArea(pl.tmpl(t)) < p.small_prop_area;
+        return true;
+      }
+    return false;
+  };
+
+  if (target <= 0) {  // a drawn number of props on every level and the floor
+    for (int i = p.floor_props.draw(rng); i > 0; --i) floorProp();
+    for (const Level& lv : levels)
+      for (int i = p.props_per_support.draw(rng); i > 0; --i) levelProp(lv);
+    return;
+  }
+  for (int i = p.floor_props.draw(rng); i > 0 && !full(); --i) floorProp();
+  for (int round = 0; round < p.props_per_support.max && !full(); ++round)
+    for (const Level& lv : levels) {
+      if (full()) break;
+      levelProp(lv);
+    }
+  // then the floor; a crowded room gets more tries
+  for (int a = 0; a < 120 && !full(); ++a) floorProp();
+}
+
+// Unannotated things: on a random support (carried: they move and vanish with it) or on the floor.
+void addClutter(Placer& pl, const RoomParams& p) {
+  Layout& l = pl.layout();
+  Rng& rng = pl.rng();
+  for (int i = p.clutter.draw(rng); i > 0; --i) {
+    const int t = pl.templateFor(Kind::kClutter, false);
+    std::vector<ObjectState> supports;
+    for (const ObjectState& o : l.objects)
+      if (pl.tmpl(o.template_index).support_height > 0.f && o.carrier == kNoInstance && pl.tmpl(o.template_index).kind != Kind::kBookshelf)
+        supports.push_back(o);
+    if (!supports.empty() && rng.uniform() < p.clutter_on_support) {
+      const ObjectState s = supports[rng.index(supports.size())];
+      for (int a = 0; a < 20; ++a)
+        if (pl.tryAddOne(t, pl.randomOnLevel(s.template_index, s.pose, t, pl.tmpl(s.template_index).support_height), s.instance)) break;
+      continue;
+    }
+    const bool near_wall = rng.uniform() < 0.5;
+    pl.place([&] {
+      const Template& tt = pl.tmpl(t);
+      if (!near_wall) return std::vector<Placer::Member>{{t, pl.freePose(f(rng, -kPi, kPi)), -1, false}};
+      const int w = pl.randomWall();
+      return std::vector<Placer::Member>{{t, wallPose(l.room, w, tt, pl.randomAlong(w, 0.5f * tt.bounds.size().x()), f(rng, 0.01f, 0.3f)), -1, false}};
+    });
+  }
+}
+
 }  // namespace
 
 ObjectBox objectBox(const Template& t, const Pose& pose) {
@@ -372,7 +597,7 @@ bool poseFits(const std::vector<Template>& templates, std::span<const ObjectStat
   for (const auto& o : objects) {
     if (o.instance == carrier || std::find(ignore.begin(), ignore.end(), o.instance) != ignore.end()) continue;
     const Template& ot = templates[static_cast<std::size_t>(o.template_index)];
-    if (ot.class_id == 1 || ot.class_id == 2) continue;  // walls and floor: bounded by insideRoom
+    if ((ot.class_id == 1 && ot.kind != Kind::kWallBlock) || ot.class_id == 2) continue;  // walls and floor: bounded by insideRoom
     // carried objects of the tested object's carrier may sit close to it, but not inside it
     if (boxesOverlap(box, objectBox(ot, o.pose), (structure && isRoomStructure(ot)) ? 0.1f : margin)) return false;
   }
@@ -384,10 +609,22 @@ Layout generateLayout(const RoomParams& p, Rng& rng) {
   l.room.width = f(rng, p.min_width, p.max_width);
   l.room.depth = f(rng, p.min_depth, p.max_depth);
   l.room.height = f(rng, p.min_height, p.max_height);
+  if (p.max_surface > 0.f) {
+    // scale k of width and depth so that floor + walls = S: w d k^2 + 2 (w + d) h k - S = 0
+    const float S = f(rng, p.min_surface, p.max_surface);
+    const double a = static_cast<double>(l.room.width) * l.room.depth, b = 2.0 * (l.room.width + l.room.depth) * l.room.height;
+    const double k = (-b + std::sqrt(b * b + 4.0 * a * S)) / (2.0 * a);
+    l.room.width = std::clamp(static_cast<float>(k * l.room.width), p.min_width, p.max_width);
+    l.room.depth = std::clamp(static_cast<float>(k * l.room.depth), p.min_depth, p.max_depth);
+  }
   l.room.wall_thickness = p.wall_thickness;
   Placer pl(l, rng, p);
   addStructure(pl, p);
   // big groups first, so they find room
+  static constexpr Kind kFittings[] = {Kind::kRefrigerator, Kind::kSink, Kind::kToilet, Kind::kBathtub};
+  const int fittings = p.fittings.draw(rng);
+  const std::size_t first_fitting = fittings > 0 ? static_cast<std::size_t>(rng.index(std::size(kFittings))) : 0;
+  for (int i = 0; i < fittings; ++i) addFitting(pl, kFittings[(first_fitting + static_cast<std::size_t>(i)) % std::size(kFittings)]);
   for (int i = p.beds.draw(rng); i > 0; --i) addBedSet(pl);
   for (int i = p.dining_sets.draw(rng); i > 0; --i) addDiningSet(pl, p);
   for (int i = p.lounges.draw(rng); i > 0; --i) addLounge(pl);
@@ -399,6 +636,11 @@ Layout generateLayout(const RoomParams& p, Rng& rng) {
   for (int i = p.boxes.draw(rng); i > 0; --i) addLoose(pl, Kind::kBox, rng.uniform() < 0.5);
   for (int i = p.others.draw(rng); i > 0; --i) addLoose(pl, Kind::kOtherFurniture, false);
   addPictures(pl, p.pictures.draw(rng));
+  for (int i = p.shelves.draw(rng); i > 0; --i) addFitting(pl, Kind::kShelves);
+  for (int i = p.televisions.draw(rng); i > 0; --i) addOnWall(pl, Kind::kTelevision, 1.0f, 1.3f);
+  for (int i = p.whiteboards.draw(rng); i > 0; --i) addOnWall(pl, Kind::kWhiteboard, 0.9f, 1.1f);
+  if (p.clutter.max > 0) addClutter(pl, p);  // before the props, so that some of it sits on the supports
+  if (p.props_per_support.max > 0 || p.floor_props.max > 0) addProps(pl, p);
 
   // Templates that ended up unused (a group that never fitted) are dropped, indices remapped.
   std::vector<int> used(l.templates.size(), -1);

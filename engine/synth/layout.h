@@ -78,6 +78,34 @@ struct RoomParams {
   IntRange boxes{0, 3}, others{0, 2}, floor_lamps{0, 1};
   float margin = 0.03f;                      // metres between footprints
   int attempts = 150;                        // tries per group before it is skipped
+  // The clutter of real rooms (all off by default; the cluttered presets turn them on). Nothing below
+  // draws a random number while it is off, so rooms of the other presets do not change.
+  float l_shape_probability = 0.f;           // a solid block of wall cuts a corner off: an L-shaped room
+  float l_shape_min = 0.3f, l_shape_max = 0.45f;  // size of that block, share of the room's width and depth
+  IntRange fittings{0, 0};                   // fixed fittings against walls, in turn: refrigerator, sink,
+                                             // toilet, bathtub (the first drawn at random)
+  IntRange shelves{0, 0};                    // open shelves against walls, props on every board
+  IntRange televisions{0, 0}, whiteboards{0, 0};  // on walls
+  IntRange props_per_support{0, 0};          // small things on each support surface (desk, table, night
+                                             // stand, counter, cabinet, bed, sofa, each board of shelves)
+  IntRange floor_props{0, 0};                // bags, bins, plants, boxes on the floor
+  IntRange clutter{0, 0};                    // unannotated things (class 0, no instance id in the scans)
+  float clutter_on_support = 0.5f;           // share of them resting on a support (they move with it)
+  float prop_copy_probability = 0.4f;        // a prop is one more copy of a template already in the room
+  // Room size and object counts held to what a scan of it should hold (all off by default):
+  float min_surface = 0.f, max_surface = 0.f;  // m², floor plus walls: when max_surface > 0 the drawn width
+                                             // and depth are scaled (aspect kept, then clamped to their
+                                             // ranges) to a surface drawn in this range, since the points
+                                             // of a scan grow with it
+  IntRange objects{0, 0};                    // annotated objects a room (not walls, floor, clutter): props
+                                             // go round the support levels, one a level a round (up to
+                                             // props_per_support.max rounds), then onto the floor, until
+                                             // the drawn count is reached; {0, 0}: props_per_support only
+  float small_prop_share = 1.f;              // at most this share of the objects count's props are small
+  float small_prop_area = 0.3f;              // m²: a prop whose bounding box shows less (top and sides)
+                                             // is small (a cup, bottle, keyboard, a few books)
+  int class_budget = 0;                      // classes a room at most (walls and floor included): prop
+                                             // kinds of classes beyond it are left out; 0: no limit
 };
 
 struct Layout {
