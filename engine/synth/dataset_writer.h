@@ -1,5 +1,5 @@
 #pragma once
-// Presets and the on-disk benchmark: the Rescan dataset layout (README "Formats", engine/store/dataset.h)
+// Presets and the on-disk benchmark: the Rescan dataset layout (engine/store/dataset.h, README "Formats")
 // plus <scene>/truth.json (docs/truth_format.md). Every file is written atomically.
 #include <cstdint>
 #include <filesystem>
@@ -15,8 +15,13 @@ enum class Preset {
   kTiny,   // 1 scene, 3 steps, ~4 x 4 m room, 320x240 camera, 2 cm spacing: seconds (tests, demo)
   kPaper,  // 13 scenes, 45 scans (3 to 5 steps), rooms and object counts like the paper's, 640x480, 1 cm
   kLarge,  // 2 scenes of 8-10 m rooms with 40+ objects, 4 steps each, 640x480, 1 cm
+  // Rooms like real annotated rescans (docs/truth_format.md "Cluttered presets"): 40-65 objects in 20+
+  // classes, props on every support, 5 % unannotated clutter, 2.5 cm spacing, partial noisy rescans.
+  kCluttered,      // 8 scenes, 4 steps each
+  kClutteredLong,  // the same rooms, one 10-step sequence each (its first 4 steps are kCluttered's)
 };
-Preset parsePreset(const std::string& name);  // "tiny" | "paper" | "large"; InvalidArgument otherwise
+// "tiny" | "paper" | "large" | "cluttered" | "cluttered-long"; InvalidArgument otherwise
+Preset parsePreset(const std::string& name);
 const char* presetName(Preset preset);
 
 int presetSceneCount(Preset preset);
@@ -25,12 +30,18 @@ int presetSteps(Preset preset, int index);
 // Scene parameters of scene `index` (room kinds vary with the index: bedroom, living room, office, ...).
 SceneParams presetSceneParams(Preset preset, int index);
 ScanParams presetScanParams(Preset preset);
+// The preset's scan parameters with `spacing` (metres, > 0) instead of its own; for a finer spacing than
+// the preset's the fusion voxel shrinks to at most 0.7 x spacing, so the fused cloud stays denser.
+ScanParams scanParamsWithSpacing(Preset preset, float spacing);
 
 struct DatasetParams {
   std::filesystem::path out;   // dataset root (created; existing files of the same names are replaced)
   Preset preset = Preset::kTiny;
   std::uint64_t seed = 1;      // everything derives from it: same seed, same bytes, on any thread count
   int scenes = 0;              // 0: the preset's count
+  int steps = 0;               // steps of every scene, 2..12; 0: the preset's
+  float spacing = 0.f;         // Poisson-disk spacing of the scans, metres, 0.002..0.2; 0: the preset's
+                               // (tiny 2 cm, paper and large 1 cm, cluttered 2.5 cm)
   // Called after each written scan with a one-line message (the CLI prints it to stderr). Optional.
   std::function<void(const std::string&)> progress;
 };
