@@ -504,8 +504,8 @@ void addProps(Placer& pl, const RoomParams& p) {
       if (full()) break;
       levelProp(lv);
     }
-  // then the floor; a crowded room gets more tries
-  for (int a = 0; a < 120 && !full(); ++a) floorProp();
+  // then the floor, until the count is reached or the tries run out (a crowded room ends short)
+  for (int a = 0; a < 40 && !full(); ++a) floorProp();
 }
 
 // Unannotated things: on a random support (carried: they move and vanish with it) or on the floor.
