@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <utility>
@@ -29,14 +30,15 @@ void checkLookalike(const LookalikeParams& p) {
   const auto unit = [](double x) { return x >= 0.0 && x <= 1.0; };
   if (!unit(p.slot_score) || !unit(p.proposal_score) || !unit(p.score_tolerance) || !unit(p.max_overlap))
     bad("slot_score, proposal_score, score_tolerance and max_overlap must be in [0, 1]");
-  for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact})
-    if (!(m >= 0.0) || !std::isfinite(m)) bad("match_radius, yaw_weight, unseen_motion and contact must be finite and >= 0");
+  for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact, p.colour_weight, p.colour_noise})
+    if (!(m >= 0.0) || !std::isfinite(m))
+      bad("match_radius, yaw_weight, unseen_motion, contact, colour_weight and colour_noise must be finite and >= 0");
 }
 
 }  // namespace
 
 LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
-                                 const ProposalSet& proposals, const LookalikeParams& params) {
+                                 const ProposalSet& proposals, const LookalikeParams& params, const Appearance* appearance) {
   checkLookalike(params);
   LookalikeResult res;
   res.arrangement = chosen;
@@ -115,13 +117,19 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     // Rows: members, then one dummy per slot (a slot left empty); columns: slots, then one dummy per member
     // (a member left without a slot).
     std::vector<double> cost(n * n, 0.0);
-    for (std::size_t m = 0; m < nm; ++m)
+    for (std::size_t m = 0; m < nm; ++m) {
+      const std::optional<Vec3f> ref = appearance && params.colour_weight > 0.0 ? appearance->reference(members[m]) : std::nullopt;
       for (std::size_t s = 0; s < ns; ++s) {
         const Fill& f = fill[m * ns + s];
-        cost[m * n + s] = f.ok ? motionOf(previous.find(members[m]), f.pose, params) - kFill +
+        double colour = 0.0;
+        if (f.ok && ref)
+          if (const std::optional<Vec3f> seen = appearance->at(objectOf(model, members[m], "assignLookalikes"), f.pose))
+            colour = params.colour_weight * std::max(0.0, double((*seen - *ref).norm()) - params.colour_noise);
+        cost[m * n + s] = f.ok ? motionOf(previous.find(members[m]), f.pose, params) + colour - kFill +
                                      (slots[s].occupant == members[m] ? 0.0 : kSwitch)
                                : kInfeasible;
       }
+    }
     const std::vector<std::size_t> col_of = minCostAssignment(cost, n);
 
     bool changes = false;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "engine/arrange/appearance.h"
 #include "engine/core/model.h"
 #include "engine/core/proposal.h"
 
@@ -28,6 +29,12 @@ struct LookalikeParams {
                                     //   1: no check)
   bool least_motion = true;         // off: the matching fills as many slots as it can and keeps the
                                     //   arrangement's choices otherwise (the hysteresis idea off)
+  // Appearance (with an Appearance given): a member whose colour in the previous scan differs from the
+  // colour the new scan shows at a slot is charged colour_weight metres per unit of the difference beyond
+  // colour_noise (mean RGB in [0, 1], Euclidean; a rescan's white balance shifts it by a few hundredths,
+  // two paints of one kind by 0.1-0.5), so ids follow colour where shape and place cannot tell.
+  double colour_weight = 20.0;      // metres per unit of colour difference
+  double colour_noise = 0.08;       // colour difference charged nothing
 };
 
 struct LookalikeDecision {
@@ -47,7 +54,9 @@ struct LookalikeResult {
 // `previous`: A_{i-1}; `chosen`: the arrangement's A_i (after rescue); `proposals`: the step's proposal set.
 // Members: the dynamic objects with geometry that `previous` or `chosen` places, grouped by class.
 // Deterministic. Throws InvalidArgument for uids the model lacks or bad parameters.
+// `appearance`: colour evidence (optional; engine/arrange/appearance.h).
 LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
-                                 const ProposalSet& proposals, const LookalikeParams& params = {});
+                                 const ProposalSet& proposals, const LookalikeParams& params = {},
+                                 const Appearance* appearance = nullptr);
 
 }  // namespace rescan::arrange

@@ -70,6 +70,7 @@ AblationResult runAblation(const store::Dataset& dataset, const std::filesystem:
     BatchParams bp = params.batch;
     bp.scene.step.arrange.enabled = row.enabled;
     if (!row.passes) {
+      bp.scene.step.stay.enabled = false;
       bp.scene.step.rescue.enabled = false;
       bp.scene.step.lookalike.enabled = false;
       bp.scene.step.carry.enabled = false;

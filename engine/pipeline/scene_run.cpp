@@ -42,6 +42,8 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   j["labelled_points"] = r.labelled_points;
   j["kept_points"] = r.kept_points;
   j["objects"] = r.objects;
+  j["spacing"] = r.spacing;
+  j["stayed"] = r.stayed;
   j["oracle_static_mask"] = r.oracle_static_mask;
   j["options"] = r.options;
   json stages = json::array();
@@ -75,6 +77,8 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
     r.labelled_points = j.at("labelled_points").get<std::size_t>();
     r.kept_points = j.at("kept_points").get<std::size_t>();
     r.objects = j.at("objects").get<std::size_t>();
+    r.spacing = j.value("spacing", 0.0);  // records before these fields have neither
+    r.stayed = j.value("stayed", std::size_t{0});
     r.oracle_static_mask = j.at("oracle_static_mask").get<bool>();
     r.options = j.value("options", std::string());
     for (const auto& s : j.at("stages")) r.times.push_back({s.at("stage").get<std::string>(), s.at("seconds").get<double>()});
@@ -163,6 +167,8 @@ StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, 
   rec.labelled_points = r.labelled_points;
   rec.kept_points = r.kept_points;
   rec.objects = r.model.objects.size();
+  rec.spacing = r.spacing;
+  rec.stayed = r.stayed.size();
   rec.oracle_static_mask = r.oracle_static_mask;
   return rec;
 }

@@ -34,6 +34,8 @@ struct StepRecord {
   std::vector<ObjectChange> changes;   // dynamic objects only
   std::size_t points = 0, static_points = 0, labelled_points = 0, kept_points = 0;
   std::size_t objects = 0;             // objects in the model after the step
+  double spacing = 0.0;                // the scan's median point spacing, metres
+  std::size_t stayed = 0;              // objects the stay pass returned to their previous pose (stay.h)
   bool oracle_static_mask = false;
   std::string options;                 // SceneRunParams::options of the run that computed the step
 };

@@ -13,6 +13,7 @@
 #include "engine/core/log.h"
 #include "engine/gpu/context.h"
 #include "engine/points/normals.h"
+#include "engine/points/spacing.h"
 
 namespace rescan::pipeline {
 
@@ -83,8 +84,9 @@ TransferSource transferSource(const TemporalModel& model, const Arrangement& pre
         return c;
       };
       o.geometry = geometryOnly(subset(*previous_scan, it->second));
-      // Static structure: also what the model holds of it (parts the previous scan missed).
-      if (model.isStatic(*obj)) o.geometry = concatenate(o.geometry, geometryOnly(transformed(obj->geometry, pl.pose)));
+      // Also what the model holds of it at the chosen pose: the parts the previous scan missed (a new
+      // viewpoint sees a desk's far side) are explained by the object, not left to become a new object.
+      o.geometry = concatenate(o.geometry, geometryOnly(transformed(obj->geometry, pl.pose)));
       p.pose = Pose::identity();
     } else {
       o.geometry = obj->geometry;
@@ -129,14 +131,23 @@ std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, cons
   return out;
 }
 
+// The parameters at the scan's density (StepParams::link_spacings).
+StepParams atSpacing(const StepParams& given, double spacing) {
+  StepParams p = given;
+  const auto link = [&](float& radius) { radius = std::max(radius, static_cast<float>(given.link_spacings * spacing)); };
+  link(p.fill.grow_link);
+  link(p.update.component_radius);
+  return p;
+}
+
 }  // namespace
 
-StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& params) {
+StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& given) {
   if (!input.model || !input.scan) throw InvalidArgument("pipeline::runStep: model and scan are required");
   const TemporalModel& model = *input.model;
   if (model.arrangements.empty()) throw InvalidArgument("pipeline::runStep: the model has no arrangement (run rescan init)");
   if (input.scan->empty()) throw InvalidArgument("pipeline::runStep: the scan '" + input.scan_name + "' has no points");
-  if (input.previous_scan && params.keep_unmoved_labels &&
+  if (input.previous_scan && given.keep_unmoved_labels &&
       (!input.previous_scan->hasInstances() || !input.previous_scan->hasClasses()))
     throw InvalidArgument("pipeline::runStep: the previous scan has no class/instance labels");
   const auto t_all = Clock::now();
@@ -148,6 +159,8 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   scan.class_id.clear();
   scan.instance_id.clear();
   if (!scan.hasNormals()) points::estimateNormals(scan);
+  out.spacing = points::medianSpacing(scan.positions, points::spacingStride(scan.size()));
+  const StepParams params = atSpacing(given, out.spacing);
   const Arrangement& previous = model.arrangements.back();
   const std::int32_t step = previous.step + 1;
 
@@ -180,17 +193,27 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   // The passes apply two of the arrangement's terms again: the intersection term (a pass never puts an
   // object where another is) and the hysteresis prior (lookalikes matched by least motion). A term switched
   // off is off there too, so that an ablation row measures the idea, not only its place in the objective.
+  arrange::StayParams stay = params.stay;
+  stay.unmoved_distance = params.unmoved_distance;
+  stay.unmoved_yaw = params.unmoved_yaw;
   arrange::RescueParams rescue = params.rescue;
   arrange::LookalikeParams lookalike = params.lookalike;
-  if (!params.arrange.enabled.intersection) rescue.max_overlap = lookalike.max_overlap = 1.0;
+  if (!params.arrange.enabled.intersection) stay.max_overlap = rescue.max_overlap = lookalike.max_overlap = 1.0;
   if (!params.arrange.enabled.hysteresis) lookalike.least_motion = false;
+  if (params.stay.enabled) {
+    arrange::StayResult stayed = arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay);
+    arranged.arrangement = std::move(stayed.arrangement);
+    out.stayed = std::move(stayed.kept);
+  }
   if (params.rescue.enabled) {
     arrange::RescueResult rescued = arrange::rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue);
     arranged.arrangement = std::move(rescued.arrangement);
     out.rescued = std::move(rescued.rescued);
   }
   if (params.lookalike.enabled) {
-    arrange::LookalikeResult matched = arrange::assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike);
+    const arrange::Appearance appearance(scan, input.previous_scan);
+    arrange::LookalikeResult matched =
+        arrange::assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike, &appearance);
     arranged.arrangement = std::move(matched.arrangement);
     out.reassigned = std::move(matched.changed);
   }
@@ -247,7 +270,10 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
 
   t0 = stage("update");
   if (params.update_enabled) {
-    transfer::UpdateResult updated = transfer::updateModel(model, out.segmented, arranged.arrangement, params.update);
+    transfer::UpdateContext uc{.previous_segmented = input.previous_scan, .unmoved_uids = {}};
+    for (std::size_t i = 0; i < src.arrangement.placements.size(); ++i)
+      if (src.kept[i]) uc.unmoved_uids.push_back(src.arrangement.placements[i].uid);
+    transfer::UpdateResult updated = transfer::updateModel(model, out.segmented, arranged.arrangement, params.update, uc);
     out.model = std::move(updated.model);
     if (updated.instance_id.size() == out.segmented.size()) {  // new objects carved out of the scan
       out.segmented.instance_id = std::move(updated.instance_id);
@@ -264,7 +290,8 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   out.changes = changesBetween(model, previous, out.model, out.arrangement, params);
   out.seconds = since(t_all);
   const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const arrange::CarryDecision& d) { return d.applied; });
-  log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.rescued.size(), " re-identified, ",
+  log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.stayed.size(), " kept at their previous pose, ",
+            out.rescued.size(), " re-identified, ",
             out.reassigned.size(), " matched among lookalikes, ", carried_n,
             " carried on a moved support), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",
             out.seconds, " s");

@@ -1,15 +1,16 @@
 #pragma once
 // One inductive step of Rescan (paper section 3, docs/stages.md): from the temporal model M_{i-1} and a new
 // scan S_i to a segmentation of S_i whose instance ids are the model's uids, and the updated model M_i.
-//   pose proposal -> static structure -> arrangement optimisation -> rescue, lookalikes, carry (the passes
+//   pose proposal -> static structure -> arrangement optimisation -> stay, rescue, lookalikes, carry (the passes
 //   that finish it) -> segmentation transfer -> graph-cut smoothing -> label fill -> fusion and model update
 // No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed through
 // (nullptr = CPU reference kernels).
 //
 // Unmoved objects keep their labels exactly (docs/transfer.md, "Unmoved objects"): given the previous step's
 // segmented scan, every object placed within `unmoved_distance` / `unmoved_yaw` of its previous pose, and all
-// static structure, transfer their labels from their own points in that scan (static structure also from its
-// model geometry); only objects that moved, appeared or changed transfer from their model geometry.
+// static structure, transfer their labels from their own points in that scan and from their model geometry
+// (the parts that scan missed); only objects that moved, appeared or changed transfer from their model
+// geometry alone.
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -21,6 +22,7 @@
 #include "engine/arrange/lookalikes.h"
 #include "engine/arrange/rescue.h"
 #include "engine/arrange/static_structure.h"
+#include "engine/arrange/stay.h"
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
 #include "engine/propose/propose.h"
@@ -53,8 +55,11 @@ struct StepParams {
   // are taken from `propose` and its moved_distance / moved_yaw from unmoved_distance / unmoved_yaw, so
   // its scores compare with the proposals'. carry.enabled = false: the arrangement's placements as they are.
   arrange::CarryParams carry;
-  // Poorly explained placements re-identified from the proposals (engine/arrange/rescue.h), the first pass
-  // after the arrangement.
+  // Objects whose previous pose still explains the scan keep it exactly (engine/arrange/stay.h), the first
+  // pass after the arrangement.
+  arrange::StayParams stay;
+  // Poorly explained placements re-identified from the proposals (engine/arrange/rescue.h), after the stay
+  // pass.
   arrange::RescueParams rescue;
   // Lookalikes matched to the places the scan shows them by least motion (engine/arrange/lookalikes.h),
   // after the rescue.
@@ -68,6 +73,10 @@ struct StepParams {
   bool keep_unmoved_labels = true;  // see the header comment; needs StepInput::previous_scan
   double unmoved_distance = 0.03;   // metres on the floor: closer to the previous pose counts as unmoved
   double unmoved_yaw = 0.0873;      // radians (5 degrees)
+  // Scan density (docs/stages.md, "Scan density"): the radii that link scan points to one another grow with
+  // the scan's median point spacing s, so that a 2-3 cm scan is linked as a 1 cm one is: label fill's
+  // grow_link and new objects' component_radius become max(their value, link_spacings * s). 0: as given.
+  double link_spacings = 2.0;
 };
 
 struct StepInput {
@@ -108,6 +117,8 @@ struct StepResult {
   std::size_t labelled_points = 0;  // scan points with an instance after smoothing
   std::size_t kept_points = 0;      // scan points labelled from the previous scan (unmoved objects, structure)
   transfer::FillResult fill;        // points labelled by the static fill and by growth
+  double spacing = 0.0;                                // the scan's median point spacing, metres
+  std::vector<arrange::StayDecision> stayed;           // placements returned to the previous pose (stay.h)
   std::vector<arrange::RescueDecision> rescued;        // placements replaced by a proposal (rescue.h)
   std::vector<arrange::LookalikeDecision> reassigned;  // lookalikes given another place or left out
   std::vector<arrange::CarryDecision> carried;         // objects on a moved support (carry.h), applied or not

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "engine/core/error.h"
-#include "engine/points/grid_index.h"
+#include "engine/points/spacing.h"
 
 namespace rescan::synth {
 namespace {
@@ -61,15 +61,7 @@ ScanStats scanStatistics(const PointCloud& cloud, const ScanStatsParams& params)
   s.small_object_share = sizes.empty() ? 0.0 : static_cast<double>(small) / static_cast<double>(sizes.size());
   s.median_object_points = median(sizes);
 
-  // nearest other point: two nearest within a generous radius (the first is the point itself)
-  const points::GridIndex index(cloud.positions, 0.05f);
-  std::vector<double> nn;
-  std::vector<points::Neighbor> out;
-  for (std::size_t i = 0; i < cloud.size(); i += params.spacing_stride) {
-    index.knn(cloud.positions[i], 2, 0.5f, out);
-    if (out.size() == 2) nn.push_back(std::sqrt(static_cast<double>(out[1].dist2)));
-  }
-  s.median_spacing = median(nn);
+  s.median_spacing = points::medianSpacing(cloud.positions, params.spacing_stride);
   return s;
 }
 

@@ -157,7 +157,8 @@ PointCloud orientedSubset(const PointCloud& scan, std::span<const std::uint32_t>
 }  // namespace
 
 UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, const Arrangement& arrangement,
-                         const UpdateParams& p) {
+                         const UpdateParams& p, const UpdateContext& context) {
+  const PointCloud* previous_segmented = context.previous_segmented;
   previous.validate();
   scan.validate("updateModel scan");
   if (!scan.hasClasses() || !scan.hasInstances()) throw InvalidArgument("updateModel: the scan has no class_id / instance_id labels");
@@ -200,7 +201,8 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     const FusionResult fr = fuseObject(o.geometry, seg, pl.pose, p.fusion);
     o.geometry = fr.geometry;
     setLabels(o.geometry, o);
-    if (p.refine_poses && fr.icp_ok) pl.pose = fr.refined_pose;
+    const bool unmoved = std::find(context.unmoved_uids.begin(), context.unmoved_uids.end(), o.uid) != context.unmoved_uids.end();
+    if (p.refine_poses && fr.icp_ok && !unmoved) pl.pose = fr.refined_pose;
     st.points_segment = seg.size();
     st.points_after = o.geometry.size();
     st.icp_ok = fr.icp_ok;
@@ -217,6 +219,19 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
       if (scan.instance_id[i] == kNoInstance) unl.push_back(i);
     std::vector<Vec3f> pts(unl.size());
     for (std::size_t k = 0; k < unl.size(); ++k) pts[k] = scan.positions[unl[k]];
+    // Where the previous segmented scan had points without an instance.
+    std::vector<Vec3f> lasting;
+    if (p.skip_persistent && previous_segmented && previous_segmented->hasInstances())
+      for (std::size_t i = 0; i < previous_segmented->size(); ++i)
+        if (previous_segmented->instance_id[i] == kNoInstance) lasting.push_back(previous_segmented->positions[i]);
+    const points::GridIndex lasting_index(lasting, std::max(p.persistent_radius, 1e-3f));
+    const auto persistent = [&](const std::vector<std::uint32_t>& comp) {
+      if (lasting.empty()) return false;
+      std::size_t hit = 0;
+      points::Neighbor nb;
+      for (const auto i : comp) hit += lasting_index.nearest(scan.positions[i], p.persistent_radius, nb);
+      return double(hit) >= p.persistent_fraction * double(comp.size());
+    };
     std::vector<std::vector<std::uint32_t>> found;
     for (auto& comp : stacked(components(pts, p.component_radius), pts, p)) {
       if (comp.size() < p.min_new_points) continue;
@@ -225,6 +240,10 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
       for (std::size_t k = 0; k < comp.size(); ++k) cp[k] = scan.positions[comp[k]];
       const Vec3f ext = extentsOf(cp);
       if (ext.x() < p.min_new_size || ext.x() > p.max_new_size || ext.z() < p.min_new_height) continue;
+      if (persistent(comp)) {
+        ++res.persistent_components;
+        continue;
+      }
       found.push_back(std::move(comp));
     }
     // The largest first when there are too many, then uids in order of the smallest scan index.

@@ -30,6 +30,13 @@ struct UpdateParams {
   float stack_overlap = 0.5f;
   std::size_t stack_min_points = 20;
   std::size_t max_new_objects = 32; // at most this many per step (largest first)
+  // Lasting clutter is not new: a component whose points mostly (at least `persistent_fraction`) lie
+  // within `persistent_radius` of points the previous segmented scan left without an instance was there
+  // before, unexplained, and stays unlabelled (a real new object stands where the previous scan showed
+  // nothing, or something else). Needs the previous segmented scan; off without one.
+  bool skip_persistent = true;
+  float persistent_radius = 0.05f;  // metres
+  double persistent_fraction = 0.5;
   // Class of a new object: the class of the existing dynamic object whose sorted extents (footprint
   // long side, short side, height) are nearest, when that distance is below this; else fallback_class.
   float class_match_tolerance = 0.2f;  // metres
@@ -54,6 +61,7 @@ struct UpdateResult {
   TemporalModel model;                     // previous + appended arrangement + fused / new objects
   std::vector<ObjectFusionStats> objects;  // one per fused or created object, in uid order
   std::vector<std::int32_t> new_uids;      // uids created this step, ascending
+  std::size_t persistent_components = 0;   // candidate components left unlabelled as lasting clutter
   // The scan's labels with the new objects' points labelled (class and uid); otherwise the input labels.
   std::vector<std::int32_t> class_id;
   std::vector<std::int32_t> instance_id;
@@ -65,8 +73,15 @@ struct UpdateResult {
 // non-finite input, an instance label that is not a uid of previous, an arrangement placing an unknown
 // uid or a uid twice, or a step not after the last one. Pure: no file IO (the caller saves the model).
 // Objects absent from the arrangement (removed or unseen) keep their geometry and history.
+// What the step knows beyond the scan and its arrangement.
+struct UpdateContext {
+  const PointCloud* previous_segmented = nullptr;  // S_{i-1} with its instance labels, for skip_persistent
+  // Placements at exactly their previous pose (objects that stayed): fused there, the pose never refined,
+  // so that pose noise does not accumulate into a move step after step.
+  std::vector<std::int32_t> unmoved_uids;
+};
 UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, const Arrangement& arrangement,
-                         const UpdateParams& params = {});
+                         const UpdateParams& params = {}, const UpdateContext& context = {});
 
 // Model completion: every placed object's geometry at its pose in the arrangement of `step`, concatenated
 // in placement order (scan frame; positions, normals when every object has them, class_id = the object's

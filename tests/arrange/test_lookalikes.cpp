@@ -157,3 +157,79 @@ TEST(Lookalikes, BadInputThrows) {
 
 }  // namespace
 }  // namespace rescan::arrange
+
+namespace rescan::arrange {
+namespace {
+
+// Two identical night stands (uids 20, 21; red and blue) swapped places: shape and place cannot tell the
+// swap from "nothing moved", colour can. The arrangement left each at its old place.
+struct SwapCase {
+  TemporalModel model;
+  Arrangement previous, chosen;
+  Pose P = Pose::floor(-1.0, 0.0, 0.0), Q = Pose::floor(1.5, 0.5, 0.0);
+  ProposalSet proposals;
+  PointCloud before, now;  // the previous segmented scan and the new scan, coloured
+  static constexpr Rgb kRed{200, 40, 40}, kBlue{40, 60, 190};
+  SwapCase() {
+    const PointCloud stand = fixtures::boxSurface({-0.25f, 0.f, -0.2f}, {0.25f, 0.6f, 0.2f}, 0.02f);
+    model.objects = {{.uid = 0, .class_id = 2, .geometry = {}},
+                     {.uid = 20, .class_id = 32, .geometry = stand},
+                     {.uid = 21, .class_id = 32, .geometry = stand}};
+    model.objects[0].geometry.positions = {{0.f, 0.f, 0.f}};
+    previous.step = 0;
+    previous.placements = {{0, Pose::identity(), 1.0}, {20, P, 0.9}, {21, Q, 0.9}};
+    model.arrangements = {previous};
+    chosen = previous;
+    chosen.step = 1;
+    for (const std::int32_t uid : {20, 21})
+      proposals.objects.push_back({.uid = uid, .class_id = 32, .candidates = {{P, 0.9, uid == 20}, {Q, 0.9, uid == 21}}});
+    const auto add = [](PointCloud& c, const PointCloud& g, const Pose& pose, Rgb colour, std::int32_t uid) {
+      const PointCloud posed = transformed(g, pose);
+      for (std::size_t i = 0; i < posed.size(); ++i) {
+        c.positions.push_back(posed.positions[i]);
+        c.normals.push_back(posed.normals[i]);
+        c.colors.push_back(colour);
+        c.class_id.push_back(32);
+        c.instance_id.push_back(uid);
+      }
+    };
+    add(before, stand, P, kRed, 20);
+    add(before, stand, Q, kBlue, 21);
+    add(now, stand, P, kBlue, kNoInstance);  // the blue one stands where the red one stood
+    add(now, stand, Q, kRed, kNoInstance);
+    now.class_id.clear();
+    now.instance_id.clear();
+  }
+};
+
+TEST(Lookalikes, IdsFollowTheColourOfSwappedLookalikes) {
+  const SwapCase c;
+  const Appearance appearance(c.now, &c.before);
+  ASSERT_TRUE(appearance.reference(20).has_value());
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance);
+  ASSERT_EQ(r.changed.size(), 2u);
+  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
+  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+  // Without colour (or with the same colour on both) nothing moved.
+  EXPECT_TRUE(assignLookalikes(c.model, c.previous, c.chosen, c.proposals).changed.empty());
+  LookalikeParams no_colour;
+  no_colour.colour_weight = 0.0;
+  EXPECT_TRUE(assignLookalikes(c.model, c.previous, c.chosen, c.proposals, no_colour, &appearance).changed.empty());
+}
+
+TEST(Lookalikes, ARescanWhiteBalanceShiftIsNoEvidence) {
+  SwapCase c;
+  // Not swapped, every colour 5 % darker in the new scan.
+  c.now.colors.clear();
+  for (std::size_t i = 0; i < c.before.size(); ++i) {
+    const Rgb& b = c.before.colors[i];
+    c.now.colors.push_back({std::uint8_t(b[0] * 0.95), std::uint8_t(b[1] * 0.95), std::uint8_t(b[2] * 0.95)});
+  }
+  c.now.positions = c.before.positions;
+  c.now.normals = c.before.normals;
+  const Appearance appearance(c.now, &c.before);
+  EXPECT_TRUE(assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance).changed.empty());
+}
+
+}  // namespace
+}  // namespace rescan::arrange

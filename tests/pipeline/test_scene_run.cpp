@@ -132,9 +132,13 @@ TEST(SceneRun, StepRecordRoundTrips) {
   r.changes = {{.uid = 3, .class_id = 5, .kind = ChangeKind::kMoved, .distance = 0.8, .yaw_deg = 90.0},
                {.uid = 4, .class_id = 7, .kind = ChangeKind::kDisappeared}};
   r.points = 10;
+  r.spacing = 0.025;
+  r.stayed = 4;
   r.options = "seed=1 weights=pipeline";
   const StepRecord back = parseStepRecord(stepRecordJson(r, ClassTable::nyu40()), "mem");
   EXPECT_EQ(back.k, 2);
+  EXPECT_DOUBLE_EQ(back.spacing, 0.025);
+  EXPECT_EQ(back.stayed, 4u);
   ASSERT_EQ(back.changes.size(), 2u);
   EXPECT_EQ(back.changes[0].kind, ChangeKind::kMoved);
   EXPECT_DOUBLE_EQ(back.changes[0].distance, 0.8);

@@ -200,6 +200,50 @@ TEST(UpdateModel, StackedPartsOfANewObjectAreOneObject) {
   EXPECT_TRUE(updateModel(f.model, scan, a, no_stack).new_uids.empty());
 }
 
+// The odd 1.2 x 0.9 x 0.3 m piece was in the previous scan too, unlabelled: lasting clutter, not new.
+TEST(UpdateModel, LastingClutterIsNotANewObject) {
+  const Fixture f = makeFixture();
+  PointCloud previous;  // the previous segmented scan: the odd piece where it is now, without an instance
+  for (std::size_t i = 0; i < f.scan.size(); ++i)
+    if (f.scan.instance_id[i] == kNoInstance && f.scan.positions[i].x() > 3.3f) previous.appendFrom(f.scan, i);
+  ASSERT_GT(previous.size(), 1000u);
+  UpdateContext ctx;
+  ctx.previous_segmented = &previous;
+  const UpdateResult r = updateModel(f.model, f.scan, f.arrangement, {}, ctx);
+  ASSERT_EQ(r.new_uids, (std::vector<std::int32_t>{4}));
+  EXPECT_EQ(r.model.find(4)->class_id, 5);  // the chair-like one is new
+  EXPECT_EQ(r.persistent_components, 1u);
+  for (std::size_t i = 0; i < f.scan.size(); ++i) {
+    if (f.scan.instance_id[i] == kNoInstance && f.scan.positions[i].x() > 3.3f && f.scan.positions[i].y() > 0.05f) {
+      ASSERT_EQ(r.instance_id[i], kNoInstance) << "point " << i;
+    }
+  }
+  // The same piece labelled in the previous scan (an object that was there and left) is no evidence.
+  PointCloud labelled = previous;
+  labelled.instance_id.assign(labelled.size(), 2);
+  ctx.previous_segmented = &labelled;
+  EXPECT_EQ(updateModel(f.model, f.scan, f.arrangement, {}, ctx).new_uids.size(), 2u);
+  UpdateParams off;
+  off.skip_persistent = false;
+  ctx.previous_segmented = &previous;
+  EXPECT_EQ(updateModel(f.model, f.scan, f.arrangement, off, ctx).new_uids.size(), 2u);
+}
+
+// An object that stayed is fused at its previous pose and the pose is never refined.
+TEST(UpdateModel, AnUnmovedObjectKeepsItsPoseExactly) {
+  Fixture f = makeFixture();
+  const Pose nudged = Pose::floor(1.215, 3.01, 0.2);  // the table, 1.8 cm off where the scan shows it
+  f.arrangement.placements[1].pose = nudged;
+  const UpdateResult refined = updateModel(f.model, f.scan, f.arrangement);
+  EXPECT_GT(refined.model.arrangements.back().find(2)->pose.distanceTo(nudged), 0.005);
+  UpdateContext ctx;
+  ctx.unmoved_uids = {2};
+  const UpdateResult kept = updateModel(f.model, f.scan, f.arrangement, {}, ctx);
+  EXPECT_TRUE(kept.model.arrangements.back().find(2)->pose.isApprox(nudged));
+  EXPECT_TRUE(std::find_if(kept.objects.begin(), kept.objects.end(), [](const auto& s) { return s.uid == 2 && s.merged; }) !=
+              kept.objects.end());
+}
+
 TEST(UpdateModel, OptionsAndBadInput) {
   const Fixture f = makeFixture();
   UpdateParams p;

@@ -1,0 +1,59 @@
+// Appearance evidence for identity; see appearance.h.
+#include "engine/arrange/appearance.h"
+
+#include <algorithm>
+
+#include "engine/points/grid_index.h"
+
+namespace rescan::arrange {
+
+namespace {
+
+Vec3f unitRgb(const Rgb& c) { return Vec3f(float(c[0]), float(c[1]), float(c[2])) / 255.f; }
+
+}  // namespace
+
+Appearance::Appearance(const PointCloud& scan, const PointCloud* previous_segmented, const AppearanceParams& params)
+    : params_(params) {
+  if (!scan.hasColors() || !previous_segmented || !previous_segmented->hasColors() || !previous_segmented->hasInstances())
+    return;
+  scan_ = &scan;
+  index_ = std::make_unique<points::GridIndex>(scan.positions, std::max(params.radius, 1e-3f));
+  std::map<std::int32_t, std::pair<Vec3d, std::size_t>> sums;
+  for (std::size_t i = 0; i < previous_segmented->size(); ++i) {
+    const std::int32_t uid = previous_segmented->instance_id[i];
+    if (uid == kNoInstance) continue;
+    auto& [sum, n] = sums[uid];
+    if (n == 0) sum = Vec3d::Zero();
+    sum += unitRgb(previous_segmented->colors[i]).cast<double>();
+    ++n;
+  }
+  for (const auto& [uid, s] : sums)
+    if (s.second >= params.min_points) reference_[uid] = (s.first / double(s.second)).cast<float>();
+}
+
+Appearance::~Appearance() = default;
+
+std::optional<Vec3f> Appearance::reference(std::int32_t uid) const {
+  const auto it = reference_.find(uid);
+  if (it == reference_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<Vec3f> Appearance::at(const ObjectModel& object, const Pose& pose) const {
+  if (!scan_ || object.geometry.empty()) return std::nullopt;
+  const auto& pts = object.geometry.positions;
+  const std::size_t stride = std::max<std::size_t>(1, pts.size() / std::max<std::size_t>(1, params_.max_samples));
+  Vec3d sum = Vec3d::Zero();
+  std::size_t n = 0;
+  points::Neighbor nb;
+  for (std::size_t i = 0; i < pts.size(); i += stride)
+    if (index_->nearest(pose.apply(pts[i]), params_.radius, nb)) {
+      sum += unitRgb(scan_->colors[nb.index]).cast<double>();
+      ++n;
+    }
+  if (n < params_.min_points) return std::nullopt;
+  return (sum / double(n)).cast<float>();
+}
+
+}  // namespace rescan::arrange

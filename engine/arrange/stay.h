@@ -1,0 +1,53 @@
+#pragma once
+// Objects that stayed, a pass after the arrangement (docs/arrangement.md, "Stay"): an object of the previous
+// arrangement whose previous pose still explains the scan about as well as the pose the arrangement chose
+// (its history candidate scores above `min_score` and at least the chosen pose's score less `tolerance`)
+// keeps its previous pose exactly, unless another placed dynamic object moved into that place (posed boxes
+// overlapping by more than `max_overlap`; neighbours at their own previous poses stood there before and do
+// not count). An object the arrangement left out returns to its previous
+// pose on the same terms, scored against nothing. A placement within the unmoved tolerance of its previous
+// pose takes the previous pose exactly. A move is reported only where the evidence for the old
+// place is gone or clearly worse: pose noise (a bin turned about its own axis, an ICP nudge) is not a move,
+// and the neighbours of what moved keep their ids and points.
+#include <cstdint>
+#include <vector>
+
+#include "engine/core/model.h"
+#include "engine/core/proposal.h"
+
+namespace rescan::arrange {
+
+struct StayParams {
+  bool enabled = true;          // off: the arrangement's placements are used as they are
+  double min_score = 0.45;      // score: the previous pose must score above this (the old place still explains the scan)
+  double tolerance = 0.05;      // score: ... and at least the chosen pose's score less this
+  double absent_min_score = 0.60;  // score: an object left out returns only when its previous pose scores above this
+  double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side);
+                                //   1: no occupancy check (the intersection idea off, as its ablation row)
+  double contact = 0.02;        // metres: boxes that merely touch do not overlap
+  // A placement this close to its previous pose is the previous pose, whatever the scores (the step sets
+  // both from StepParams::unmoved_distance / unmoved_yaw, the one tolerance for "unmoved" everywhere).
+  double unmoved_distance = 0.03;  // metres on the floor
+  double unmoved_yaw = 0.0873;     // radians (5 degrees)
+};
+
+struct StayDecision {
+  std::int32_t uid = 0;
+  Pose chosen;                  // the arrangement's pose (identity when left out)
+  double chosen_score = 0.0;    // its score (0 when left out)
+  double history_score = 0.0;   // the previous pose's score, now the placement's
+  bool was_placed = false;
+};
+
+struct StayResult {
+  Arrangement arrangement;      // `chosen` with the stayers at their previous poses, sorted by uid
+  std::vector<StayDecision> kept;  // by uid
+};
+
+// `previous`: A_{i-1}; `chosen`: the arrangement's A_i; `proposals`: the step's proposal set, whose
+// from_history candidates carry the previous poses' scores. Objects are looked at in uid order, each against
+// the placements as they are by then. Throws InvalidArgument for uids the model lacks or bad parameters.
+StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
+                       const ProposalSet& proposals, const StayParams& params = {});
+
+}  // namespace rescan::arrange

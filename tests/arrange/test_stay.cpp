@@ -1,0 +1,116 @@
+// Objects that stayed (stay.h): an object whose previous pose still explains the scan about as well as the
+// pose the arrangement chose keeps its previous pose exactly, unless another object now stands there.
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+#include "engine/arrange/stay.h"
+#include "engine/core/error.h"
+#include "tests/arrange/passes_fixtures.h"
+
+namespace rescan::arrange {
+namespace {
+
+using namespace rescan::passes_fixtures;
+
+// The chair (uid 7) did not move; the arrangement chose a pose 2 cm and 12 degrees off (an ICP nudge of a
+// near-symmetric object), scoring 0.86, while its previous pose (the history candidate) scores 0.84.
+struct StayCase {
+  Fixture f = fixture();
+  Pose chair_old = f.previous.find(kChair)->pose;
+  Pose chair_nudged = Pose::floor(-0.98, 0.4, 12.0 * std::numbers::pi / 180.0);
+  ProposalSet proposals;
+  Arrangement chosen;
+  StayCase() {
+    proposals.objects = {{.uid = kTable, .class_id = 7, .candidates = {{f.previous.find(kTable)->pose, 0.9, true}}},
+                         {.uid = kChair, .class_id = 5, .candidates = {{chair_nudged, 0.86, false}, {chair_old, 0.84, true}}}};
+    chosen = f.previous;
+    chosen.step = 1;
+    chosen.placements[3].pose = chair_nudged;
+    chosen.placements[3].score = 0.86;
+  }
+};
+
+TEST(Stay, PoseNoiseIsNotAMove) {
+  const StayCase c;
+  const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_EQ(r.kept[0].uid, kChair);
+  EXPECT_TRUE(r.kept[0].was_placed);
+  EXPECT_DOUBLE_EQ(r.kept[0].chosen_score, 0.86);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_old));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(kChair)->score, 0.84);
+  EXPECT_TRUE(r.arrangement.find(kTable)->pose.isApprox(c.f.previous.find(kTable)->pose));
+}
+
+TEST(Stay, AClearlyBetterNewPlaceIsAMove) {
+  StayCase c;
+  c.proposals.objects[1].candidates[1].score = 0.70;  // the old place explains the scan clearly worse
+  const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals);
+  EXPECT_TRUE(r.kept.empty());
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_nudged));
+}
+
+TEST(Stay, AnEmptyOldPlaceIsNotKept) {
+  StayCase c;
+  c.chosen.placements[3].score = 0.3;
+  c.proposals.objects[1].candidates[1].score = 0.3;  // about as bad as the chosen pose, but below min_score
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals).kept.empty());
+}
+
+TEST(Stay, AnOldPlaceAnotherObjectNowTakesIsNotKept) {
+  StayCase c;
+  c.chosen.placements[1].pose = c.chair_old;  // the table moved to where the chair stood...
+  c.proposals.objects[0].candidates[0].score = 0.2;  // ... and its own old place is empty
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals).kept.empty());
+  StayParams no_check;
+  no_check.max_overlap = 1.0;  // the intersection idea switched off
+  EXPECT_EQ(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, no_check).kept.size(), 1u);
+}
+
+TEST(Stay, AnObjectLeftOutReturnsWhenItsOldPlaceStillShowsIt) {
+  StayCase c;
+  c.chosen.placements.erase(c.chosen.placements.begin() + 3);
+  const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_FALSE(r.kept[0].was_placed);
+  ASSERT_NE(r.arrangement.find(kChair), nullptr);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_old));
+  c.proposals.objects[1].candidates[1].score = 0.55;  // below absent_min_score: gone stays gone
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals).kept.empty());
+}
+
+TEST(Stay, APlacementWithinTheUnmovedToleranceIsThePreviousPose) {
+  StayCase c;
+  const Pose near = Pose::floor(-0.99, 0.41, 0.05);  // 1.4 cm and 2.9 degrees off
+  c.chosen.placements[3].pose = near;
+  c.proposals.objects[1].candidates[1].score = 0.5;  // whatever the scores say
+  const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_TRUE(r.kept[0].chosen.isApprox(near));
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_old));
+}
+
+TEST(Stay, NeighboursThatStoodThereBeforeDoNotOccupyThePlace) {
+  StayCase c;
+  // The books sit at their previous pose right beside the chair's old place: their boxes overlap, as they
+  // did in the previous arrangement. The chair still stays.
+  c.f.previous.placements[2].pose = Pose::floor(-1.0, 0.25, 0.0);
+  c.chosen.placements[2].pose = c.f.previous.placements[2].pose;
+  const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_EQ(r.kept[0].uid, kChair);
+}
+
+TEST(Stay, DisabledOrBadParameters) {
+  const StayCase c;
+  StayParams off;
+  off.enabled = false;
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, off).kept.empty());
+  StayParams bad;
+  bad.tolerance = -0.1;
+  EXPECT_THROW(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, bad), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescan::arrange

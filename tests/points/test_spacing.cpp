@@ -1,0 +1,37 @@
+// Median point spacing (spacing.h): grids of known spacing, strides, degenerate input.
+#include "engine/points/spacing.h"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "engine/core/error.h"
+
+namespace rescan::points {
+namespace {
+
+std::vector<Vec3f> grid(float step, int n) {
+  std::vector<Vec3f> p;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) p.emplace_back(step * float(i), 0.f, step * float(j));
+  return p;
+}
+
+TEST(Spacing, AGridsSpacingIsItsStep) {
+  EXPECT_NEAR(medianSpacing(grid(0.01f, 60)), 0.01, 1e-6);
+  EXPECT_NEAR(medianSpacing(grid(0.025f, 60)), 0.025, 1e-6);
+  EXPECT_NEAR(medianSpacing(grid(0.025f, 60), spacingStride(3600, 100)), 0.025, 1e-6);
+  EXPECT_EQ(spacingStride(3600, 100), 36u);
+  EXPECT_EQ(spacingStride(50, 100), 1u);
+}
+
+TEST(Spacing, DegenerateInput) {
+  EXPECT_EQ(medianSpacing(std::vector<Vec3f>{}), 0.0);
+  EXPECT_EQ(medianSpacing(std::vector<Vec3f>{{0.f, 0.f, 0.f}}), 0.0);
+  EXPECT_EQ(medianSpacing(std::vector<Vec3f>{{0.f, 0.f, 0.f}, {3.f, 0.f, 0.f}}), 0.0);  // no neighbour within 0.5 m
+  EXPECT_THROW(medianSpacing(grid(0.01f, 3), 0), InvalidArgument);
+  EXPECT_THROW(medianSpacing(grid(0.01f, 3), 1, 0.f), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace rescan::points
