@@ -1,10 +1,13 @@
 // PLY header parsing (parsePlyHeader, ply.h): the magic line, one format line before any element,
 // elements with their scalar and list properties (types validated, duplicates refused), comments kept,
-// obj_info ignored, end_header. Every failure is an IoError naming the header line.
+// obj_info ignored, end_header. Every failure is an IoError naming the header line. Linear in the header
+// size: names are checked for duplicates in hash sets, and the numbers of elements and of properties per
+// element are capped (kMaxElements, kMaxProperties) so a header cannot make the layout work blow up.
 #include <charconv>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -19,6 +22,11 @@ using detail::fail;
 using detail::isSep;
 using detail::num;
 using detail::quote;
+
+// Far above any real scan (the reference layout has 12 vertex properties), far below what would make a
+// header costly: beyond these the header is refused as malformed.
+constexpr std::size_t kMaxElements = 256;
+constexpr std::size_t kMaxProperties = 1024;  // per element
 
 void splitTokens(std::string_view line, std::vector<std::string_view>& out) {
   out.clear();
@@ -81,6 +89,8 @@ PlyHeader parsePlyHeader(std::string_view bytes, const std::string& path) {
   bool have_format = false;
   bool ended = false;
   std::vector<std::string_view> tok;
+  // Names seen so far (views into `bytes`): the elements, and the properties of the current element.
+  std::unordered_set<std::string_view> element_names, property_names;
   auto where = [&] { return "header line " + num(line_no) + ": "; };
   while (next()) {
     splitTokens(line, tok);
@@ -106,7 +116,10 @@ PlyHeader parsePlyHeader(std::string_view bytes, const std::string& path) {
       if (tok.size() != 3) fail(path, where() + "bad element line " + quote(trimmed(line)));
       const auto count = parseCount(tok[2]);
       if (!count) fail(path, where() + "bad element count " + quote(tok[2]) + " for element " + quote(tok[1]));
-      if (h.find(tok[1])) fail(path, where() + "duplicate element " + quote(tok[1]));
+      if (!element_names.insert(tok[1]).second) fail(path, where() + "duplicate element " + quote(tok[1]));
+      if (h.elements.size() >= kMaxElements)
+        fail(path, where() + "more than " + num(std::uint64_t{kMaxElements}) + " elements (not a scan)");
+      property_names.clear();
       h.elements.push_back(PlyElement{std::string(tok[1]), *count, {}});
     } else if (kw == "property") {
       if (h.elements.empty()) fail(path, where() + "property before any element");
@@ -128,9 +141,11 @@ PlyHeader parsePlyHeader(std::string_view bytes, const std::string& path) {
       } else {
         fail(path, where() + "bad property line " + quote(trimmed(line)));
       }
-      for (const auto& other : el.properties)
-        if (other.name == prop.name)
-          fail(path, where() + "duplicate property " + quote(prop.name) + " in element " + quote(el.name));
+      if (!property_names.insert(tok.back()).second)
+        fail(path, where() + "duplicate property " + quote(prop.name) + " in element " + quote(el.name));
+      if (el.properties.size() >= kMaxProperties)
+        fail(path, where() + "element " + quote(el.name) + " has more than " + num(std::uint64_t{kMaxProperties}) +
+                       " properties (not a scan)");
       el.properties.push_back(std::move(prop));
     } else if (kw == "end_header") {
       if (tok.size() != 1) fail(path, where() + "bad end_header line " + quote(trimmed(line)));

@@ -544,6 +544,22 @@ TEST(PlyMalformed, DuplicateProperty) {
   expectIoError(header("ascii", "element vertex 1\n" + kXyzFloat + "property float x\n"),
                 "duplicate property 'x' in element 'vertex'");
 }
+// The header parser is linear in the header: names are checked in hash sets and the counts are capped,
+// so 200 000 property lines fail at the cap at once instead of taking quadratic time.
+TEST(PlyMalformed, TooManyPropertiesOrElements) {
+  std::string props;
+  for (int i = 0; i < 200000; ++i) props += "property float p" + std::to_string(i) + "\n";
+  expectIoError(header("ascii", "element vertex 1\n" + props), "has more than 1024 properties");
+  std::string elements;
+  for (int i = 0; i < 300; ++i) elements += "element e" + std::to_string(i) + " 0\n";
+  expectIoError(header("ascii", elements), "more than 256 elements");
+  // Many properties below the cap and many elements below the cap still parse.
+  std::string many;
+  for (int i = 0; i < 1000; ++i) many += "property uchar q" + std::to_string(i) + "\n";
+  const PlyHeader h = parsePlyHeader(header("ascii", "element vertex 0\n" + kXyzFloat + many), "h.ply");
+  EXPECT_EQ(h.elements.at(0).properties.size(), 1003u);
+}
+
 TEST(PlyMalformed, TruncatedBinaryVertices) {
   Bin b;
   for (int i = 0; i < 4; ++i) b.put(1.f).put(2.f).put(3.f);
