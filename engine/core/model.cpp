@@ -19,9 +19,24 @@ const ObjectModel* TemporalModel::find(std::int32_t uid) const {
   return (it != objects.end() && it->uid == uid) ? &*it : nullptr;
 }
 
+namespace {
+// The largest uid an object may have. nextUid() adds one to the largest uid, so uids stay far below the
+// int32 limit: over 10^9 objects can be added before it is reached (docs/stages.md, "Scene representation
+// and the first model").
+constexpr std::int32_t kMaxUid = (1 << 30) - 1;
+}  // namespace
+
 void TemporalModel::validate() const {
+  for (const std::int32_t c : static_classes)
+    if (c < 0) throw InvalidArgument("model: static class id " + std::to_string(c) + " is negative");
   for (std::size_t i = 0; i < objects.size(); ++i) {
     if (objects[i].uid < 0) throw InvalidArgument("model: object uid " + std::to_string(objects[i].uid) + " is negative");
+    if (objects[i].uid > kMaxUid)
+      throw InvalidArgument("model: object uid " + std::to_string(objects[i].uid) + " is above the largest uid " +
+                            std::to_string(kMaxUid) + " (room is kept for the objects later steps add)");
+    if (objects[i].class_id < 0)
+      throw InvalidArgument("model: object " + std::to_string(objects[i].uid) + " has the negative class id " +
+                            std::to_string(objects[i].class_id));
     if (i > 0 && objects[i].uid <= objects[i - 1].uid)
       throw InvalidArgument("model: object uids not strictly increasing at uid " + std::to_string(objects[i].uid));
     objects[i].geometry.validate("model: object " + std::to_string(objects[i].uid) + " geometry");

@@ -81,7 +81,15 @@ InitResult initModel(const PointCloud& scan, const std::string& scan_name, const
     arr.placements.push_back(pl);
   }
   model.arrangements.push_back(std::move(arr));
-  model.validate();
+  // The checks loadModel makes (through TemporalModel::validate), so init never writes a store that the
+  // loader refuses; the message names the scan.
+  try {
+    model.validate();
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(what + ": " + e.what());
+  }
+  for (const std::int32_t c : scan.class_id)
+    if (!model.classes.contains(c)) result.unknown_classes.insert(c);
   return result;
 }
 

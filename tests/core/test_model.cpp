@@ -40,6 +40,14 @@ TEST(TemporalModel, ValidateRejectsBrokenModels) {
   TemporalModel order = twoObjects();
   order.arrangements.push_back({0, "again", {}});
   EXPECT_THROW(order.validate(), InvalidArgument);
+  TemporalModel negative_class = twoObjects();  // loadModel refuses it; so must validate (initModel uses it)
+  negative_class.objects[0].class_id = -1;
+  EXPECT_THROW(negative_class.validate(), InvalidArgument);
+  // nextUid() adds one to the largest uid: uids near the int32 limit would overflow it.
+  TemporalModel huge = twoObjects();
+  huge.objects[1].uid = 2147483647;
+  huge.arrangements[0].placements.back().uid = 2147483647;
+  EXPECT_THROW(huge.validate(), InvalidArgument);
 }
 
 TEST(TemporalModel, NextUidSkipsTheFileNoInstanceValue) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <set>
 #include <vector>
 
 #include "engine/core/error.h"
@@ -202,6 +203,42 @@ TEST(InitModel, RequiresLabels) {
   PointCloud empty;
   empty.class_id = {};
   EXPECT_THROW(initModel(empty, "s"), InvalidArgument);  // no label attributes at all
+}
+
+// init refuses what loadModel refuses (TemporalModel::validate), naming the scan: a negative class id, and
+// an instance id so large that numbering a new object after it would overflow int32.
+TEST(InitModel, RefusesWhatTheLoaderRefusesNamingTheScan) {
+  PointCloud negative;
+  appendPoint(negative, {0, 0, 0}, -3, 5);
+  try {
+    initModel(negative, "neg_0.ply");
+    ADD_FAILURE() << "negative class accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_TRUE(fixtures::contains(e.what(), "neg_0.ply")) << e.what();
+    EXPECT_TRUE(fixtures::contains(e.what(), "negative class id -3")) << e.what();
+  }
+  PointCloud huge;
+  appendPoint(huge, {0, 0, 0}, 5, 2147483647);
+  try {
+    initModel(huge, "huge_0.ply");
+    ADD_FAILURE() << "instance id 2^31-1 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_TRUE(fixtures::contains(e.what(), "uid 2147483647 is above the largest uid")) << e.what();
+  }
+  PointCloud top;  // the largest accepted uid still leaves room for a new one
+  appendPoint(top, {0, 0, 0}, 5, (1 << 30) - 1);
+  const InitResult r = initModel(top, "top_0.ply");
+  EXPECT_GT(r.model.nextUid(), r.model.objects.back().uid);
+}
+
+TEST(InitModel, ReportsEachUnknownClassOnce) {
+  PointCloud c;
+  appendPoint(c, {0, 0, 0}, 5, 1);
+  appendPoint(c, {1, 0, 0}, 777, 2);
+  appendPoint(c, {2, 0, 0}, 777, 2);
+  appendPoint(c, {3, 0, 0}, 901, kNoInstance);
+  const InitResult r = initModel(c, "s_0.ply");
+  EXPECT_EQ(r.unknown_classes, (std::set<std::int32_t>{777, 901}));
 }
 
 }  // namespace
