@@ -1,5 +1,6 @@
 // rescan: command-line front end. The only place that prints results or chooses exit codes:
-//   0 success, 1 internal failure, 2 bad input or usage, 3 a batch finished with failed scenes.
+//   0 success, 1 internal or environment failure (disk full, permission denied, no device), 2 bad input or
+//   usage, 3 a batch finished with failed scenes.
 #include <tbb/global_control.h>
 
 #include <cstdio>
@@ -9,7 +10,9 @@
 
 #include "engine/cli/commands.h"
 #include "engine/core/error.h"
+#include "engine/core/fs.h"
 #include "engine/core/log.h"
+#include "engine/core/text.h"
 
 namespace rescan::cli {
 GlobalOptions& globalOptions() {
@@ -77,22 +80,25 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "rescan: error: %s (see rescan --help)\n", e.what());
+    std::fprintf(stderr, "rescan: error: %s (see rescan --help)\n", text::printable(e.what()).c_str());
     return 2;
+  } catch (const fs::EnvironmentError& e) {
+    std::fprintf(stderr, "rescan: error: %s\n", text::printable(e.what()).c_str());
+    return 1;
   } catch (const IoError& e) {
-    std::fprintf(stderr, "rescan: error: %s\n", e.what());
+    std::fprintf(stderr, "rescan: error: %s\n", text::printable(e.what()).c_str());
     return 2;
   } catch (const InvalidArgument& e) {
-    std::fprintf(stderr, "rescan: error: %s\n", e.what());
+    std::fprintf(stderr, "rescan: error: %s\n", text::printable(e.what()).c_str());
     return 2;
   } catch (const GpuError& e) {
-    std::fprintf(stderr, "rescan: error: %s\n", e.what());
+    std::fprintf(stderr, "rescan: error: %s\n", text::printable(e.what()).c_str());
     return 1;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "rescan: error: out of memory\n");
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "rescan: internal error: %s\n", e.what());
+    std::fprintf(stderr, "rescan: internal error: %s\n", text::printable(e.what()).c_str());
     return 1;
   }
   return g.exit_code;

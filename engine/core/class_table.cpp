@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 
 namespace rescan {
 namespace {
@@ -41,7 +42,7 @@ ClassTable ClassTable::nyu40() {
 void ClassTable::add(ClassInfo info) {
   for (const auto& e : entries_) {
     if (e.id == info.id) throw InvalidArgument("ClassTable: duplicate class id " + std::to_string(info.id));
-    if (e.name == info.name) throw InvalidArgument("ClassTable: duplicate class name '" + info.name + "'");
+    if (e.name == info.name) throw InvalidArgument("ClassTable: duplicate class name " + text::quoted(info.name));
   }
   auto it = std::lower_bound(entries_.begin(), entries_.end(), info.id,
                              [](const ClassInfo& e, std::int32_t id) { return e.id < id; });
@@ -61,12 +62,12 @@ ClassTable ClassTable::parse(std::string_view text, const std::string& path) {
     if (!(ls >> tag) || tag != "class") continue;
     std::string name, idtok, extra;
     if (!(ls >> name >> idtok) || (ls >> extra)) {
-      throw IoError(path + ":" + std::to_string(lineno) + ": expected 'class <name> <id>', got '" + line + "'");
+      throw IoError(path + ":" + std::to_string(lineno) + ": expected 'class <name> <id>', got " + text::quoted(line));
     }
     long id = 0;
     auto [p, ec] = std::from_chars(idtok.data(), idtok.data() + idtok.size(), id);
     if (ec != std::errc() || p != idtok.data() + idtok.size() || id < 0 || id > 65535) {
-      throw IoError(path + ":" + std::to_string(lineno) + ": class id '" + idtok + "' is not an integer in 0..65535");
+      throw IoError(path + ":" + std::to_string(lineno) + ": class id " + text::quoted(idtok) + " is not an integer in 0..65535");
     }
     Rgb color{128, 128, 128};
     if (id <= 40) color = kNyu40[id].color;

@@ -9,7 +9,8 @@
 #include <atomic>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
+#include <ostream>
+#include <streambuf>
 
 #include "engine/core/error.h"
 
@@ -17,7 +18,42 @@ namespace rescan::fs {
 namespace {
 std::atomic<std::uint64_t> g_counter{0};
 
-std::string why() { return std::strerror(errno); }
+// A stream buffer writing to a descriptor that keeps the errno of the first failed write (an ofstream
+// loses it), so a full disk is told as one.
+struct FdBuf : std::streambuf {
+  explicit FdBuf(int f) : fd(f) { setp(buffer, buffer + sizeof buffer); }
+  int fd;
+  int error = 0;
+  char buffer[1 << 16];
+  int release() {
+    const int f = fd;
+    fd = -1;
+    return f;
+  }
+  bool drain() {
+    const char* p = pbase();
+    while (p < pptr()) {
+      const ::ssize_t n = ::write(fd, p, static_cast<std::size_t>(pptr() - p));
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {
+        if (!error) error = n < 0 ? errno : EIO;
+        return false;
+      }
+      p += n;
+    }
+    setp(buffer, buffer + sizeof buffer);
+    return true;
+  }
+  int_type overflow(int_type c) override {
+    if (error || !drain()) return traits_type::eof();
+    if (!traits_type::eq_int_type(c, traits_type::eof())) {
+      *pptr() = traits_type::to_char_type(c);
+      pbump(1);
+    }
+    return traits_type::not_eof(c);
+  }
+  int sync() override { return (error || !drain()) ? -1 : 0; }
+};
 
 void fsyncPath(const stdfs::path& p, bool directory) {
   const int fd = ::open(p.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
@@ -27,48 +63,82 @@ void fsyncPath(const stdfs::path& p, bool directory) {
 }
 }  // namespace
 
-std::string readFile(const stdfs::path& path, std::uint64_t max_bytes) {
-  std::error_code ec;
-  if (stdfs::is_directory(path, ec)) throw IoError(path.string() + ": is a folder, expected a file");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw IoError(path.string() + ": cannot open (" + why() + ")");
-  f.seekg(0, std::ios::end);
-  const std::streamoff size = f.tellg();
-  if (size < 0) throw IoError(path.string() + ": cannot determine file size");
-  if (static_cast<std::uint64_t>(size) > max_bytes)
-    throw IoError(path.string() + ": file of " + std::to_string(size) + " bytes exceeds the limit of " +
-                  std::to_string(max_bytes));
-  f.seekg(0, std::ios::beg);
-  std::string data(static_cast<std::size_t>(size), '\0');
-  if (size > 0 && !f.read(data.data(), size)) throw IoError(path.string() + ": read failed");
-  return data;
+bool isEnvironmentErrno(int err) {
+  switch (err) {
+    case EACCES: case EPERM: case EROFS: case ENOSPC: case EDQUOT: case EFBIG: case EIO: case EMFILE: case ENFILE:
+    case ENOMEM:
+      return true;
+    default:
+      return false;
+  }
 }
 
-MappedFile::MappedFile(const stdfs::path& path, std::uint64_t max_bytes) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw IoError(path.string() + ": cannot open (" + why() + ")");
-  struct stat st {};
+void throwFileError(const stdfs::path& path, const std::string& what, int err) {
+  const std::string reason = err ? std::strerror(err) : "unknown reason";
+  const std::string message = path.string() + ": " + what + " (" + reason + ")";
+  if (isEnvironmentErrno(err)) throw EnvironmentError(message, reason);
+  throw IoError(message);
+}
+
+namespace {
+// Opens `path` for reading without blocking (a FIFO would block in open) and refuses anything but a
+// regular file of at most `max_bytes`. Returns the descriptor and fills `st`.
+int openRegular(const stdfs::path& path, struct stat& st, std::uint64_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) throwFileError(path, "cannot open", errno);
   if (::fstat(fd, &st) != 0) {
-    const std::string reason = why();
+    const int err = errno;
     ::close(fd);
-    throw IoError(path.string() + ": cannot stat (" + reason + ")");
+    throwFileError(path, "cannot stat", err);
   }
-  if (S_ISDIR(st.st_mode)) {
+  const char* kind = S_ISREG(st.st_mode)    ? nullptr
+                     : S_ISDIR(st.st_mode)  ? "is a folder"
+                     : S_ISFIFO(st.st_mode) ? "is a FIFO (named pipe)"
+                     : S_ISSOCK(st.st_mode) ? "is a socket"
+                                            : "is a device";
+  if (kind) {
     ::close(fd);
-    throw IoError(path.string() + ": is a folder, expected a file");
+    throw IoError(path.string() + ": " + kind + ", expected a file");
   }
   if (static_cast<std::uint64_t>(st.st_size) > max_bytes) {
     ::close(fd);
     throw IoError(path.string() + ": file of " + std::to_string(st.st_size) + " bytes exceeds the limit of " +
                   std::to_string(max_bytes));
   }
+  return fd;
+}
+}  // namespace
+
+std::string readFile(const stdfs::path& path, std::uint64_t max_bytes) {
+  struct stat st {};
+  const int fd = openRegular(path, st, max_bytes);
+  std::string data(static_cast<std::size_t>(st.st_size), '\0');
+  std::size_t got = 0;
+  while (got < data.size()) {
+    const ::ssize_t n = ::read(fd, data.data() + got, data.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : 0;
+      ::close(fd);
+      if (err) throwFileError(path, "read failed", err);
+      throw IoError(path.string() + ": read failed (file shrank while reading)");
+    }
+    got += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  return data;
+}
+
+MappedFile::MappedFile(const stdfs::path& path, std::uint64_t max_bytes) {
+  struct stat st {};
+  const int fd = openRegular(path, st, max_bytes);
   size_ = static_cast<std::size_t>(st.st_size);
   if (size_ > 0) {
     void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
     if (p == MAP_FAILED) {
-      const std::string reason = why();
+      const int err = errno;
       ::close(fd);
-      throw IoError(path.string() + ": cannot map (" + reason + ")");
+      throwFileError(path, "cannot map", err);
     }
     data_ = static_cast<const char*>(p);
   }
@@ -106,20 +176,27 @@ void writeFileAtomic(const stdfs::path& path, const std::function<void(std::ostr
   std::error_code ec;
   if (path.has_parent_path()) {
     stdfs::create_directories(path.parent_path(), ec);
-    if (ec) throw IoError(path.parent_path().string() + ": cannot create folder (" + ec.message() + ")");
+    if (ec) throwFileError(path.parent_path(), "cannot create folder", ec.value());
   }
+  // Every failure names `path`, the file the caller asked for, never the temporary beside it.
   const stdfs::path tmp = stagingPath(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) throwFileError(path, "cannot write", errno);
+  FdBuf buf(fd);
   try {
     {
-      std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-      if (!out) throw IoError(path.string() + ": cannot create temporary file " + tmp.string() + " (" + why() + ")");
+      std::ostream out(&buf);
       write(out);
       out.flush();
-      if (!out) throw IoError(path.string() + ": write failed (disk full?)");
+      if (!out || buf.error) throwFileError(path, "write failed", buf.error ? buf.error : EIO);
     }
-    fsyncPath(tmp, false);
-    if (::rename(tmp.c_str(), path.c_str()) != 0) throw IoError(path.string() + ": cannot rename temporary file (" + why() + ")");
+    // Delayed write errors (a full disk on some file systems) show up in fsync and close.
+    if (::fsync(fd) != 0 && (errno == ENOSPC || errno == EDQUOT || errno == EIO)) throwFileError(path, "write failed", errno);
+    const int closed = ::close(buf.release());
+    if (closed != 0) throwFileError(path, "write failed", errno);
+    if (::rename(tmp.c_str(), path.c_str()) != 0) throwFileError(path, "cannot replace", errno);
   } catch (...) {
+    if (buf.fd >= 0) ::close(buf.release());
     stdfs::remove(tmp, ec);
     throw;
   }
@@ -134,8 +211,7 @@ void replaceDirectory(const stdfs::path& staged, const stdfs::path& target) {
   std::error_code ec;
   if (!stdfs::is_directory(staged, ec)) throw IoError(staged.string() + ": staged folder does not exist");
   if (!stdfs::exists(target, ec)) {
-    if (::rename(staged.c_str(), target.c_str()) != 0)
-      throw IoError(target.string() + ": cannot move staged folder into place (" + why() + ")");
+    if (::rename(staged.c_str(), target.c_str()) != 0) throwFileError(target, "cannot move staged folder into place", errno);
     return;
   }
   if (!stdfs::is_directory(target, ec)) throw IoError(target.string() + ": exists and is not a folder");
@@ -147,11 +223,11 @@ void replaceDirectory(const stdfs::path& staged, const stdfs::path& target) {
 #endif
   // Fallback: two renames. A crash between them leaves the old store at "<target>.old-*".
   const stdfs::path old = stagingPath(stdfs::path(target.string() + ".old"));
-  if (::rename(target.c_str(), old.c_str()) != 0) throw IoError(target.string() + ": cannot move old folder aside (" + why() + ")");
+  if (::rename(target.c_str(), old.c_str()) != 0) throwFileError(target, "cannot move old folder aside", errno);
   if (::rename(staged.c_str(), target.c_str()) != 0) {
-    const std::string reason = why();
+    const int err = errno;
     (void)::rename(old.c_str(), target.c_str());
-    throw IoError(target.string() + ": cannot move staged folder into place (" + reason + ")");
+    throwFileError(target, "cannot move staged folder into place", err);
   }
   stdfs::remove_all(old, ec);
 }

@@ -9,11 +9,29 @@
 #include <string>
 #include <string_view>
 
+#include "engine/core/error.h"
+
 namespace rescan::fs {
 
 namespace stdfs = std::filesystem;
 
-// Whole file into memory. Throws IoError when it cannot be opened or read, or exceeds `max_bytes`.
+// A failure of the machine rather than of the input: no space left, permission denied, a read-only file
+// system, a file size limit, an I/O error. It is an IoError (callers that handle every file failure alike
+// still catch it), but the CLI exits 1 for it and 2 for other IoErrors. The message names the target
+// path (never a temporary one); `reason` is the system's word for it ("No space left on device").
+struct EnvironmentError : IoError {
+  EnvironmentError(const std::string& message, std::string why) : IoError(message), reason(std::move(why)) {}
+  std::string reason;
+};
+
+// True for the errno values of environment failures (EACCES, EPERM, EROFS, ENOSPC, EDQUOT, EFBIG, EIO,
+// EMFILE, ENFILE, ENOMEM).
+bool isEnvironmentErrno(int err);
+// Throws EnvironmentError (isEnvironmentErrno(err)) or IoError: "<path>: <what> (<strerror(err)>)".
+[[noreturn]] void throwFileError(const stdfs::path& path, const std::string& what, int err);
+
+// Whole file into memory. Throws IoError when it cannot be opened or read, or exceeds `max_bytes`, and
+// for anything but a regular file (a folder, a FIFO, a device, a socket: refused without blocking).
 std::string readFile(const stdfs::path& path, std::uint64_t max_bytes = (1ull << 36));
 
 // A read-only view of a whole file, memory-mapped (no copy, no zero fill): the fast path for large
@@ -35,7 +53,8 @@ class MappedFile {
 
 // Calls `write` with a binary stream on a temporary file in the target's folder, then flushes, fsyncs
 // and renames it to `path`. If `write` throws or the stream fails, the temporary is removed, `path` is
-// untouched and the error propagates (stream failures as IoError naming `path`). Parent folders are created.
+// untouched and the error propagates (stream failures as IoError or EnvironmentError naming `path`).
+// Parent folders are created.
 void writeFileAtomic(const stdfs::path& path, const std::function<void(std::ostream&)>& write);
 void writeFileAtomic(const stdfs::path& path, std::string_view bytes);
 

@@ -3,6 +3,9 @@
 #include <atomic>
 #include <cstdio>
 #include <mutex>
+#include <string>
+
+#include "engine/core/text.h"
 
 namespace rescan::log {
 namespace {
@@ -37,7 +40,8 @@ void write(Level lv, std::string_view message) {
     g_sink(lv, message);
     return;
   }
-  std::fprintf(stderr, "rescan: %s: %.*s\n", name(lv), static_cast<int>(message.size()), message.data());
+  const std::string line = text::printable(message);  // one line, whatever bytes the message echoes
+  std::fprintf(stderr, "rescan: %s: %s\n", name(lv), line.c_str());
 }
 
 }  // namespace rescan::log

@@ -9,7 +9,7 @@ namespace rescan::io::detail {
 
 [[noreturn]] void fail(const std::string& path, const std::string& what);
 
-// A token from the file, quoted for a one-line message: non-printable bytes become '?', long ones are cut.
+// A token from the file, quoted for a one-line message by the engine's one rule (text::quoted), cut at 40 bytes.
 std::string quote(std::string_view s);
 
 // A number for a message: integral values without a fraction, others in their shortest exact form.

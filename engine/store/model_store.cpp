@@ -14,6 +14,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
+#include "engine/core/text.h"
 #include "engine/io/ply.h"
 
 namespace rescan::store {
@@ -227,10 +228,10 @@ stdfs::path checkedGeometryPath(const Reader& rd, const std::string& rel, const 
   if (rel.empty()) rd.fail(jp, "geometry path is empty");
   const stdfs::path p(rel);
   if (p.has_root_path() || p.has_root_name() || p.has_root_directory())
-    rd.fail(jp, "geometry path '" + rel + "' is absolute; it must be relative to the store folder");
+    rd.fail(jp, "geometry path " + text::quoted(rel) + " is absolute; it must be relative to the store folder");
   for (const auto& part : p)
-    if (part == "..") rd.fail(jp, "geometry path '" + rel + "' contains '..'; it must stay inside the store folder");
-  if (!p.has_filename()) rd.fail(jp, "geometry path '" + rel + "' names a folder, not a file");
+    if (part == "..") rd.fail(jp, "geometry path " + text::quoted(rel) + " contains '..'; it must stay inside the store folder");
+  if (!p.has_filename()) rd.fail(jp, "geometry path " + text::quoted(rel) + " names a folder, not a file");
   return p;
 }
 
@@ -253,7 +254,7 @@ AttributeSet readAttributes(const Reader& rd, const Json& obj, const std::string
     else if (name == kAttrClass) a.class_id = true;
     else if (name == kAttrInstance) a.instance_id = true;
     else
-      rd.fail(Reader::index(jp, i), "unknown attribute '" + name + "' (known: normals, colors, radius, class_id, instance_id)");
+      rd.fail(Reader::index(jp, i), "unknown attribute " + text::quoted(name) + " (known: normals, colors, radius, class_id, instance_id)");
   }
   return a;
 }
@@ -333,18 +334,22 @@ void saveModel(const TemporalModel& model, const std::filesystem::path& dir) {
     throw IoError(target.string() + ": exists and is not a folder; cannot write a model store there");
   if (target.has_parent_path()) {
     stdfs::create_directories(target.parent_path(), ec);
-    if (ec) throw IoError(target.parent_path().string() + ": cannot create folder (" + ec.message() + ")");
+    if (ec) fs::throwFileError(target.parent_path(), "cannot create folder", ec.value());
   }
   const stdfs::path staged = fs::stagingPath(target);
   try {
     stdfs::create_directories(staged / "objects", ec);
-    if (ec) throw IoError(staged.string() + ": cannot create staging folder (" + ec.message() + ")");
+    if (ec) fs::throwFileError(target, "cannot write model store", ec.value());
     for (const auto& o : model.objects)
       io::writePly((staged / objectGeometryPath(model.classes, o)).string(), o.geometry);
     fs::writeFileAtomic(staged / "model.json", modelJson(model));
     fs::replaceDirectory(staged, target);
-  } catch (...) {
+  } catch (const fs::EnvironmentError& e) {
     stdfs::remove_all(staged, ec);  // never leave a half-written sibling behind
+    // Named by the store the caller asked for, not by the staging folder beside it.
+    throw fs::EnvironmentError(target.string() + ": cannot write model store (" + e.reason + ")", e.reason);
+  } catch (...) {
+    stdfs::remove_all(staged, ec);
     throw;
   }
 }

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 
+#include <csignal>
 #include <stdexcept>
 
 #include "engine/core/error.h"
@@ -79,4 +82,49 @@ TEST(Fs, MappedFileViewsWholeFile) {
   EXPECT_THROW(fs::MappedFile(dir / "missing"), IoError);
   EXPECT_THROW(fs::MappedFile{dir}, IoError);
   EXPECT_THROW(fs::MappedFile(dir / "a.bin", 3), IoError);
+}
+
+// A FIFO given as input would block open(2) forever: refused at once, like a folder or a device.
+TEST(Fs, FifoAndDevicesAreRefusedWithoutBlocking) {
+  const auto dir = fixtures::freshDir();
+  const auto fifo = dir / "scan.ply";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string read = fixtures::ioErrorOf([&] { (void)fs::readFile(fifo); });
+  EXPECT_TRUE(fixtures::startsWith(read, fifo.string() + ": is a FIFO")) << read;
+  const std::string mapped = fixtures::ioErrorOf([&] { fs::MappedFile m(fifo); });
+  EXPECT_TRUE(fixtures::startsWith(mapped, fifo.string() + ": is a FIFO")) << mapped;
+  const std::string dev = fixtures::ioErrorOf([&] { (void)fs::readFile("/dev/null"); });
+  EXPECT_TRUE(fixtures::contains(dev, "is a device")) << dev;
+}
+
+// A write that the machine refuses (here a file size limit, as a full disk would) is an EnvironmentError
+// (the CLI exits 1 for it) naming the target, not the temporary file beside it; nothing is left behind.
+TEST(Fs, RefusedWriteIsAnEnvironmentErrorNamingTheTarget) {
+  const auto dir = fixtures::freshDir();
+  const auto target = dir / "out" / "big.bin";
+  rlimit old{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto previous_handler = std::signal(SIGXFSZ, SIG_IGN);  // EFBIG instead of a signal
+  rlimit small = old;
+  small.rlim_cur = 4096;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  std::string message;
+  bool environment = false;
+  try {
+    fs::writeFileAtomic(target, std::string(1 << 20, 'x'));
+  } catch (const fs::EnvironmentError& e) {
+    environment = true;
+    message = e.what();
+  } catch (const std::exception& e) {
+    message = e.what();
+  }
+  ::setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, previous_handler);
+  EXPECT_TRUE(environment) << message;
+  EXPECT_TRUE(fixtures::startsWith(message, target.string() + ": write failed (")) << message;
+  EXPECT_FALSE(fixtures::contains(message, ".tmp-")) << message;
+  EXPECT_FALSE(stdfs::exists(target));
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : stdfs::directory_iterator(dir / "out")) ++files;
+  EXPECT_EQ(files, 0);
 }
