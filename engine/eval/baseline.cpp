@@ -44,7 +44,7 @@ PointLabels staticBaseline(const PointCloud& prev, const PointCloud& next, const
 
 BaselineSummary runStaticBaseline(const stdfs::path& dataset_root, const stdfs::path& out,
                                   const BaselineRunParams& params) {
-  const store::Dataset dataset = store::openDataset(dataset_root);
+  const store::Dataset dataset = store::openDataset(dataset_root, store::SceneProblems::kRecord);
   const auto scenes = selectScenes(dataset, params.scenes);
   std::error_code ec;
   stdfs::create_directories(out, ec);

@@ -7,6 +7,7 @@
 #include <system_error>
 
 #include "engine/core/error.h"
+#include "engine/core/text.h"
 #include "engine/core/fs.h"
 #include "engine/core/log.h"
 #include "engine/io/ply.h"
@@ -76,18 +77,22 @@ std::map<int, std::vector<std::int32_t>> loadChangedSince0(const stdfs::path& tr
   return out;
 }
 
-std::vector<const store::Scene*> selectScenes(const store::Dataset& dataset, const std::vector<std::string>& names) {
+std::vector<const store::Scene*> selectScenes(const store::Dataset& dataset, const std::vector<std::string>& names,
+                                              bool require_usable) {
   std::vector<const store::Scene*> out;
   if (names.empty()) {
     for (const auto& s : dataset.scenes) out.push_back(&s);
-    return out;
+  } else {
+    std::set<std::string> seen;
+    for (const auto& n : names) {
+      const store::Scene* s = dataset.find(n);
+      if (!s) throw InvalidArgument("scene " + text::quoted(n) + " is not in " + (dataset.root / "scene_list.txt").string());
+      if (seen.insert(n).second) out.push_back(s);
+    }
   }
-  std::set<std::string> seen;
-  for (const auto& n : names) {
-    const store::Scene* s = dataset.find(n);
-    if (!s) throw InvalidArgument("scene '" + n + "' is not in " + (dataset.root / "scene_list.txt").string());
-    if (seen.insert(n).second) out.push_back(s);
-  }
+  if (require_usable)
+    for (const auto* s : out)
+      if (!s->problem.empty()) throw IoError(s->problem);
   return out;
 }
 
@@ -124,7 +129,7 @@ LoadedStep loadStep(const store::Scene& scene, const store::Step& step, const st
 
 EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& predictions,
                            const DatasetEvalParams& params) {
-  const store::Dataset dataset = store::openDataset(dataset_root);
+  const store::Dataset dataset = store::openDataset(dataset_root, store::SceneProblems::kRecord);
   const auto scenes = selectScenes(dataset, params.scenes);
   std::size_t total = 0;
   const auto evaluated = [&](const store::Step& step) {

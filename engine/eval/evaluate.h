@@ -55,8 +55,11 @@ std::filesystem::path predictionPath(const std::filesystem::path& predictions, c
 std::map<int, std::vector<std::int32_t>> loadChangedSince0(const std::filesystem::path& truth_json);
 
 // The scenes to process: all of them when `names` is empty, else the named ones in the given order.
-// Throws InvalidArgument naming a scene that the dataset does not list.
-std::vector<const store::Scene*> selectScenes(const store::Dataset& dataset, const std::vector<std::string>& names);
+// Throws InvalidArgument naming a scene that the dataset does not list, and (when `require_usable`) the
+// IoError of the first chosen scene with a problem (Scene::problem: its folder or steps are broken), so a
+// dataset opened with SceneProblems::kRecord fails only for the scenes asked for.
+std::vector<const store::Scene*> selectScenes(const store::Dataset& dataset, const std::vector<std::string>& names,
+                                              bool require_usable = true);
 
 // One step's GT and prediction, read and checked as evaluateDataset does.
 struct LoadedStep {

@@ -48,7 +48,7 @@ std::string classIds(const PointCloud& c) {
 
 ExportSummary exportEval(const stdfs::path& dataset_root, const stdfs::path& predictions, const stdfs::path& out,
                          const ExportParams& params) {
-  const store::Dataset dataset = store::openDataset(dataset_root);
+  const store::Dataset dataset = store::openDataset(dataset_root, store::SceneProblems::kRecord);
   const auto scenes = selectScenes(dataset, params.scenes);
   std::size_t total = 0;
   for (const auto* s : scenes) total += s->steps.empty() ? 0 : s->steps.size() - 1;

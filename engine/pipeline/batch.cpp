@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "engine/core/error.h"
+#include "engine/eval/changes.h"
 #include "engine/eval/evaluate.h"
 #include "engine/gpu/context.h"
 
@@ -41,6 +42,17 @@ std::pair<int, int> parseShard(const std::string& text) {
 }
 
 namespace {
+// What the evaluation will read besides the predictions: equivalence files and truth.json. Throws their
+// IoError.
+void checkScoringInputs(const store::Scene& scene) {
+  for (const auto& step : scene.steps)
+    if (step.equivalences) (void)store::loadEquivalences(*step.equivalences);
+  if (scene.truth) {
+    (void)eval::loadChangedSince0(*scene.truth);
+    (void)eval::loadTruthChanges(*scene.truth);
+  }
+}
+
 std::size_t peakRss() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
@@ -52,7 +64,8 @@ BatchResult runBatch(const store::Dataset& dataset, const std::filesystem::path&
   if (params.jobs < 1) throw InvalidArgument("pipeline::runBatch: jobs must be >= 1, got " + std::to_string(params.jobs));
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<const store::Scene*> scenes =
-      shardScenes(eval::selectScenes(dataset, params.scenes), params.shard_index, params.shard_count);
+      shardScenes(eval::selectScenes(dataset, params.scenes, /*require_usable=*/false), params.shard_index,
+                  params.shard_count);
   BatchResult result;
   result.scenes.resize(scenes.size());
 
@@ -108,6 +121,8 @@ BatchResult runBatch(const store::Dataset& dataset, const std::filesystem::path&
         emit(e);
       };
       try {
+        if (!scene.problem.empty()) throw IoError(scene.problem);
+        if (params.check_scoring_inputs) checkScoringInputs(scene);
         std::unique_ptr<gpu::Context> ctx = params.open_device ? params.open_device() : nullptr;
         outcome.device = ctx ? ctx->deviceName() : "cpu";
         outcome.result = runScene(scene, dataset.classes, out, ctx.get(), sp);

@@ -32,6 +32,9 @@ struct BatchParams {
   // empty or returning nullptr: CPU kernels.
   std::function<std::unique_ptr<gpu::Context>()> open_device;
   std::function<void(const BatchProgress&)> progress;  // serialised: never called concurrently
+  // Parse each scene's equivalence files and truth.json before running it, so a scene the evaluation
+  // could not score fails alone, with the reason, instead of the scoring of the whole batch.
+  bool check_scoring_inputs = true;
 };
 
 struct SceneOutcome {
@@ -57,8 +60,8 @@ std::vector<const store::Scene*> shardScenes(const std::vector<const store::Scen
 // Throws InvalidArgument naming the text for anything but two integers with 1 <= i <= n.
 std::pair<int, int> parseShard(const std::string& text);
 
-// Runs every scene of the shard. Never throws for a scene's failure (it is recorded); throws
-// InvalidArgument for bad parameters or unknown scene names.
+// Runs every scene of the shard. Never throws for a scene's failure (it is recorded, as is a scene the
+// dataset could not open: Scene::problem); throws InvalidArgument for bad parameters or unknown scene names.
 BatchResult runBatch(const store::Dataset& dataset, const std::filesystem::path& out, const BatchParams& params);
 
 }  // namespace rescan::pipeline

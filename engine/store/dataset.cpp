@@ -11,6 +11,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
+#include "engine/core/text.h"
 
 namespace rescan::store {
 namespace stdfs = std::filesystem;
@@ -99,8 +100,8 @@ std::vector<ListedScene> readSceneList(const stdfs::path& list_path) {
     const std::string name(line);
     const std::string at = where + ":" + std::to_string(lineno) + ": ";
     if (name == "." || name == ".." || name.find('/') != std::string::npos || name.find('\\') != std::string::npos)
-      throw IoError(at + "scene name '" + name + "' must be a plain folder name inside the dataset");
-    if (!seen.insert(name).second) throw IoError(at + "scene '" + name + "' is listed twice");
+      throw IoError(at + "scene name " + text::quoted(name) + " must be a plain folder name inside the dataset");
+    if (!seen.insert(name).second) throw IoError(at + "scene " + text::quoted(name) + " is listed twice");
     out.push_back({name, lineno});
   }
   if (out.empty()) throw IoError(where + ": lists no scenes");
@@ -128,7 +129,7 @@ std::vector<Step> findSteps(const std::string& scene, const stdfs::path& gt_dir)
     int k = 0;
     const auto [p, perr] = std::from_chars(middle.data(), middle.data() + middle.size(), k);
     if (perr != std::errc() || p != middle.data() + middle.size())
-      throw IoError(it->path().string() + ": step number '" + std::string(middle) + "' is out of range");
+      throw IoError(it->path().string() + ": step number " + text::quoted(middle) + " is out of range");
     auto [slot, inserted] = by_k.emplace(k, std::make_pair(fname, it->path()));
     if (!inserted) {
       const auto& a = std::min(slot->second.first, fname);
@@ -172,18 +173,18 @@ Equivalences parseEquivalences(const std::string& text, const std::string& path)
     const std::string at = path + ":" + std::to_string(lineno) + ": ";
     const std::size_t bar = line.find('|');
     if (bar == std::string_view::npos)
-      throw IoError(at + "expected 'base | eq1 eq2 ...', got '" + std::string(line) + "' (no '|')");
+      throw IoError(at + "expected 'base | eq1 eq2 ...', got " + text::quoted(line) + " (no '|')");
     const auto left = tokens(line.substr(0, bar));
     if (left.size() != 1)
-      throw IoError(at + "expected exactly one base instance id before '|', got '" + std::string(line) + "'");
+      throw IoError(at + "expected exactly one base instance id before '|', got " + text::quoted(line));
     const auto base = parseId(left[0]);
     if (!base)
-      throw IoError(at + "base instance id '" + std::string(left[0]) + "' is not a non-negative integer");
+      throw IoError(at + "base instance id " + text::quoted(left[0]) + " is not a non-negative integer");
     if (!bases.insert(*base).second) throw IoError(at + "base instance " + std::to_string(*base) + " is listed twice");
     std::vector<std::int32_t> ids;
     for (std::string_view tok : tokens(line.substr(bar + 1))) {
       const auto id = parseId(tok);
-      if (!id) throw IoError(at + "instance id '" + std::string(tok) + "' is not a non-negative integer");
+      if (!id) throw IoError(at + "instance id " + text::quoted(tok) + " is not a non-negative integer");
       if (*id == *base || std::find(ids.begin(), ids.end(), *id) != ids.end()) continue;
       ids.push_back(*id);
     }
@@ -204,7 +205,7 @@ const Scene* Dataset::find(const std::string& name) const {
   return nullptr;
 }
 
-Dataset openDataset(const std::filesystem::path& root) {
+Dataset openDataset(const std::filesystem::path& root, SceneProblems problems) {
   if (!isDir(root)) throw IoError(root.string() + ": dataset folder does not exist");
   Dataset ds;
   ds.root = root;
@@ -220,11 +221,17 @@ Dataset openDataset(const std::filesystem::path& root) {
     scene.name = listed.name;
     scene.dir = root / listed.name;
     const std::string listed_at = " (listed in " + list_path.string() + ":" + std::to_string(listed.line) + ")";
-    if (!isDir(scene.dir)) throw IoError(scene.dir.string() + ": scene folder is missing" + listed_at);
-    const stdfs::path gt = scene.dir / "gt_segmentation";
-    if (!isDir(gt)) throw IoError(gt.string() + ": gt_segmentation folder is missing" + listed_at);
-    scene.steps = findSteps(scene.name, gt);
-    scene.truth = ifFile(scene.dir / "truth.json");
+    try {
+      if (!isDir(scene.dir)) throw IoError(scene.dir.string() + ": scene folder is missing" + listed_at);
+      const stdfs::path gt = scene.dir / "gt_segmentation";
+      if (!isDir(gt)) throw IoError(gt.string() + ": gt_segmentation folder is missing" + listed_at);
+      scene.steps = findSteps(scene.name, gt);
+      scene.truth = ifFile(scene.dir / "truth.json");
+    } catch (const IoError& e) {
+      if (problems == SceneProblems::kThrow) throw;
+      scene.steps.clear();
+      scene.problem = e.what();
+    }
     ds.scenes.push_back(std::move(scene));
   }
   return ds;

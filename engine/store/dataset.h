@@ -39,7 +39,13 @@ struct Scene {
   std::filesystem::path dir;            // <root>/<scene>
   std::vector<Step> steps;              // k = 0, 1, ..., K-1
   std::optional<std::filesystem::path> truth;  // <scene>/truth.json when present
+  std::string problem;                  // why the scene cannot be run (SceneProblems::kRecord); empty: fine
 };
+
+// What openDataset does with a problem of one listed scene (its folder, gt_segmentation or step files):
+// throw (kThrow), or record it in Scene::problem and go on with the other scenes (kRecord: a batch fails
+// that scene alone). Problems of the dataset itself (scene_list.txt, nyu40_classes.txt) always throw.
+enum class SceneProblems { kThrow, kRecord };
 
 struct Dataset {
   std::filesystem::path root;
@@ -53,6 +59,6 @@ struct Dataset {
 // a scene without step files, a gap in k (e.g. steps 0, 1, 3), the same k twice (`_01` and `_1`), a k
 // too large for an int, a duplicate scene name, or a malformed nyu40_classes.txt. Files that do not
 // match `<scene>_<digits>.ply` (e.g. `<scene>_0_vh_clean.ply`) are ignored.
-Dataset openDataset(const std::filesystem::path& root);
+Dataset openDataset(const std::filesystem::path& root, SceneProblems problems = SceneProblems::kThrow);
 
 }  // namespace rescan::store

@@ -97,5 +97,34 @@ TEST(Batch, CorruptScanFailsItsSceneOnly) {
   EXPECT_NE(js.find("\"failed\": 1"), std::string::npos) << js;
 }
 
+// Scenes whose folder, steps, equivalences or truth are broken fail alone, each with its reason; the good
+// scene still runs (a dataset opened with SceneProblems::kRecord, as `rescan batch` does).
+TEST(Batch, BrokenScenesFailAloneWithTheirReasons) {
+  const stdfs::path root = twoSceneDataset();
+  const stdfs::path gt = root / "good" / "gt_segmentation";
+  for (const std::string copy : {"gap", "badeq", "badtruth"}) {
+    stdfs::create_directories(root / copy / "gt_segmentation");
+    for (int k = 0; k < 2; ++k)
+      stdfs::copy_file(gt / ("good_" + std::to_string(k) + ".ply"),
+                       root / copy / "gt_segmentation" / (copy + "_" + std::to_string(copy == "gap" ? 2 * k : k) + ".ply"));
+  }
+  fs::writeFileAtomic(root / "badeq" / "gt_segmentation" / "badeq_1.txt", std::string("3 4\n"));
+  fs::writeFileAtomic(root / "badtruth" / "truth.json", std::string("{ not json"));
+  fs::writeFileAtomic(root / "scene_list.txt", std::string("good\nmissing\ngap\nbadeq\nbadtruth\n"));
+  const store::Dataset ds = store::openDataset(root, store::SceneProblems::kRecord);
+  BatchParams p;
+  p.scene.until_step = 0;  // the model from step 0 only: what is tested is which scenes get that far
+  p.scene.pictures = false;
+  const BatchResult r = runBatch(ds, root.parent_path() / "out", p);
+  ASSERT_EQ(r.scenes.size(), 5u);
+  EXPECT_EQ(r.failed, 4u);
+  EXPECT_TRUE(r.scenes[0].ok) << r.scenes[0].error;
+  const char* says[] = {"", "scene folder is missing", "step 1 is missing", "badeq_1.txt:1:", "truth.json"};
+  for (std::size_t i = 1; i < 5; ++i) {
+    EXPECT_FALSE(r.scenes[i].ok) << r.scenes[i].scene;
+    EXPECT_NE(r.scenes[i].error.find(says[i]), std::string::npos) << r.scenes[i].error;
+  }
+}
+
 }  // namespace
 }  // namespace rescan::pipeline

@@ -233,6 +233,33 @@ TEST(Equivalences, MalformedLinesNameFileAndLine) {
   }
 }
 
+// Bytes from the file are echoed by the one quoting rule (text::quoted): escapes stay escapes, one line.
+TEST(Equivalences, ControlBytesInALineAreEscaped) {
+  const std::string msg = ioErrorOf([&] { parseEquivalences("\x1b]0;pwned\x07 1 2\n", "f.txt"); });
+  EXPECT_TRUE(startsWith(msg, "f.txt:1:")) << msg;
+  EXPECT_TRUE(contains(msg, "\\x1b]0;pwned\\x07")) << msg;
+  EXPECT_EQ(msg.find('\x1b'), std::string::npos) << msg;
+  EXPECT_EQ(msg.find('\x07'), std::string::npos) << msg;
+}
+
+// With SceneProblems::kRecord a broken scene is recorded and the others are read, so a batch can fail
+// that scene alone; kThrow (the default) still refuses the whole dataset.
+TEST(Dataset, RecordModeKeepsTheOtherScenes) {
+  const auto root = fixtures::freshDir();
+  makeScene(root, "good", 2);
+  makeScene(root, "gap", 1);
+  touch(gtDir(root, "gap") / "gap_2.ply");
+  writeText(root / "scene_list.txt", "good\nmissing\ngap\n");
+  EXPECT_TRUE(contains(ioErrorOf([&] { openDataset(root); }), "scene folder is missing"));
+  const Dataset ds = openDataset(root, SceneProblems::kRecord);
+  ASSERT_EQ(ds.scenes.size(), 3u);
+  EXPECT_TRUE(ds.scenes[0].problem.empty());
+  EXPECT_EQ(ds.scenes[0].steps.size(), 2u);
+  EXPECT_TRUE(contains(ds.scenes[1].problem, "scene folder is missing")) << ds.scenes[1].problem;
+  EXPECT_TRUE(ds.scenes[1].steps.empty());
+  EXPECT_TRUE(contains(ds.scenes[2].problem, "step 1 is missing")) << ds.scenes[2].problem;
+}
+
 TEST(Equivalences, LoadsFromFile) {
   const auto root = fixtures::freshDir();
   writeText(root / "s_1.txt", "2 | 3\n");
