@@ -6,12 +6,15 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 #include <system_error>
 
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
 #include "engine/core/log.h"
 #include "engine/io/ply.h"
+#include "engine/points/distinct.h"
+#include "engine/points/room_check.h"
 #include "engine/store/model_store.h"
 #include "engine/pipeline/pictures.h"
 
@@ -148,6 +151,21 @@ std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::p
 
 }  // namespace
 
+StepResult runStepOnDistinctPoints(const StepInput& input, gpu::Context* ctx, const StepParams& params) {
+  if (!input.scan) return runStep(input, ctx, params);  // runStep's own error
+  const points::DistinctPoints scan = points::collapseDuplicates(*input.scan);
+  std::optional<points::DistinctPoints> previous;
+  if (input.previous_scan) previous = points::collapseDuplicates(*input.previous_scan);
+  if (scan.collapsed)
+    log::info(input.scan_name, ": ", scan.collapsed, " coincident points merged (", scan.cloud.size(), " distinct)");
+  StepInput in = input;
+  in.scan = &scan.cloud;
+  if (previous) in.previous_scan = &previous->cloud;
+  StepResult r = runStep(in, ctx, params);
+  if (scan.collapsed) r.segmented = points::expandLabels(*input.scan, r.segmented, scan.of);
+  return r;
+}
+
 StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, const std::string& scan,
                           std::size_t points) {
   StepRecord rec;
@@ -199,9 +217,15 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
   } else {
     say(0, "init");
     previous = io::readPointCloud(scene.steps[0].ply.string(), {.require_labels = true});
+    if (previous.empty()) throw IoError(scene.steps[0].ply.string() + ": the first scan has no points (an empty vertex element)");
+    points::requireRoom(previous, scene.steps[0].ply.string());
     store::InitParams ip = params.init;
     ip.classes = classes;
-    model = store::initModel(previous, scene.steps[0].ply.string(), ip).model;
+    store::InitResult init = store::initModel(points::collapseDuplicates(previous).cloud, scene.steps[0].ply.string(), ip);
+    for (const std::int32_t c : init.unknown_classes)
+      log::warn(scene.steps[0].ply.string(), ": class id ", c, " is not in the class table (kept; shown as '",
+                classes.name(c), "')");
+    model = std::move(init.model);
     io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous);
     store::saveModel(model, sceneModelPath(out, scene.name));
   }
@@ -209,13 +233,14 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
   const int last = params.until_step >= 0 ? std::min(params.until_step, steps - 1) : steps - 1;
   for (int k = done + 1; k <= last; ++k) {
     const PointCloud scan = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string());
+    points::requireRoom(scan, scene.steps[static_cast<std::size_t>(k)].ply.string());  // before any grid
     StepInput in;
     in.model = &model;
     in.scan = &scan;
     in.previous_scan = &previous;
     in.scan_name = scene.steps[static_cast<std::size_t>(k)].ply.string();
     in.on_stage = [&](std::string_view stage) { say(k, std::string(stage)); };
-    StepResult r = runStep(in, ctx, params.step);
+    StepResult r = runStepOnDistinctPoints(in, ctx, params.step);
 
     StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size());
     rec.options = params.options;

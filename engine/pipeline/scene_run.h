@@ -38,6 +38,12 @@ struct StepRecord {
   std::string options;                 // SceneRunParams::options of the run that computed the step
 };
 
+// runStep on the distinct points of the scan and of the previous scan (points::collapseDuplicates: piles
+// of coincident points would make the neighbourhood graphs degenerate), with the segmented scan expanded
+// back to every input point in input order. The same as runStep for a scan without coincident points.
+// The point counts of the result (static_points, labelled_points, ...) count distinct points.
+StepResult runStepOnDistinctPoints(const StepInput& input, gpu::Context* ctx, const StepParams& params);
+
 // The record of one computed step (scene may be empty for `rescan step`).
 StepRecord makeStepRecord(const StepResult& result, const std::string& scene, int k, const std::string& scan,
                           std::size_t points);
