@@ -8,6 +8,7 @@
 
 #include "engine/cli/commands.h"
 #include "engine/eval/baseline.h"
+#include "engine/store/output_folder.h"
 
 namespace rescan::cli {
 
@@ -33,6 +34,8 @@ void addBaselineCommand(CLI::App& app) {
   st->add_option("--scene", o->scenes, "Only this scene (repeatable)");
   st->add_flag("!--no-step0", o->step0, "Do not write <scene>_0.ply (a copy of the given GT of step 0)");
   st->callback([o] {
+    store::refuseOutputInInputs(o->out, {.folders = {o->dataset}, .apart = {}});
+    const store::OutputLock lock(o->out);
     eval::BaselineRunParams p;
     p.baseline.max_dist = o->max_dist;
     p.scenes = o->scenes;

@@ -17,10 +17,12 @@
 #include "engine/cli/pipeline_options.h"
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
+#include "engine/core/text.h"
 #include "engine/gpu/context.h"
 #include "engine/pipeline/batch.h"
 #include "engine/pipeline/report.h"
 #include "engine/store/dataset.h"
+#include "engine/store/output_folder.h"
 
 namespace rescan::cli {
 
@@ -50,14 +52,15 @@ std::function<void(const pipeline::BatchProgress&)> batchProgressPrinter(std::st
   const bool tty = isatty(fileno(stderr)) != 0;
   return [tty, prefix = std::move(prefix)](const pipeline::BatchProgress& s) {
     char head[200];
+    const std::string what = text::printable(s.event.text());
     std::snprintf(head, sizeof head, "[%sscenes %zu/%zu%s, steps %zu/%zu, %s, ETA %s]", prefix.c_str(), s.scenes_done,
                   s.scenes_total, s.scenes_failed ? (", " + std::to_string(s.scenes_failed) + " failed").c_str() : "",
                   s.steps_done, s.steps_total, durationText(s.elapsed).c_str(), durationText(s.eta).c_str());
     const bool final_line = s.event.stage.rfind("failed", 0) == 0;
     if (tty && !final_line)
-      std::fprintf(stderr, "\r\033[K%s %s", head, s.event.text().c_str());
+      std::fprintf(stderr, "\r\033[K%s %s", head, what.c_str());
     else
-      std::fprintf(stderr, "%srescan: %s %s\n", tty ? "\r\033[K" : "", head, s.event.text().c_str());
+      std::fprintf(stderr, "%srescan: %s %s\n", tty ? "\r\033[K" : "", head, what.c_str());
   };
 }
 
@@ -66,7 +69,10 @@ void endProgressLine() {
 }
 
 void runBatchCommand(const BatchOptions& o) {
-  const store::Dataset ds = store::openDataset(o.dataset);
+  store::refuseOutputInInputs(o.out, {.folders = {o.dataset}, .apart = {}});
+  // A broken scene (folder, steps, equivalences, truth) fails alone; the others run and are reported.
+  const store::Dataset ds = store::openDataset(o.dataset, store::SceneProblems::kRecord);
+  const store::OutputLock lock(o.out);
   pipeline::BatchParams p;
   p.scene.step = stepParams(o.pipeline);
   p.scene.resume = !o.no_resume;
@@ -76,6 +82,7 @@ void runBatchCommand(const BatchOptions& o) {
   p.scene.picture_height = o.pictures.height;
   p.scenes = o.scenes;
   p.jobs = o.jobs;
+  p.check_scoring_inputs = !o.no_eval;
   std::tie(p.shard_index, p.shard_count) = pipeline::parseShard(o.shard);
   if (globalOptions().device != "cpu") p.open_device = [] { return openDevice(); };
   p.progress = batchProgressPrinter("");
@@ -93,11 +100,17 @@ void runBatchCommand(const BatchOptions& o) {
       links.push_back(std::filesystem::relative(s.result.pictures.back(), o.out).string());
     report.pictures.push_back(std::move(links));
   }
+  bool scoring_failed = false;
   if (!o.no_eval) {
-    auto scores = pipeline::scoreBatch(o.dataset, o.out, r,
-                                       o.no_baseline ? std::filesystem::path() : std::filesystem::path(o.out) / "baseline");
-    report.ours = std::move(scores.ours);
-    report.baseline = std::move(scores.baseline);
+    try {
+      auto scores = pipeline::scoreBatch(o.dataset, o.out, r,
+                                         o.no_baseline ? std::filesystem::path() : std::filesystem::path(o.out) / "baseline");
+      report.ours = std::move(scores.ours);
+      report.baseline = std::move(scores.baseline);
+    } catch (const IoError& e) {  // the report is still written, without scores
+      scoring_failed = true;
+      std::fprintf(stderr, "rescan: error: batch scoring failed: %s\n", text::printable(e.what()).c_str());
+    }
   }
   const std::filesystem::path out = o.out;
   if (pipeline::writeByStepPlot(report, out / "report_by_step.png")) report.by_step_plot = "report_by_step.png";
@@ -110,11 +123,11 @@ void runBatchCommand(const BatchOptions& o) {
   for (const auto& s : r.scenes)
     std::printf("  %-28s %6zu %8zu %9.1f %9s  %s\n", s.scene.c_str(), s.ok ? s.result.steps.size() : 0,
                 s.ok ? s.result.resumed : 0, s.ok ? s.result.seconds : 0.0, s.device.c_str(),
-                s.ok ? "ok" : ("FAILED: " + s.error).c_str());
+                s.ok ? "ok" : ("FAILED: " + text::printable(s.error)).c_str());
   if (report.ours) std::cout << "\nRescan engine\n" << overallTable(*report.ours);
   if (report.baseline) std::cout << "\nNo-motion baseline\n" << overallTable(*report.baseline);
   std::cout << "\n  report " << (out / "report.md").string() << "\n";
-  if (r.failed) globalOptions().exit_code = 3;
+  if (r.failed || scoring_failed) globalOptions().exit_code = 3;
 }
 
 void addBatchCommand(CLI::App& app) {

@@ -13,6 +13,7 @@
 #include "engine/core/fs.h"
 #include "engine/eval/evaluate.h"
 #include "engine/eval/export.h"
+#include "engine/store/output_folder.h"
 
 namespace rescan::cli {
 namespace {
@@ -151,6 +152,8 @@ void addExportEvalCommand(CLI::App& app) {
     eval::ExportParams p;
     p.scenes = o->scenes;
     p.progress = progressToStderr();
+    store::refuseOutputInInputs(o->out, {.folders = {o->dataset, o->predictions}, .apart = {}});
+    const store::OutputLock lock(o->out);
     const auto s = eval::exportEval(o->dataset, o->predictions, o->out, p);
     std::cout << "rescan export-eval: " << s.scans << " scans, " << s.masks << " predicted masks -> " << o->out << "\n";
   });

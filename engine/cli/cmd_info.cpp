@@ -8,6 +8,7 @@
 #include "engine/cli/commands.h"
 #include "engine/cli/scan_input.h"
 #include "engine/core/class_table.h"
+#include "engine/core/text.h"
 #include "engine/io/ply.h"
 
 namespace rescan::cli {
@@ -21,8 +22,9 @@ struct LabelStats {
 
 nlohmann::json vec(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
 
-void runInfo(const std::string& path, bool json, const std::string& up, const std::string& classes_file) {
-  const ScanInput in = loadScan(path, parseZUp(up));
+void runInfo(const std::string& path, bool json, const ScanOptions& scan, const std::string& classes_file) {
+  // info describes any file: a scan that does not look like a room is shown, with the problem noted.
+  const ScanInput in = loadScan(path, scan, 10000.0, /*check_room=*/false);
   const PointCloud& c = in.cloud;
   const ClassTable classes = classes_file.empty() ? ClassTable::nyu40() : ClassTable::load(classes_file);
   const Aabb b = bounds(c);
@@ -76,20 +78,21 @@ void runInfo(const std::string& path, bool json, const std::string& up, const st
       j["instances"].push_back({{"id", inst}, {"class", majority(s)}, {"class_name", classes.name(majority(s))},
                                 {"points", s.points}, {"center", vec(s.box.center())}, {"size", vec(s.box.size())}});
     j["points_without_instance"] = unlabelled_instance;
+    if (!in.room_problem.empty()) j["room_problem"] = in.room_problem;
     std::cout << j.dump(2) << "\n";
     return;
   }
 
   std::ostringstream os;
   char buf[256];
-  os << "file        " << path << "\n";
+  os << "file        " << text::printable(path) << "\n";
   os << "format      " << io::formatName(in.header.format) << (in.sampled_from_mesh ? " (mesh, sampled to points)" : "") << "\n";
   for (const auto& e : in.header.elements) {
-    os << "element     " << e.name << " " << e.count << ":";
-    for (const auto& p : e.properties) os << " " << p.name;
+    os << "element     " << text::printable(e.name) << " " << e.count << ":";
+    for (const auto& p : e.properties) os << " " << text::printable(p.name);
     os << "\n";
   }
-  os << "points      " << c.size() << "\n";
+  os << "points      " << c.size() << (c.empty() ? " (empty)" : "") << "\n";
   os << "attributes  " << (c.hasNormals() ? "normals " : "") << (c.hasColors() ? "colors " : "")
      << (c.hasRadius() ? "radius " : "") << (c.hasClasses() ? "classes " : "") << (c.hasInstances() ? "instances" : "") << "\n";
   if (!b.empty()) {
@@ -97,6 +100,7 @@ void runInfo(const std::string& path, bool json, const std::string& up, const st
                   b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z(), b.size().x(), b.size().y(), b.size().z());
     os << buf;
   }
+  if (!in.room_problem.empty()) os << "problem     " << in.room_problem << "\n";
   if (!by_class.empty()) {
     os << "\nclasses (" << by_class.size() << ")\n";
     std::snprintf(buf, sizeof buf, "  %4s  %-16s %10s %10s\n", "id", "name", "points", "instances");
@@ -126,13 +130,13 @@ void addInfoCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("info", "Describe a PLY file: elements, properties, bounds, classes and instances");
   auto path = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
-  auto up = std::make_shared<std::string>("y");
+  auto scan = std::make_shared<ScanOptions>();
   auto classes = std::make_shared<std::string>();
   cmd->add_option("ply", *path, "PLY file (point cloud or mesh)")->required();
   cmd->add_flag("--json", *json, "Print JSON instead of a table");
-  cmd->add_option("--up", *up, "Up axis of the file: y (Rescan) or z (ScanNet, 3RScan)")->capture_default_str();
+  addScanOptions(cmd, *scan);
   cmd->add_option("--classes", *classes, "Class table (nyu40_classes.txt); default NYU40");
-  cmd->callback([=] { runInfo(*path, *json, *up, *classes); });
+  cmd->callback([=] { runInfo(*path, *json, *scan, *classes); });
 }
 
 }  // namespace rescan::cli

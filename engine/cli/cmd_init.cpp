@@ -6,8 +6,11 @@
 #include "engine/cli/commands.h"
 #include "engine/cli/scan_input.h"
 #include "engine/core/error.h"
+#include "engine/core/log.h"
+#include "engine/points/distinct.h"
 #include "engine/store/init_model.h"
 #include "engine/store/model_store.h"
+#include "engine/store/output_folder.h"
 
 namespace rescan::cli {
 namespace {
@@ -33,19 +36,28 @@ StaticClassSet parseStaticList(const std::string& text, const ClassTable& classe
 }
 
 struct InitOptions {
-  std::string scan, out, up = "y", classes, static_list;
+  std::string scan, out, classes, static_list;
+  ScanOptions input;
   std::size_t min_points = 1;
 };
 
 void runInit(const InitOptions& o) {
-  const ScanInput in = loadScan(o.scan, parseZUp(o.up));
+  // The store replaces the whole --out folder: it may not hold the scan or lie in its dataset.
+  store::refuseOutputInInputs(o.out, {.folders = {}, .apart = {o.scan}});
+  store::refuseLinksOutOf(o.out);
+  const ScanInput in = loadScan(o.scan, o.input);
   store::InitParams params;
   if (!o.classes.empty()) params.classes = ClassTable::load(o.classes);
   if (!o.static_list.empty()) params.static_classes = parseStaticList(o.static_list, params.classes);
   params.min_points = o.min_points;
+  if (in.cloud.empty()) throw IoError(o.scan + ": the first scan has no points (an empty vertex element)");
   if (!in.cloud.hasClasses() || !in.cloud.hasInstances())
     throw IoError(o.scan + ": the first scan needs class and instance labels (class_idx and instance_idx properties)");
-  const store::InitResult r = store::initModel(in.cloud, o.scan, params);
+  // Object geometry from distinct points: piles of coincident points would degenerate later neighbourhoods.
+  const store::InitResult r = store::initModel(points::collapseDuplicates(in.cloud).cloud, o.scan, params);
+  for (const std::int32_t c : r.unknown_classes)
+    log::warn(o.scan, ": class id ", c, " is not in the class table (kept; shown as '", params.classes.name(c), "')");
+  store::removeStagingDebrisBeside(o.out);
   store::saveModel(r.model, o.out);
 
   std::size_t dynamic = 0;
@@ -64,7 +76,7 @@ void addInitCommand(CLI::App& app) {
   auto o = std::make_shared<InitOptions>();
   cmd->add_option("scan", o->scan, "Segmented first scan (PLY with class_idx and instance_idx)")->required();
   cmd->add_option("--out", o->out, "Model store folder to write (replaced atomically)")->required();
-  cmd->add_option("--up", o->up, "Up axis of the scan: y or z")->capture_default_str();
+  addScanOptions(cmd, o->input);
   cmd->add_option("--classes", o->classes, "Class table (nyu40_classes.txt); default NYU40");
   cmd->add_option("--static", o->static_list,
                   "Comma-separated static classes (ids or names); default: unlabelled, wall, floor, cabinet, door, "

@@ -17,7 +17,8 @@ namespace rescan::cli {
 namespace {
 
 struct ProposeOptions {
-  std::string model, scan, out, up = "y", variant = "point";
+  std::string model, scan, out, variant = "point";
+  ScanOptions input;
   int yaw_steps = 10;
   float grid_step = 0.10f;
   std::size_t max_candidates = 32;
@@ -27,7 +28,7 @@ struct ProposeOptions {
 
 void runPropose(const ProposeOptions& o) {
   const TemporalModel model = store::loadModel(o.model);
-  const ScanInput in = loadScan(o.scan, parseZUp(o.up));
+  const ScanInput in = loadScan(o.scan, o.input);
   propose::ProposeParams p;
   p.yaw_steps = o.yaw_steps;
   p.grid_step = o.grid_step;
@@ -57,7 +58,7 @@ void addProposeCommand(CLI::App& app) {
   cmd->add_option("--model", o->model, "Model store folder (rescan init)")->required();
   cmd->add_option("--scan", o->scan, "The new scan (PLY; normals estimated when missing)")->required();
   cmd->add_option("--out", o->out, "poses.json to write")->required();
-  cmd->add_option("--up", o->up, "Up axis of the scan: y or z")->capture_default_str();
+  addScanOptions(cmd, o->input);
   cmd->add_option("--yaw-steps", o->yaw_steps, "Yaw samples over 360 degrees")->capture_default_str()->check(CLI::Range(1, 3600));
   cmd->add_option("--grid-step", o->grid_step, "Translation grid step, metres")->capture_default_str();
   cmd->add_option("--max-candidates", o->max_candidates, "Candidates kept per object")->capture_default_str();

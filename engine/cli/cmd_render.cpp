@@ -22,7 +22,8 @@ namespace rescan::cli {
 namespace {
 
 struct RenderOptions {
-  std::string input, mode = "rgb", view = "top", out, size = "1280x960", up = "y", truth;
+  std::string input, mode = "rgb", view = "top", out, size = "1280x960", truth;
+  ScanOptions scan;
   int step = -1;
   int supersample = 2;
   float point_scale = 1.f;
@@ -100,7 +101,7 @@ void runRender(const RenderOptions& o) {
   } else {
     if (mode == render::ColorMode::kChanges)
       throw InvalidArgument("rescan render: --mode changes needs a model store folder, not a PLY");
-    cloud = loadScan(o.input, parseZUp(o.up)).cloud;
+    cloud = loadScan(o.input, o.scan, 10000.0, /*check_room=*/false).cloud;
     if (cloud.empty()) throw IoError(o.input + ": no points to render");
     const ClassTable classes = ClassTable::nyu40();
     switch (mode) {
@@ -116,7 +117,7 @@ void runRender(const RenderOptions& o) {
         break;
       case render::ColorMode::kError: {
         if (o.truth.empty()) throw InvalidArgument("rescan render: --mode error needs --truth <ground-truth ply>");
-        const PointCloud gt = loadScan(o.truth, parseZUp(o.up)).cloud;
+        const PointCloud gt = loadScan(o.truth, o.scan, 10000.0, /*check_room=*/false).cloud;
         const auto kinds = render::errorKinds(cloud, gt);
         colors = render::errorColors(kinds);
         legend = render::errorLegend();
@@ -168,7 +169,7 @@ void addRenderCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--out", o->out, "PNG to write (atomically)")->required();
   cmd->add_option("--size", o->size, "Picture size WxH in pixels")->capture_default_str();
-  cmd->add_option("--up", o->up, "Up axis of a PLY: y or z")->capture_default_str();
+  addScanOptions(cmd, o->scan);
   cmd->add_option("--truth", o->truth, "Ground-truth PLY with the same points (for --mode error)");
   cmd->add_option("--step", o->step, "Model store: the arrangement of this step (default: the last)");
   cmd->add_option("--supersample", o->supersample, "Anti-aliasing: render at N x the size, 1..4")

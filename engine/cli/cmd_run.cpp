@@ -12,11 +12,13 @@
 #include "engine/cli/step_text.h"
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
+#include "engine/core/text.h"
 #include "engine/eval/baseline.h"
 #include "engine/eval/evaluate.h"
 #include "engine/gpu/context.h"
 #include "engine/pipeline/scene_run.h"
 #include "engine/store/dataset.h"
+#include "engine/store/output_folder.h"
 
 namespace rescan::cli {
 namespace {
@@ -29,9 +31,12 @@ struct RunOptions {
 };
 
 void runRun(const RunOptions& o) {
-  const store::Dataset ds = store::openDataset(o.dataset);
+  store::refuseOutputInInputs(o.out, {.folders = {o.dataset}, .apart = {}});
+  const store::Dataset ds = store::openDataset(o.dataset, store::SceneProblems::kRecord);  // other scenes may be broken
   const store::Scene* scene = ds.find(o.scene);
-  if (!scene) throw InvalidArgument("rescan run: scene '" + o.scene + "' is not in " + o.dataset + "/scene_list.txt");
+  if (!scene) throw InvalidArgument("rescan run: scene " + text::quoted(o.scene) + " is not in " + o.dataset + "/scene_list.txt");
+  if (!scene->problem.empty()) throw IoError(scene->problem);
+  const store::OutputLock lock(o.out);
   const auto ctx = openDevice();
   pipeline::SceneRunParams p;
   p.step = stepParams(o.pipeline);

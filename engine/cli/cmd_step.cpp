@@ -21,6 +21,7 @@
 #include "engine/pipeline/pictures.h"
 #include "engine/pipeline/scene_run.h"
 #include "engine/store/model_store.h"
+#include "engine/store/output_folder.h"
 
 namespace rescan::cli {
 namespace {
@@ -28,15 +29,22 @@ namespace {
 namespace stdfs = std::filesystem;
 
 struct StepOptions {
-  std::string model, scan, out, previous, up = "y";
+  std::string model, scan, out, previous;
+  ScanOptions input;
   PictureOptions pictures;
   PipelineOptions pipeline;
 };
 
 void runStepCommand(const StepOptions& o) {
-  const bool z_up = parseZUp(o.up);
+  const bool z_up = o.input.zUp();
+  store::OutputInputs inputs{.folders = {o.model}, .apart = {o.model, o.scan}};
+  if (!o.previous.empty()) inputs.apart.push_back(o.previous);
+  store::refuseOutputInInputs(o.out, inputs);
+  const store::OutputLock lock(o.out);  // one run per output folder; debris of crashed runs removed
   const TemporalModel model = store::loadModel(o.model);
-  const ScanInput in = loadScan(o.scan, z_up);
+  if (model.arrangements.empty())
+    throw IoError(o.model + ": model store has no arrangement (write the first one with rescan init)");
+  const ScanInput in = loadScan(o.scan, o.input);
   // The previous segmented scan: given, or segmented.ply beside a store written by an earlier `rescan step`.
   std::string previous = o.previous;
   if (previous.empty()) {
@@ -45,7 +53,7 @@ void runStepCommand(const StepOptions& o) {
     if (stdfs::path(o.model).filename() == "model" && stdfs::is_regular_file(beside, ec)) previous = beside.string();
   }
   PointCloud prev;
-  if (!previous.empty()) prev = io::readPointCloud(previous, {.z_up = z_up, .require_labels = true});
+  if (!previous.empty()) prev = loadLabelledCloud(previous, o.input);
   else
     log::warn("rescan step: no --previous segmented scan; every label is derived from the model (unmoved objects "
               "may lose points at their borders)");
@@ -57,7 +65,7 @@ void runStepCommand(const StepOptions& o) {
   si.scan_name = o.scan;
   if (!globalOptions().quiet)
     si.on_stage = [](std::string_view stage) { std::fprintf(stderr, "rescan: step: %.*s\n", int(stage.size()), stage.data()); };
-  const pipeline::StepResult r = pipeline::runStep(si, ctx.get(), stepParams(o.pipeline));
+  const pipeline::StepResult r = pipeline::runStepOnDistinctPoints(si, ctx.get(), stepParams(o.pipeline));
 
   const int k = r.arrangement.step;
   const pipeline::StepRecord rec = pipeline::makeStepRecord(r, "", k, o.scan, in.cloud.size());
@@ -93,7 +101,7 @@ void addStepCommand(CLI::App& app) {
   cmd->add_option("--previous", o->previous,
                   "The previous step's segmented scan (for step 1: the labelled first scan); default: "
                   "segmented.ply beside --model when it is <dir>/model");
-  cmd->add_option("--up", o->up, "Up axis of the input files: y (default) or z (ScanNet, 3RScan)");
+  addScanOptions(cmd, o->input);
   addPictureOptions(cmd, o->pictures);
   addPipelineOptions(cmd, o->pipeline);
   cmd->callback([o] { runStepCommand(*o); });
