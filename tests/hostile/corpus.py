@@ -18,6 +18,7 @@ import hashlib
 import json
 import math
 import os
+import random
 import resource
 import shutil
 import signal
@@ -306,6 +307,13 @@ class Corpus:
         self.case("step/70k_identical", ["step", "--model", self.store, "--scan", p, "--previous", self.good0,
                                          "--out", self.out("step_identical"), "--no-pictures", "--iterations", "200"],
                   0, "", input=p)
+        rnd = random.Random(1)
+        jitter = [(q[0] + rnd.uniform(-1e-3, 1e-3), q[1] + rnd.uniform(-1e-3, 1e-3), q[2] + rnd.uniform(-1e-3, 1e-3))
+                  + q[3:10] for q in same]
+        p = self.ply("t1_70k_within_1mm.ply", ply_bytes(jitter, props=UNLABELLED))
+        self.case("step/70k_within_1mm", ["step", "--model", self.store, "--scan", p, "--previous", self.good0,
+                                          "--out", self.out("step_jitter"), "--no-pictures", "--iterations", "200"],
+                  0, "", input=p, points_out=("segmented.ply", len(jitter)))
         pile = room(labels=False) + [room(labels=False)[0]] * 20000
         p = self.ply("t1_room_with_pile.ply", ply_bytes(pile, props=UNLABELLED))
         self.case("step/room_with_20k_pile", ["step", "--model", self.store, "--scan", p, "--previous", self.good0,
