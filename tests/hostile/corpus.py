@@ -565,6 +565,8 @@ def printable(s):
 
 
 def digest(path):
+    if not os.path.lexists(path):
+        return "missing"  # the run removed an input (a folder replaced by an output)
     h = hashlib.sha256()
     for base, dirs, files in sorted(os.walk(path)) if os.path.isdir(path) else [("", [], [path])]:
         dirs.sort()
