@@ -123,8 +123,8 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
         const Fill& f = fill[m * ns + s];
         double colour = 0.0;
         if (f.ok && ref)
-          if (const std::optional<Vec3f> seen = appearance->at(objectOf(model, members[m], "assignLookalikes"), f.pose))
-            colour = params.colour_weight * std::max(0.0, double((*seen - *ref).norm()) - params.colour_noise);
+          if (const std::optional<Vec3f> shown = appearance->at(objectOf(model, members[m], "assignLookalikes"), f.pose))
+            colour = params.colour_weight * std::max(0.0, double((*shown - *ref).norm()) - params.colour_noise);
         cost[m * n + s] = f.ok ? motionOf(previous.find(members[m]), f.pose, params) + colour - kFill +
                                      (slots[s].occupant == members[m] ? 0.0 : kSwitch)
                                : kInfeasible;

@@ -49,7 +49,7 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
   cmd->add_flag("--no-coverage", o.no_coverage, "Ablation: drop the coverage term");
   cmd->add_flag("--no-geometry", o.no_geometry, "Ablation: drop the geometry term");
   cmd->add_flag("--no-intersection", o.no_intersection, "Ablation: drop the intersection term (and the passes' checks that a place is free)");
-  cmd->add_flag("--no-hysteresis", o.no_hysteresis, "Ablation: drop the hysteresis term (and the least-motion matching of lookalikes)");
+  cmd->add_flag("--no-hysteresis", o.no_hysteresis, "Ablation: drop the hysteresis term (and the stay pass and the least-motion matching of lookalikes)");
 }
 
 void addPictureOptions(CLI::App* cmd, PictureOptions& o) {

@@ -191,7 +191,8 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   ain.step = step;
   arrange::ArrangeResult arranged = arrange::optimizeArrangement(ain, params.arrange);
   // The passes apply two of the arrangement's terms again: the intersection term (a pass never puts an
-  // object where another is) and the hysteresis prior (lookalikes matched by least motion). A term switched
+  // object where another is) and the hysteresis prior (an object stays where it was, lookalikes matched by
+  // least motion). A term switched
   // off is off there too, so that an ablation row measures the idea, not only its place in the objective.
   arrange::StayParams stay = params.stay;
   stay.unmoved_distance = params.unmoved_distance;
@@ -199,8 +200,11 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   arrange::RescueParams rescue = params.rescue;
   arrange::LookalikeParams lookalike = params.lookalike;
   if (!params.arrange.enabled.intersection) stay.max_overlap = rescue.max_overlap = lookalike.max_overlap = 1.0;
-  if (!params.arrange.enabled.hysteresis) lookalike.least_motion = false;
-  if (params.stay.enabled) {
+  if (!params.arrange.enabled.hysteresis) {  // staying where it was is the hysteresis prior too
+    lookalike.least_motion = false;
+    stay.enabled = false;
+  }
+  if (stay.enabled) {
     arrange::StayResult stayed = arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay);
     arranged.arrangement = std::move(stayed.arrangement);
     out.stayed = std::move(stayed.kept);

@@ -44,8 +44,8 @@ struct StepParams {
   // arrangement left out scores the hysteresis of a long move (0.4, energy.h HysteresisParams::absent)
   // instead of not counting (docs/arrangement.md "Weights" has the measurements). A term that
   // `arrange.enabled` switches off is off in the passes too: no intersection, no occupancy checks in the
-  // rescue and lookalike passes (max_overlap 1); no hysteresis, no least-motion matching of lookalikes
-  // (LookalikeParams::least_motion).
+  // stay, rescue and lookalike passes (max_overlap 1); no hysteresis, no stay pass and no least-motion
+  // matching of lookalikes (LookalikeParams::least_motion).
   arrange::ArrangeParams arrange = [] {
     arrange::ArrangeParams a;
     a.hysteresis.absent = 0.4;
