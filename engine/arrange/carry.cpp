@@ -137,8 +137,7 @@ CarryResult carryOnSupports(const TemporalModel& model, const Arrangement& previ
     const Placement* c_old = previous.find(rel.child);
     const Placement* s_new = res.arrangement.find(rel.support);
     if (!s_old || !c_old || !s_new) continue;  // the support is gone: the arrangement decides about the child
-    if (s_old->pose.floorDistanceTo(s_new->pose) <= params.moved_distance &&
-        std::abs(yawDelta(s_old->pose, s_new->pose)) <= params.moved_yaw)
+    if (withinMotion(s_old->pose, s_new->pose, params.moved_distance, params.moved_yaw))
       continue;
     const ObjectModel& child = objectOf(model, rel.child, "carryOnSupports");
     const ObjectModel& support = objectOf(model, rel.support, "carryOnSupports");

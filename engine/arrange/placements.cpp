@@ -2,6 +2,7 @@
 #include "engine/arrange/placements.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numbers>
 #include <string>
 
@@ -14,6 +15,10 @@ double yawDelta(const Pose& a, const Pose& b) {
   while (d > std::numbers::pi) d -= 2 * std::numbers::pi;
   while (d <= -std::numbers::pi) d += 2 * std::numbers::pi;
   return d;
+}
+
+bool withinMotion(const Pose& a, const Pose& b, double distance, double yaw) {
+  return a.floorDistanceTo(b) <= distance && std::abs(yawDelta(a, b)) <= yaw;
 }
 
 const ObjectModel& objectOf(const TemporalModel& model, std::int32_t uid, const char* fn) {

@@ -11,6 +11,10 @@ namespace rescan::arrange {
 // b's yaw minus a's, wrapped to (-pi, pi], radians.
 double yawDelta(const Pose& a, const Pose& b);
 
+// Whether b is within `distance` metres on the floor and `yaw` radians of a: the one "unmoved" test
+// (StepParams::unmoved_distance / unmoved_yaw) of the passes, transfer and the change report.
+bool withinMotion(const Pose& a, const Pose& b, double distance, double yaw);
+
 // The model's object `uid`; InvalidArgument naming `fn` when the model lacks it.
 const ObjectModel& objectOf(const TemporalModel& model, std::int32_t uid, const char* fn);
 

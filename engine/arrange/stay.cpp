@@ -64,9 +64,7 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
     const ObjectModel& obj = objectOf(model, before.uid, "keepStayers");
     const Placement* now = res.arrangement.find(before.uid);
     if (model.isStatic(obj) || obj.geometry.empty() || !now || samePose(now->pose, before.pose)) continue;
-    if (now->pose.floorDistanceTo(before.pose) > params.unmoved_distance ||
-        std::abs(yawDelta(before.pose, now->pose)) > params.unmoved_yaw)
-      continue;
+    if (!withinMotion(before.pose, now->pose, params.unmoved_distance, params.unmoved_yaw)) continue;
     const ObjectProposals* op = proposals.find(before.uid);
     const double h = op ? historyScore(*op, before.pose) : -1.0;
     const double score = h >= 0.0 ? h : now->score;

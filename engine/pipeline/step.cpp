@@ -11,6 +11,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "engine/arrange/placements.h"
 #include "engine/gpu/context.h"
 #include "engine/points/normals.h"
 #include "engine/points/spacing.h"
@@ -33,16 +34,8 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-double yawDelta(const Pose& a, const Pose& b) {
-  double d = b.yaw() - a.yaw();
-  while (d > std::numbers::pi) d -= 2 * std::numbers::pi;
-  while (d <= -std::numbers::pi) d += 2 * std::numbers::pi;
-  return d;
-}
-
 bool unmoved(const Placement& before, const Placement& after, const StepParams& p) {
-  return before.pose.floorDistanceTo(after.pose) <= p.unmoved_distance &&
-         std::abs(yawDelta(before.pose, after.pose)) <= p.unmoved_yaw;
+  return arrange::withinMotion(before.pose, after.pose, p.unmoved_distance, p.unmoved_yaw);
 }
 
 // The labels source for transfer: per placed object either its own points in the previous segmented scan
@@ -115,7 +108,7 @@ std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, cons
     ObjectChange c{.uid = b.uid, .class_id = cls};
     if (const Placement* a = after.find(b.uid)) {
       c.distance = b.pose.floorDistanceTo(a->pose);
-      c.yaw_deg = yawDelta(b.pose, a->pose) * 180.0 / std::numbers::pi;
+      c.yaw_deg = arrange::yawDelta(b.pose, a->pose) * 180.0 / std::numbers::pi;
       c.kind = unmoved(b, *a, params) ? ChangeKind::kUnchanged : ChangeKind::kMoved;
     } else {
       c.kind = ChangeKind::kDisappeared;
