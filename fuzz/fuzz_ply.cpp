@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   for (const bool z_up : {false, true}) {
     try {
       rescan::io::PlyReadParams params;
-      params.z_up = z_up;
+      params.frame.z_up = z_up;
       const rescan::io::PlyData d = rescan::io::parsePly(bytes, "fuzz.ply", params);
       // A parsed mesh must be internally consistent (face indices in range, attribute sizes equal).
       d.mesh.validate("fuzz");

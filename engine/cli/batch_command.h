@@ -17,6 +17,7 @@ struct BatchOptions {
   bool no_resume = false, no_eval = false, no_baseline = false;
   PipelineOptions pipeline;
   PictureOptions pictures;
+  ScanOptions input;
   std::string command;  // recorded in the report
 };
 

@@ -27,6 +27,7 @@ void addAblateCommand(CLI::App& app) {
     int jobs = 1;
     bool no_resume = false, no_baseline = false;
     PipelineOptions pipeline;
+    ScanOptions input;
   };
   auto o = std::make_shared<Options>();
   cmd->add_option("dataset", o->dataset, "Dataset root (scene_list.txt, <scene>/gt_segmentation/)")->required();
@@ -40,13 +41,12 @@ void addAblateCommand(CLI::App& app) {
   cmd->add_flag("--no-resume", o->no_resume, "Recompute finished steps instead of skipping them");
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not score the no-motion baseline beside the rows");
   addPipelineOptions(cmd, o->pipeline);
+  addScanOptions(cmd, o->input);
   cmd->callback([o] {
     const store::Dataset ds = store::openDataset(o->dataset);
     pipeline::AblationParams p;
     if (!o->rows.empty()) p.rows = pipeline::ablationRowsByName(o->rows);
-    p.batch.scene.step = stepParams(o->pipeline);
-    p.batch.scene.resume = !o->no_resume;
-    p.batch.scene.options = optionsText(o->pipeline);
+    p.batch.scene = sceneRunParams(o->pipeline, o->input, !o->no_resume, nullptr);
     p.batch.scenes = o->scenes;
     p.batch.jobs = o->jobs;
     if (globalOptions().device != "cpu") p.batch.open_device = [] { return openDevice(); };

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "engine/cli/commands.h"
+#include "engine/cli/scan_input.h"
 #include "engine/eval/baseline.h"
 #include "engine/store/output_folder.h"
 
@@ -24,6 +25,7 @@ void addBaselineCommand(CLI::App& app) {
     std::vector<std::string> scenes;
     float max_dist = 0.05f;
     bool step0 = true;
+    ScanOptions input;
   };
   auto o = std::make_shared<Options>();
   st->add_option("dataset", o->dataset, "Dataset root (scene_list.txt, <scene>/gt_segmentation/)")->required();
@@ -33,6 +35,7 @@ void addBaselineCommand(CLI::App& app) {
       ->capture_default_str();
   st->add_option("--scene", o->scenes, "Only this scene (repeatable)");
   st->add_flag("!--no-step0", o->step0, "Do not write <scene>_0.ply (a copy of the given GT of step 0)");
+  addScanOptions(st, o->input);
   st->callback([o] {
     store::refuseOutputInInputs(o->out, {.folders = {o->dataset}, .apart = {}});
     const store::OutputLock lock(o->out);
@@ -40,6 +43,7 @@ void addBaselineCommand(CLI::App& app) {
     p.baseline.max_dist = o->max_dist;
     p.scenes = o->scenes;
     p.write_step0 = o->step0;
+    p.frame = o->input.frame();
     if (!globalOptions().quiet)
       p.progress = [](const std::string& line) { std::fprintf(stderr, "rescan: %s\n", line.c_str()); };
     const auto s = eval::runStaticBaseline(o->dataset, o->out, p);

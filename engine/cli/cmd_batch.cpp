@@ -74,12 +74,7 @@ void runBatchCommand(const BatchOptions& o) {
   const store::Dataset ds = store::openDataset(o.dataset, store::SceneProblems::kRecord);
   const store::OutputLock lock(o.out);
   pipeline::BatchParams p;
-  p.scene.step = stepParams(o.pipeline);
-  p.scene.resume = !o.no_resume;
-  p.scene.options = optionsText(o.pipeline);
-  p.scene.pictures = !o.pictures.none;
-  p.scene.picture_width = o.pictures.width;
-  p.scene.picture_height = o.pictures.height;
+  p.scene = sceneRunParams(o.pipeline, o.input, !o.no_resume, &o.pictures);
   p.scenes = o.scenes;
   p.jobs = o.jobs;
   p.check_scoring_inputs = !o.no_eval;
@@ -104,7 +99,8 @@ void runBatchCommand(const BatchOptions& o) {
   if (!o.no_eval) {
     try {
       auto scores = pipeline::scoreBatch(o.dataset, o.out, r,
-                                         o.no_baseline ? std::filesystem::path() : std::filesystem::path(o.out) / "baseline");
+                                         o.no_baseline ? std::filesystem::path() : std::filesystem::path(o.out) / "baseline",
+                                         -1, p.scene.frame);
       report.ours = std::move(scores.ours);
       report.baseline = std::move(scores.baseline);
     } catch (const IoError& e) {  // the report is still written, without scores
@@ -146,6 +142,7 @@ void addBatchCommand(CLI::App& app) {
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not run the no-motion baseline for comparison");
   addPipelineOptions(cmd, o->pipeline);
   addPictureOptions(cmd, o->pictures);
+  addScanOptions(cmd, o->input);
   cmd->callback([o] {
     o->command = globalOptions().command_line;
     runBatchCommand(*o);

@@ -28,6 +28,7 @@ struct RunOptions {
   bool no_resume = false, no_eval = false, no_baseline = false;
   PipelineOptions pipeline;
   PictureOptions pictures;
+  ScanOptions input;
 };
 
 void runRun(const RunOptions& o) {
@@ -38,13 +39,7 @@ void runRun(const RunOptions& o) {
   if (!scene->problem.empty()) throw IoError(scene->problem);
   const store::OutputLock lock(o.out);
   const auto ctx = openDevice();
-  pipeline::SceneRunParams p;
-  p.step = stepParams(o.pipeline);
-  p.resume = !o.no_resume;
-  p.options = optionsText(o.pipeline);
-  p.pictures = !o.pictures.none;
-  p.picture_width = o.pictures.width;
-  p.picture_height = o.pictures.height;
+  pipeline::SceneRunParams p = sceneRunParams(o.pipeline, o.input, !o.no_resume, &o.pictures);
   if (!globalOptions().quiet)
     p.progress = [](const pipeline::SceneProgress& e) { std::fprintf(stderr, "rescan: %s\n", e.text().c_str()); };
   const pipeline::SceneRunResult r = pipeline::runScene(*scene, ds.classes, o.out, ctx.get(), p);
@@ -68,6 +63,7 @@ void runRun(const RunOptions& o) {
   if (o.no_baseline) return;
   eval::BaselineRunParams bp;
   bp.scenes = {r.scene};
+  bp.frame = p.frame;
   const std::filesystem::path bdir = r.dir / "baseline";
   eval::runStaticBaseline(o.dataset, bdir, bp);
   const eval::EvalReport base = eval::evaluateDataset(o.dataset, bdir, ep);
@@ -89,6 +85,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not run the no-motion baseline for comparison");
   addPipelineOptions(cmd, o->pipeline);
   addPictureOptions(cmd, o->pictures);
+  addScanOptions(cmd, o->input);
   cmd->callback([o] { runRun(*o); });
 }
 

@@ -36,7 +36,6 @@ struct StepOptions {
 };
 
 void runStepCommand(const StepOptions& o) {
-  const bool z_up = o.input.zUp();
   store::OutputInputs inputs{.folders = {o.model}, .apart = {o.model, o.scan}};
   if (!o.previous.empty()) inputs.apart.push_back(o.previous);
   store::refuseOutputInInputs(o.out, inputs);
@@ -70,7 +69,7 @@ void runStepCommand(const StepOptions& o) {
   const int k = r.arrangement.step;
   const pipeline::StepRecord rec = pipeline::makeStepRecord(r, "", k, o.scan, in.cloud.size());
   const stdfs::path out = o.out;
-  io::writePly((out / "segmented.ply").string(), r.segmented, {.z_up = z_up});
+  io::writePly((out / "segmented.ply").string(), r.segmented, {.frame = o.input.frame()});
   fs::writeFileAtomic(out / "step.json", pipeline::stepRecordJson(rec, model.classes));
   store::saveModel(r.model, out / "model");
   std::vector<stdfs::path> pictures;

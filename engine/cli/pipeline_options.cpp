@@ -99,6 +99,21 @@ std::string optionsText(const PipelineOptions& o) {
          " intersection=" + flag(!o.no_intersection) + " hysteresis=" + flag(!o.no_hysteresis);
 }
 
+pipeline::SceneRunParams sceneRunParams(const PipelineOptions& o, const ScanOptions& input, bool resume,
+                                        const PictureOptions* pictures) {
+  pipeline::SceneRunParams p;
+  p.step = stepParams(o);
+  p.frame = input.frame();
+  p.resume = resume;
+  p.options = optionsText(o) + input.optionsText();
+  p.pictures = pictures && !pictures->none;
+  if (pictures) {
+    p.picture_width = pictures->width;
+    p.picture_height = pictures->height;
+  }
+  return p;
+}
+
 std::unique_ptr<gpu::Context> openDevice() {
   return gpu::openContext(gpu::parseDeviceKind(globalOptions().device));
 }

@@ -8,6 +8,8 @@
 #include <optional>
 #include <string>
 
+#include "engine/cli/scan_input.h"
+#include "engine/pipeline/scene_run.h"
 #include "engine/pipeline/step.h"
 
 namespace rescan::gpu {
@@ -41,6 +43,10 @@ void addPictureOptions(CLI::App* cmd, PictureOptions& o);
 pipeline::StepParams stepParams(const PipelineOptions& o);
 // Every option as "name=value" words (recorded in step records; a resumed run must match it).
 std::string optionsText(const PipelineOptions& o);
+// What `run`, `batch` and `ablate` give runScene: the step parameters, the scans' frame, the options text
+// (pipeline and frame), resume, and the pictures (nullptr: none).
+pipeline::SceneRunParams sceneRunParams(const PipelineOptions& o, const ScanOptions& input, bool resume,
+                                        const PictureOptions* pictures);
 
 // The Vulkan context the global --device option asks for (nullptr: CPU kernels), and its name for logs.
 std::unique_ptr<gpu::Context> openDevice();

@@ -1,6 +1,7 @@
 #include "engine/cli/scan_input.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "engine/cli/commands.h"
 #include "engine/core/error.h"
@@ -9,18 +10,21 @@
 #include "engine/points/sampling.h"
 
 namespace rescan::cli {
-namespace {
-
-void scaleCloud(PointCloud& c, double scale) {
-  if (scale == 1.0) return;
-  const float s = static_cast<float>(scale);
-  for (auto& p : c.positions) p *= s;
-  for (auto& r : c.radius) r *= s;
-}
-
-}  // namespace
 
 bool ScanOptions::zUp() const { return parseZUp(up); }
+
+io::ScanFrame ScanOptions::frame() const { return {.z_up = zUp(), .scale = scale}; }
+
+std::string ScanOptions::optionsText() const {
+  std::string t;
+  if (zUp()) t += " up=z";
+  if (scale != 1.0) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, " scale=%.17g", scale);
+    t += buf;
+  }
+  return t;
+}
 
 void addScanOptions(CLI::App* cmd, ScanOptions& o) {
   cmd->add_option("--up", o.up, "Up axis of the input files: y (Rescan) or z (ScanNet, 3RScan)")
@@ -32,14 +36,11 @@ void addScanOptions(CLI::App* cmd, ScanOptions& o) {
 }
 
 ScanInput loadScan(const std::string& path, const ScanOptions& options, double mesh_density, bool check_room) {
-  io::PlyReadParams params;
-  params.z_up = options.zUp();
-  io::PlyData data = io::readPly(path, params);
+  io::PlyData data = io::readPly(path, {.frame = options.frame()});
   ScanInput in;
   in.header = std::move(data.header);
   if (data.has_faces()) {
-    for (auto& p : data.mesh.vertices.positions) p *= static_cast<float>(options.scale);
-    // Units first: sampling a mesh in millimetres at a density per m^2 would make a million times the points.
+    // Units first (the reader scaled the vertices): sampling a mesh in millimetres at a density per m^2 would make a million times the points.
     const points::RoomCheck room = points::checkRoom(data.mesh.vertices, {.check_up = false});
     if (!room.ok) throw IoError(path + ": " + room.problem);
     points::MeshSampleParams sp;
@@ -49,7 +50,6 @@ ScanInput loadScan(const std::string& path, const ScanOptions& options, double m
     log::info(path, ": mesh with ", data.mesh.faces.size(), " faces sampled to ", in.cloud.size(), " points");
   } else {
     in.cloud = std::move(data.mesh.vertices);
-    scaleCloud(in.cloud, options.scale);
   }
   const points::RoomCheck room = points::checkRoom(in.cloud);
   if (!room.ok) {
@@ -60,9 +60,7 @@ ScanInput loadScan(const std::string& path, const ScanOptions& options, double m
 }
 
 PointCloud loadLabelledCloud(const std::string& path, const ScanOptions& options) {
-  PointCloud c = io::readPointCloud(path, {.z_up = options.zUp(), .require_labels = true});
-  scaleCloud(c, options.scale);
-  return c;
+  return io::readPointCloud(path, {.frame = options.frame(), .require_labels = true});
 }
 
 }  // namespace rescan::cli

@@ -10,11 +10,15 @@
 
 namespace rescan::cli {
 
-// --up and --scale, shared by every command that reads scan files.
+// --up and --scale, shared by every command that reads scan files (outputs are written in the same frame).
 struct ScanOptions {
   std::string up = "y";  // y (Rescan) or z (ScanNet, 3RScan)
   double scale = 1.0;    // metres per file unit (0.001 for a file in millimetres)
   bool zUp() const;      // parseZUp(up)
+  io::ScanFrame frame() const;
+  // " up=z scale=0.001" for what differs from Y-up metres, "" otherwise: appended to the pipeline's options
+  // text of step records, so a run resumed in another frame is refused.
+  std::string optionsText() const;
 };
 void addScanOptions(CLI::App* cmd, ScanOptions& o);
 

@@ -50,14 +50,14 @@ BaselineSummary runStaticBaseline(const stdfs::path& dataset_root, const stdfs::
   stdfs::create_directories(out, ec);
   if (ec) throw IoError(out.string() + ": cannot create the output folder (" + ec.message() + ")");
 
-  io::PlyReadParams labelled;
-  labelled.require_labels = true;
+  const io::PlyReadParams labelled{.frame = params.frame, .require_labels = true};
+  const io::PlyWriteParams write{.frame = params.frame};
   BaselineSummary summary;
   for (const store::Scene* scene : scenes) {
     const auto& steps = scene->steps;
     PointCloud prev = io::readPointCloud(steps.front().ply.string(), labelled);  // t0: the given segmentation
     if (params.write_step0) {
-      io::writePly((out / (scene->name + "_0.ply")).string(), prev);
+      io::writePly((out / (scene->name + "_0.ply")).string(), prev, write);
       ++summary.files;
     }
     for (std::size_t s = 1; s < steps.size(); ++s) {
@@ -65,13 +65,13 @@ BaselineSummary runStaticBaseline(const stdfs::path& dataset_root, const stdfs::
       if (params.progress)
         params.progress("baseline: " + scene->name + " step " + std::to_string(k) + " of " +
                         std::to_string(steps.size() - 1));
-      PointCloud next = io::readPointCloud(steps[s].ply.string());
+      PointCloud next = io::readPointCloud(steps[s].ply.string(), {.frame = params.frame});
       next.class_id.clear();  // the scan being segmented: its GT labels are not an input
       next.instance_id.clear();
       PointLabels labels = staticBaseline(prev, next, params.baseline);
       next.class_id = std::move(labels.class_id);
       next.instance_id = std::move(labels.instance_id);
-      io::writePly((out / (scene->name + "_" + std::to_string(k) + ".ply")).string(), next);
+      io::writePly((out / (scene->name + "_" + std::to_string(k) + ".ply")).string(), next, write);
       ++summary.files;
       prev = std::move(next);
     }

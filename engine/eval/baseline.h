@@ -10,6 +10,7 @@
 
 #include "engine/core/point_cloud.h"
 #include "engine/eval/evaluate.h"
+#include "engine/io/ply.h"
 
 namespace rescan::eval {
 
@@ -31,6 +32,7 @@ PointLabels staticBaseline(const PointCloud& prev, const PointCloud& next, const
 struct BaselineRunParams {
   StaticBaselineParams baseline;
   std::vector<std::string> scenes;  // only these scenes (empty: all)
+  io::ScanFrame frame;              // the scans' up axis and unit (read into metres, written back in it)
   // Also write <out>/<scene>_0.ply as a copy of the GT of step 0 (the given input), so the folder holds
   // the complete sequence for viewers and tools; `rescan eval` never reads step 0.
   bool write_step0 = true;

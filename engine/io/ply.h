@@ -47,8 +47,16 @@ struct PlyHeader {
   const PlyElement* find(std::string_view element) const;
 };
 
+// How scan files on disk differ from the engine's frame (Y-up, metres): their up axis and their unit.
+// Read: rotated into Y-up, then positions and radii multiplied by `scale`; write: the inverse.
+struct ScanFrame {
+  bool z_up = false;   // files are Z-up (ScanNet, 3RScan)
+  double scale = 1.0;  // metres per file unit (0.001: a file in millimetres); finite, > 0
+  bool identity() const { return !z_up && scale == 1.0; }
+};
+
 struct PlyReadParams {
-  bool z_up = false;                 // input is Z-up (ScanNet, 3RScan): rotate into Y-up on load
+  ScanFrame frame;                   // the file's up axis and unit (default: Y-up metres, as read)
   bool require_labels = false;       // throw when class or instance properties are missing
   std::uint64_t max_bytes = 1ull << 36;  // refuse larger files (64 GiB)
 };
@@ -70,7 +78,7 @@ PointCloud readPointCloud(const std::string& path, const PlyReadParams& params =
 
 struct PlyWriteParams {
   PlyFormat format = PlyFormat::kBinaryLittleEndian;
-  bool z_up = false;   // rotate back to Z-up on write (inverse of the read option)
+  ScanFrame frame;     // write in this frame (the inverse of reading with it)
   // Reference layout (the form of predictions, README "Formats / PLY"): float x,y,z,nx,ny,nz;
   // uchar red,green,blue; float radius; int class_idx; int instance_idx -- every field written, absent
   // attributes as zeros (class 0, instance 1024, radius 0, grey colour, zero normal). When false, only

@@ -6,6 +6,7 @@
 // for an element, its declared row count times the smallest possible row size is compared with the bytes
 // left, so no allocation is larger than the file can justify. Every failure is an IoError whose message
 // starts with the path and fits on one line.
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -80,6 +81,9 @@ void readBinaryBody(std::string_view bytes, const PlyHeader& h, const detail::Ve
 }  // namespace
 
 PlyData parsePly(std::string_view bytes, const std::string& path, const PlyReadParams& params) {
+  if (!(std::isfinite(params.frame.scale) && params.frame.scale > 0.0))
+    throw InvalidArgument(path + ": the scale (metres per file unit) must be finite and positive, got " +
+                          num(params.frame.scale));
   if (bytes.size() > params.max_bytes)
     fail(path, "file of " + num(static_cast<std::uint64_t>(bytes.size())) + " bytes exceeds the limit of " +
                    num(params.max_bytes));

@@ -296,10 +296,15 @@ void finishVertices(PointCloud& c, const VertexPlan& plan, const PlyReadParams& 
     for (auto& id : c.instance_id)
       if (id == 0) id = kNoInstance;
   }
-  if (params.z_up) {
+  if (params.frame.z_up) {
     const Pose r = zUpToYUp();
     for (auto& p : c.positions) p = r.apply(p);
     for (auto& n : c.normals) n = r.rotate(n);
+  }
+  if (params.frame.scale != 1.0) {
+    const float s = static_cast<float>(params.frame.scale);
+    for (auto& p : c.positions) p *= s;
+    for (auto& r : c.radius) r *= s;
   }
 }
 

@@ -55,7 +55,7 @@ void readVerticesGeneric(AsciiSource& src, const Elem& e, const VertexPlan& plan
                          const std::string& path);
 
 // After reading: finite positions, normals and radii (IoError otherwise), instance ids of the file's
-// convention mapped to kNoInstance, and the Z-up rotation when params.z_up.
+// convention mapped to kNoInstance, then params.frame applied (Z-up rotation, scale).
 void finishVertices(PointCloud& c, const VertexPlan& plan, const PlyReadParams& params, const std::string& path);
 
 }  // namespace rescan::io::detail

@@ -70,23 +70,33 @@ struct Row {
   std::int32_t cls, inst;
 };
 
-Row rowOf(const PointCloud& c, std::size_t i, const Pose* to_file) {
+// From the engine's frame to the file's (ScanFrame): divided by the scale, then rotated back to Z-up.
+struct ToFile {
+  const Pose* rotation = nullptr;  // Y-up -> Z-up, when the file is Z-up
+  float scale = 1.f;               // metres per file unit
+};
+
+Row rowOf(const PointCloud& c, std::size_t i, const ToFile& to_file) {
   Row r;
   r.p = c.positions[i];
   r.n = c.hasNormals() ? c.normals[i] : Vec3f::Zero();
-  if (to_file) {
-    r.p = to_file->apply(r.p);
-    r.n = to_file->rotate(r.n);
+  r.radius = c.hasRadius() ? c.radius[i] : 0.f;
+  if (to_file.scale != 1.f) {
+    r.p /= to_file.scale;
+    r.radius /= to_file.scale;
+  }
+  if (to_file.rotation) {
+    r.p = to_file.rotation->apply(r.p);
+    r.n = to_file.rotation->rotate(r.n);
   }
   r.rgb = c.hasColors() ? c.colors[i] : kGrey;
-  r.radius = c.hasRadius() ? c.radius[i] : 0.f;
   r.cls = c.hasClasses() ? c.class_id[i] : 0;
   r.inst = c.hasInstances() ? plyInstance(c.instance_id[i]) : kPlyNoInstance;
   return r;
 }
 
 template <bool Swap>
-void writeBinary(std::string& out, const PointCloud& c, const Layout& l, const Pose* to_file,
+void writeBinary(std::string& out, const PointCloud& c, const Layout& l, const ToFile& to_file,
                  const std::vector<std::array<std::uint32_t, 3>>* faces) {
   const std::size_t row = 12 + (l.normals ? 12 : 0) + (l.colors ? 3 : 0) + (l.radius ? 4 : 0) + (l.classes ? 4 : 0) +
                           (l.instances ? 4 : 0);
@@ -118,7 +128,7 @@ void append(std::string& s, T v) {
   s.append(buf, r.ptr);
 }
 
-void writeAscii(std::string& out, const PointCloud& c, const Layout& l, const Pose* to_file,
+void writeAscii(std::string& out, const PointCloud& c, const Layout& l, const ToFile& to_file,
                 const std::vector<std::array<std::uint32_t, 3>>* faces) {
   out.reserve(out.size() + c.size() * 96 + (faces ? faces->size() * 24 : 0));
   for (std::size_t i = 0; i < c.size(); ++i) {
@@ -153,8 +163,11 @@ std::string serialize(const PointCloud& c, const std::vector<std::array<std::uin
       for (auto v : f)
         if (v > 2147483647u) throw InvalidArgument("serializePly: vertex index " + std::to_string(v) + " exceeds int");
   const Layout l = layoutFor(c, params);
-  const Pose to_file = zUpToYUp().inverse();
-  const Pose* tf = params.z_up ? &to_file : nullptr;
+  if (!(std::isfinite(params.frame.scale) && params.frame.scale > 0.0))
+    throw InvalidArgument("serializePly: the scale (metres per file unit) must be finite and positive, got " +
+                          std::to_string(params.frame.scale));
+  const Pose to_z_up = zUpToYUp().inverse();
+  const ToFile tf{params.frame.z_up ? &to_z_up : nullptr, static_cast<float>(params.frame.scale)};
   std::string out = header(c, l, faces ? faces->size() : 0, faces != nullptr, params.format);
   switch (params.format) {
     case PlyFormat::kAscii: writeAscii(out, c, l, tf, faces); break;

@@ -86,7 +86,8 @@ AblationResult runAblation(const store::Dataset& dataset, const std::filesystem:
     // The baseline is scored once, on the scenes the first row finished.
     const bool with_baseline = params.baseline && !result.baseline;
     BatchScores s = scoreBatch(dataset.root, out / row.name, rr.batch,
-                               with_baseline ? out / "baseline" : std::filesystem::path(), bp.scene.until_step);
+                               with_baseline ? out / "baseline" : std::filesystem::path(), bp.scene.until_step,
+                               bp.scene.frame);
     rr.report = std::move(s.ours);
     if (s.baseline) result.baseline = std::move(s.baseline);
     result.rows.push_back(std::move(rr));

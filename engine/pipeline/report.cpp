@@ -104,7 +104,7 @@ std::vector<PaperNumbers> paperNumbers() {
 }
 
 BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesystem::path& out, const BatchResult& batch,
-                       const std::filesystem::path& baseline_dir, int last_step) {
+                       const std::filesystem::path& baseline_dir, int last_step, const io::ScanFrame& frame) {
   BatchScores scores;
   std::vector<std::string> ok;
   bool any_steps = false;
@@ -121,6 +121,7 @@ BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesyst
   if (!baseline_dir.empty()) {
     eval::BaselineRunParams bp;
     bp.scenes = ok;
+    bp.frame = frame;
     eval::runStaticBaseline(dataset, baseline_dir, bp);
     scores.baseline = eval::evaluateDataset(dataset, baseline_dir, ep);
   }

@@ -38,13 +38,14 @@ std::vector<StageTime> meanStageTimes(const BatchResult& batch);
 
 // The metrics of a batch's finished scenes (predictions under `out`), and with a non-empty `baseline_dir`
 // the no-motion baseline written there and scored on the same scenes. Both absent when no finished scene
-// has a later step. `last_step` >= 0 scores only steps 1..last_step (a batch run with until_step). Throws
-// as eval::evaluateDataset.
+// has a later step. `last_step` >= 0 scores only steps 1..last_step (a batch run with until_step); `frame`:
+// the scans' up axis and unit (SceneRunParams::frame), for the baseline. Throws as eval::evaluateDataset.
 struct BatchScores {
   std::optional<eval::EvalReport> ours, baseline;
 };
 BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesystem::path& out, const BatchResult& batch,
-                       const std::filesystem::path& baseline_dir, int last_step = -1);
+                       const std::filesystem::path& baseline_dir, int last_step = -1,
+                       const io::ScanFrame& frame = {});
 
 std::string reportMarkdown(const ReportInput& input);
 std::string reportJson(const ReportInput& input);

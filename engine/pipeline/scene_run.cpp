@@ -137,8 +137,9 @@ std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::p
   std::vector<stdfs::path> written;
   const stdfs::path dir = out / scene.name / "pictures";
   for (int k = 0; k <= last; ++k) {
-    const PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(), {.require_labels = true});
-    PointCloud gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string());
+    const PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(),
+                                               {.frame = params.frame, .require_labels = true});
+    PointCloud gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
     const bool has_gt = gt.hasClasses() && gt.hasInstances() && gt.size() == pred.size();
     StepPictureSpec spec;
     spec.step = k;
@@ -218,11 +219,12 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
       result.steps.push_back(std::move(rec));
     }
     result.resumed = static_cast<std::size_t>(done);
-    previous = io::readPointCloud(scenePredictionPath(out, scene.name, done).string(), {.require_labels = true});
+    previous = io::readPointCloud(scenePredictionPath(out, scene.name, done).string(),
+                                  {.frame = params.frame, .require_labels = true});
     say(done, "resumed");
   } else {
     say(0, "init");
-    previous = io::readPointCloud(scene.steps[0].ply.string(), {.require_labels = true});
+    previous = io::readPointCloud(scene.steps[0].ply.string(), {.frame = params.frame, .require_labels = true});
     if (previous.empty()) throw IoError(scene.steps[0].ply.string() + ": the first scan has no points (an empty vertex element)");
     points::requireRoom(previous, scene.steps[0].ply.string());
     store::InitParams ip = params.init;
@@ -232,13 +234,13 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
       log::warn(scene.steps[0].ply.string(), ": class id ", c, " is not in the class table (kept; shown as '",
                 classes.name(c), "')");
     model = std::move(init.model);
-    io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous);
+    io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous, {.frame = params.frame});
     store::saveModel(model, sceneModelPath(out, scene.name));
   }
 
   const int last = params.until_step >= 0 ? std::min(params.until_step, steps - 1) : steps - 1;
   for (int k = done + 1; k <= last; ++k) {
-    const PointCloud scan = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string());
+    const PointCloud scan = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
     points::requireRoom(scan, scene.steps[static_cast<std::size_t>(k)].ply.string());  // before any grid
     StepInput in;
     in.model = &model;
@@ -251,7 +253,7 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
     StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size());
     rec.options = params.options;
 
-    io::writePly(scenePredictionPath(out, scene.name, k).string(), r.segmented);
+    io::writePly(scenePredictionPath(out, scene.name, k).string(), r.segmented, {.frame = params.frame});
     fs::writeFileAtomic(sceneRecordPath(out, scene.name, k), stepRecordJson(rec, classes));
     store::saveModel(r.model, sceneModelPath(out, scene.name));
     result.steps.push_back(std::move(rec));

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/io/ply.h"
 #include "engine/pipeline/step.h"
 #include "engine/store/dataset.h"
 #include "engine/store/init_model.h"
@@ -69,6 +70,10 @@ struct SceneProgress {
 struct SceneRunParams {
   StepParams step;
   store::InitParams init;
+  // The scans' up axis and unit on disk. Scans and the given step 0 are read into the engine's frame
+  // (Y-up, metres), predictions are written back in the files' frame; the model store stays in the
+  // engine's frame.
+  io::ScanFrame frame;
   bool resume = true;   // skip finished steps (see the header comment); false: start again from step 0
   // The caller's text for the pipeline options (the CLI writes its flags), kept in every step record. A
   // resumed run whose finished steps were computed with other options fails with an IoError naming the

@@ -1,6 +1,7 @@
 // The pipeline commands as a user runs them: a batch killed (SIGKILL) part-way and started again gives the
 // same files as an uninterrupted one, on another thread count too; `rescan step` writes its segmented scan,
-// record and model; `rescan ablate` rejects an unknown row naming it.
+// record and model; `rescan ablate` rejects an unknown row naming it; a dataset in another frame (Z-up, another
+// unit) given with --up / --scale gives the same labels, written back in its own frame.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -132,4 +133,46 @@ TEST(CliPipeline, AblateRejectsAnUnknownRow) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("no-colour"), std::string::npos) << r.err;
   EXPECT_EQ(cli_support::lines(r.err), 1) << r.err;
+}
+
+TEST(CliPipeline, BatchReadsAndWritesInTheScansFrame) {
+  const auto dir = fixtures::freshDir("frame");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
+  // The same dataset Z-up, in units of 2^-10 m (a power of two, so that reading it back with --scale gives
+  // exactly the original coordinates and the labels must be identical; to the room check it is millimetres).
+  const double unit = 1.0 / 1024.0;
+  const io::ScanFrame frame{.z_up = true, .scale = unit};
+  stdfs::copy(dir / "data", dir / "zmm", stdfs::copy_options::recursive);
+  const store::Dataset ds = store::openDataset(dir / "zmm");
+  const std::string scene = ds.scenes.at(0).name;
+  for (const auto& st : ds.scenes[0].steps)
+    io::writePly(st.ply.string(), io::readPointCloud(st.ply.string()), {.frame = frame});
+
+  const std::string common = "-q --device cpu batch --no-pictures --iterations 4000 ";
+  const CmdResult ref = rescanCmd(common + (dir / "data").string() + " --out " + (dir / "ref").string(), dir);
+  ASSERT_EQ(ref.code, 0) << ref.err;
+  const CmdResult zmm = rescanCmd(common + (dir / "zmm").string() + " --up z --scale 0.0009765625 --out " +
+                                      (dir / "out").string(), dir);
+  ASSERT_EQ(zmm.code, 0) << zmm.err;
+
+  for (std::size_t k = 0; k < ds.scenes[0].steps.size(); ++k) {
+    const std::string name = scene + "_" + std::to_string(k) + ".ply";
+    const PointCloud a = io::readPointCloud((dir / "ref" / scene / "predictions" / name).string(), {.require_labels = true});
+    const PointCloud b = io::readPointCloud((dir / "out" / scene / "predictions" / name).string(), {.require_labels = true});
+    const PointCloud input = io::readPointCloud(ds.scenes[0].steps[k].ply.string());
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(a.class_id, b.class_id) << "step " << k;
+    EXPECT_EQ(a.instance_id, b.instance_id) << "step " << k;
+    EXPECT_EQ(b.positions, input.positions) << "step " << k << ": the prediction is not in the input's frame";
+  }
+  const auto ra = nlohmann::json::parse(slurp(dir / "ref" / "report.json"));
+  const auto rb = nlohmann::json::parse(slurp(dir / "out" / "report.json"));
+  ASSERT_TRUE(ra.contains("overall") && ra.contains("baseline_overall"));
+  EXPECT_EQ(ra["overall"], rb["overall"]);
+  EXPECT_EQ(ra["baseline_overall"], rb["baseline_overall"]);
+
+  // Without the options the scans do not look like a room in metres: the scene fails, saying why.
+  const CmdResult plain = rescanCmd(common + (dir / "zmm").string() + " --out " + (dir / "plain").string(), dir);
+  EXPECT_EQ(plain.code, 3) << plain.err;
+  EXPECT_NE(plain.out.find("--scale"), std::string::npos) << plain.out;
 }

@@ -196,9 +196,9 @@ TEST(PlyRoundTrip, FilesAndReadPointCloud) {
 TEST(PlyRoundTrip, ZUp) {
   PointCloud c = fixtures::randomCloud(200, 11);
   for (PlyFormat f : kFormats) {
-    const std::string bytes = serializePly(c, {.format = f, .z_up = true});
+    const std::string bytes = serializePly(c, {.format = f, .frame = {.z_up = true}});
     // Read back with z_up: the original Y-up cloud.
-    const PlyData yup = parsePly(bytes, "zup.ply", {.z_up = true});
+    const PlyData yup = parsePly(bytes, "zup.ply", {.frame = {.z_up = true}});
     ASSERT_EQ(yup.mesh.vertices.size(), c.size());
     for (std::size_t i = 0; i < c.size(); ++i) {
       EXPECT_EQ(yup.mesh.vertices.positions[i], c.positions[i]);
@@ -215,9 +215,29 @@ TEST(PlyRead, ZUpMapsToYUp) {
   const std::string text = header("ascii", "element vertex 1\n" + kXyzFloat +
                                                "property float nx\nproperty float ny\nproperty float nz\n") +
                            "1 2 3 0 0 1\n";
-  const PlyData d = parsePly(text, "zup.ply", {.z_up = true});
+  const PlyData d = parsePly(text, "zup.ply", {.frame = {.z_up = true}});
   EXPECT_EQ(d.mesh.vertices.positions[0], Vec3f(1, 3, -2));
   EXPECT_EQ(d.mesh.vertices.normals[0], Vec3f(0, 1, 0));  // Z-up's up is Y-up's up
+}
+
+TEST(PlyRead, ScaleToMetresAndBack) {
+  const std::string text = header("ascii", "element vertex 1\n" + kXyzFloat + "property float radius\n") +
+                           "1000 2000 3000 20\n";
+  // Millimetres, Z-up: rotated, then scaled (positions and radii).
+  const PlyData d = parsePly(text, "mm.ply", {.frame = {.z_up = true, .scale = 0.001}});
+  EXPECT_NEAR(d.mesh.vertices.positions[0].x(), 1.f, 1e-6f);
+  EXPECT_NEAR(d.mesh.vertices.positions[0].y(), 3.f, 1e-6f);
+  EXPECT_NEAR(d.mesh.vertices.positions[0].z(), -2.f, 1e-6f);
+  EXPECT_NEAR(d.mesh.vertices.radius[0], 0.02f, 1e-8f);
+  // Written in the same frame: the file's numbers again.
+  const std::string back = serializePly(d.mesh.vertices, {.format = PlyFormat::kAscii, .frame = {.z_up = true, .scale = 0.001}});
+  const PlyData raw = parsePly(back, "back.ply");
+  EXPECT_NEAR(raw.mesh.vertices.positions[0].x(), 1000.f, 1e-2f);
+  EXPECT_NEAR(raw.mesh.vertices.positions[0].y(), 2000.f, 1e-2f);
+  EXPECT_NEAR(raw.mesh.vertices.positions[0].z(), 3000.f, 1e-2f);
+  EXPECT_NEAR(raw.mesh.vertices.radius[0], 20.f, 1e-4f);
+  EXPECT_THROW(parsePly(text, "mm.ply", {.frame = {.scale = 0.0}}), InvalidArgument);
+  EXPECT_THROW(serializePly(d.mesh.vertices, {.frame = {.scale = -1.0}}), InvalidArgument);
 }
 
 // ---- types and spellings ----------------------------------------------------------------------------------
