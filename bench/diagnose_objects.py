@@ -92,7 +92,8 @@ for sc in scenes:
                 print(f'  uid {u:3d} cls {o["class"]:2d} {o["template"]:14s} n={n:5d} truth={tt:8s} eng={et:9s} {ed:5s} IoU={iou:.2f} takers={top}')
         for u,e in eng.items():
             if e['change']=='appeared':
-                ov=collections.Counter(g for g,p in zip(gi,pi) if p==u).most_common(1)[0][0]
+                top1=collections.Counter(g for g,p in zip(gi,pi) if p==u).most_common(1)
+                ov=top1[0][0] if top1 else 1024  # an appeared object left with no points
                 tot['appeared']+=1; tot['appeared_clutter' if ov==1024 else ('appeared_new' if tch.get(ov,{}).get('type')=='new' else 'appeared_part')]+=1
             if e['change']=='appeared': print(f'  appeared uid {u} cls {e["class"]} npts={psz[u]} gt-overlap={collections.Counter(g for g,p in zip(gi,pi) if p==u).most_common(2)}')
         for u,t in tch.items():

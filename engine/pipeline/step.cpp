@@ -258,6 +258,16 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     for (std::size_t i = 0; i < scan.size(); ++i)
       if (kept_point[i]) instance[i] = transferred.instance_id[i];
   }
+  if (params.vanish.enabled && input.previous_scan && input.previous_scan->hasInstances()) {
+    out.vanished = transfer::findVanished(model, arranged.arrangement, scan, instance, *input.previous_scan, params.vanish).vanished;
+    for (const transfer::VanishedObject& v : out.vanished) {
+      log::debug(input.scan_name, ": vanished: uid ", v.uid, " keeps ", v.now, " of its ", v.before, " points; ",
+                 v.around_now, " points around its place (", v.around_before, " before)");
+      auto& pls = arranged.arrangement.placements;
+      pls.erase(std::remove_if(pls.begin(), pls.end(), [&](const Placement& p) { return p.uid == v.uid; }), pls.end());
+      std::replace(instance.begin(), instance.end(), v.uid, kNoInstance);  // label fill gives them to their neighbours
+    }
+  }
   out.fill = transfer::fillLabels(scan, statics.is_static, model, arranged.arrangement, instance, params.fill);
   out.times.push_back({"smooth", since(t0)});
 
@@ -268,8 +278,10 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   t0 = stage("update");
   if (params.update_enabled) {
     transfer::UpdateContext uc{.previous_segmented = input.previous_scan, .unmoved_uids = {}};
-    for (std::size_t i = 0; i < src.arrangement.placements.size(); ++i)
-      if (src.kept[i]) uc.unmoved_uids.push_back(src.arrangement.placements[i].uid);
+    for (std::size_t i = 0; i < src.arrangement.placements.size(); ++i) {
+      const std::int32_t uid = src.arrangement.placements[i].uid;
+      if (src.kept[i] && arranged.arrangement.find(uid)) uc.unmoved_uids.push_back(uid);  // not the vanished
+    }
     transfer::UpdateResult updated = transfer::updateModel(model, out.segmented, arranged.arrangement, params.update, uc);
     out.model = std::move(updated.model);
     if (updated.instance_id.size() == out.segmented.size()) {  // new objects carved out of the scan
@@ -288,7 +300,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   out.seconds = since(t_all);
   const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const arrange::CarryDecision& d) { return d.applied; });
   log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.stayed.size(), " kept at their previous pose, ",
-            out.rescued.size(), " re-identified, ",
+            out.rescued.size(), " re-identified, ", out.vanished.size(), " vanished, ",
             out.reassigned.size(), " matched among lookalikes, ", carried_n,
             " carried on a moved support), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",
             out.seconds, " s");

@@ -30,6 +30,7 @@
 #include "engine/transfer/model_update.h"
 #include "engine/transfer/smoothing.h"
 #include "engine/transfer/transfer.h"
+#include "engine/transfer/vanished.h"
 
 namespace rescan::gpu {
 class Context;
@@ -67,6 +68,9 @@ struct StepParams {
   transfer::TransferParams transfer;
   transfer::SmoothParams smooth;
   bool smooth_enabled = true;       // graph-cut smoothing of the transferred labels
+  // Objects the arrangement kept that the smoothed segmentation gives next to none of their previous points,
+  // at a place the scan saw, are left out: gone (engine/transfer/vanished.h). Needs StepInput::previous_scan.
+  transfer::VanishParams vanish;
   transfer::FillParams fill;        // static fill and growth of the labels transfer leaves out (label_fill.h)
   transfer::UpdateParams update;
   bool update_enabled = true;       // geometry fusion and new objects (off: the model keeps its geometry)
@@ -120,6 +124,7 @@ struct StepResult {
   double spacing = 0.0;                                // the scan's median point spacing, metres
   std::vector<arrange::StayDecision> stayed;           // placements returned to the previous pose (stay.h)
   std::vector<arrange::RescueDecision> rescued;        // placements replaced by a proposal (rescue.h)
+  std::vector<transfer::VanishedObject> vanished;      // placements left out after smoothing (vanished.h)
   std::vector<arrange::LookalikeDecision> reassigned;  // lookalikes given another place or left out
   std::vector<arrange::CarryDecision> carried;         // objects on a moved support (carry.h), applied or not
   bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)

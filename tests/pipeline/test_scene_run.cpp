@@ -1,17 +1,20 @@
 // End to end on the tiny synthetic preset: every step predicted, the metrics at least the no-motion
-// baseline's (whole scan) and far above it on moved objects, uids kept, and a run interrupted after a step
-// and resumed writes the same files as an uninterrupted one.
+// baseline's (whole scan) and far above it on moved objects, uids kept, what the truth removes reported
+// disappeared, and a run interrupted after a step and resumed writes the same files as an uninterrupted one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
 #include "engine/core/fs.h"
 #include "engine/eval/baseline.h"
+#include "engine/eval/changes.h"
 #include "engine/eval/evaluate.h"
 #include "engine/io/ply.h"
 #include "engine/pipeline/scene_run.h"
 #include "engine/store/dataset.h"
+#include "engine/store/model_store.h"
 #include "engine/synth/dataset_writer.h"
 #include "tests/support/fixtures.h"
 
@@ -79,6 +82,29 @@ TEST(SceneRun, BeatsTheNoMotionBaseline) {
   ASSERT_GT(o.instance_transfer.moved_instances, 0u);
   EXPECT_GT(o.instance_transfer.moved_mean, b.instance_transfer.moved_mean + 0.2);
   EXPECT_GT(o.instance_transfer.moved_mean, 0.6);
+}
+
+// The demo's scene: a lamp carried on a desk at step 1 is taken away at step 2. The arrangement keeps it on
+// the desk (its base still near the desk top), the segmentation gives it no points: it must be reported gone.
+TEST(SceneRun, RemovedObjectsAreReportedDisappeared) {
+  const Shared& s = shared();
+  const store::Scene& scene = s.ds.scenes.at(0);
+  ASSERT_TRUE(scene.truth.has_value());
+  const auto truth = eval::loadTruthChanges(*scene.truth);
+  std::size_t removed = 0;
+  for (const StepRecord& rec : s.run.steps) {
+    for (const std::int32_t uid : truth.at(rec.k).disappeared) {
+      ++removed;
+      const auto it = std::find_if(rec.changes.begin(), rec.changes.end(), [&](const ObjectChange& c) { return c.uid == uid; });
+      ASSERT_NE(it, rec.changes.end()) << "step " << rec.k << ": uid " << uid << " is not in the change report";
+      EXPECT_EQ(it->kind, ChangeKind::kDisappeared) << "step " << rec.k << ": uid " << uid << " was removed";
+    }
+  }
+  EXPECT_GE(removed, 1u) << "the tiny scene of seed 1 removes an object";
+  const TemporalModel model = store::loadModel(sceneModelPath(s.out, scene.name));
+  // Gone at the last step: the final arrangement leaves it out.
+  for (const std::int32_t uid : truth.at(static_cast<int>(scene.steps.size()) - 1).disappeared)
+    EXPECT_EQ(model.arrangements.back().find(uid), nullptr) << uid;
 }
 
 TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
