@@ -5,7 +5,13 @@
 //   - no symbolic link inside it leads out of it (outputs would land elsewhere);
 //   - one run at a time: <out>/.rescan.lock holds the pid of the run, locked with flock(2), so a lock left
 //     by a killed run is free again and is taken over;
-//   - the staging debris of earlier crashed runs (`<name>.tmp-<pid>-<n>`, fs::stagingPath) is removed.
+//   - or, for the shards of one batch (`rescan batch --shard i/n`, engine/pipeline/batch.h), one run per
+//     shard: every shard holds .rescan.lock shared (so no whole-folder run starts beside them) and its own
+//     <out>/.rescan.shard-<i>-of-<n>.lock exclusively (so the same shard cannot run twice);
+//   - the staging debris of earlier crashed runs (`<name>.tmp-<pid>-<n>`, fs::stagingPath) is removed: by a
+//     whole-folder run anywhere in the folder, by a shard only among what that shard writes (its `owned`
+//     paths), since the other shards may be writing beside it, on other machines whose pids mean nothing
+//     here.
 #include <cstddef>
 #include <filesystem>
 #include <vector>
@@ -36,21 +42,46 @@ std::size_t removeStagingDebris(const std::filesystem::path& folder);
 // The same for the staging siblings of one folder replaced as a whole (a model store written by
 // saveModel): entries `<target name>.tmp-<pid>-<n>` beside `target`, not searched further.
 std::size_t removeStagingDebrisBeside(const std::filesystem::path& target);
+// The same for a set of paths one run alone writes (files or folders, existing or not): the staging
+// siblings of each (`<name>.tmp-<pid>-<n>`, `<name>.old.tmp-<pid>-<n>`) and, in each owned folder, every
+// staging entry inside (removeStagingDebris). Each folder holding owned paths is listed once.
+std::size_t removeStagingDebrisOf(const std::vector<std::filesystem::path>& owned);
+
+// One shard of a batch split across runs that share the output folder.
+struct OutputShard {
+  int index = 0;  // 0-based ...
+  int count = 1;  // ... of this many (> 1; a count of 1 is the whole folder: use the one-argument OutputLock)
+  // Everything this shard writes inside the folder (its scenes' folders, its baseline files and reports);
+  // the shard removes staging debris there only (removeStagingDebrisOf).
+  std::vector<std::filesystem::path> owned;
+};
+
+// "<folder>/.rescan.shard-<index + 1>-of-<count>.lock"
+std::filesystem::path shardLockPath(const std::filesystem::path& folder, int index, int count);
 
 // Holds <folder>/.rescan.lock for its lifetime: creates `folder`, takes the lock (IoError naming the
-// holder's pid when another live process has it), then checks links (refuseLinksOutOf) and removes
-// debris (removeStagingDebris). The lock file is removed again by the destructor.
+// holder's pid when another live process has it: another whole-folder run, or the shards of a batch), then
+// checks links (refuseLinksOutOf) and removes debris (removeStagingDebris). The lock file is removed again
+// by the destructor.
+//
+// With a shard: takes .rescan.lock shared (IoError naming the pid of a whole-folder run that has it), then
+// shardLockPath exclusively (IoError naming the pid of the other run of the same shard), refuses a folder
+// in which a live shard of another split (another count) works (IoError naming it: its scenes overlap this
+// shard's), checks links and removes the debris of `shard.owned` only. The destructor removes the shard's
+// lock file, and .rescan.lock when no other shard holds it any more.
 class OutputLock {
  public:
   explicit OutputLock(const std::filesystem::path& folder);
+  OutputLock(const std::filesystem::path& folder, const OutputShard& shard);
   ~OutputLock();
   OutputLock(const OutputLock&) = delete;
   OutputLock& operator=(const OutputLock&) = delete;
   std::size_t debrisRemoved() const { return debris_; }
 
  private:
-  std::filesystem::path path_;
-  int fd_ = -1;
+  std::filesystem::path path_;        // .rescan.lock
+  std::filesystem::path shard_path_;  // the shard's lock file (empty: a whole-folder run)
+  int fd_ = -1, shard_fd_ = -1;
   std::size_t debris_ = 0;
 };
 

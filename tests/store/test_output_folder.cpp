@@ -1,5 +1,5 @@
 // Output folders claimed for one run (engine/store/output_folder.h): never inside an input, never through a
-// link out of them, one run at a time, debris of crashed runs removed.
+// link out of them, one run at a time (or one per shard of a batch), debris of crashed runs removed.
 #include "engine/store/output_folder.h"
 
 #include <gtest/gtest.h>
@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <functional>
 #include <string>
 
 #include "engine/core/error.h"
@@ -115,6 +116,78 @@ TEST(OutputFolder, StagingDebrisOfCrashedRunsIsRemoved) {
   stdfs::create_directories(parent / ("other.tmp-" + dead + "-1"));
   EXPECT_EQ(removeStagingDebrisBeside(parent / "store"), 1u);
   EXPECT_TRUE(stdfs::exists(parent / ("other.tmp-" + dead + "-1")));
+}
+
+// The shards of one batch share a folder: each holds its own lock, a second run of the same shard, a
+// whole-folder run beside them, and a shard of another split are refused, each naming the holder.
+TEST(OutputFolder, ShardsOfOneBatchShareTheFolder) {
+  const auto out = fixtures::freshDir() / "out";
+  const std::string me = std::to_string(::getpid());
+  auto ioErrorOf = [](const std::function<void()>& f) -> std::string {
+    try {
+      f();
+    } catch (const IoError& e) {
+      return e.what();
+    }
+    ADD_FAILURE() << "expected IoError, nothing thrown";
+    return {};
+  };
+  {
+    const OutputLock one(out, {.index = 0, .count = 2, .owned = {}});
+    const OutputLock two(out, {.index = 1, .count = 2, .owned = {}});
+    EXPECT_TRUE(stdfs::exists(shardLockPath(out, 0, 2)));
+    EXPECT_EQ(shardLockPath(out, 1, 2).filename().string(), ".rescan.shard-2-of-2.lock");
+    std::string msg = ioErrorOf([&] { OutputLock again(out, {.index = 1, .count = 2, .owned = {}}); });
+    EXPECT_TRUE(contains(msg, "in use by another rescan run (pid " + me + ", lock " + shardLockPath(out, 1, 2).string()))
+        << msg;
+    msg = ioErrorOf([&] { OutputLock whole(out); });
+    EXPECT_TRUE(contains(msg, "(pid " + me + " (shard 1 of 2), " + me + " (shard 2 of 2)")) << msg;
+    msg = ioErrorOf([&] { OutputLock other(out, {.index = 0, .count = 3, .owned = {}}); });
+    EXPECT_TRUE(contains(msg, "shard 1 of 2 of another split")) << msg;
+    EXPECT_FALSE(stdfs::exists(shardLockPath(out, 0, 3)));  // the refused run leaves no lock behind
+  }
+  EXPECT_FALSE(stdfs::exists(shardLockPath(out, 0, 2)));
+  EXPECT_FALSE(stdfs::exists(out / ".rescan.lock"));  // the last shard out removes it
+  {
+    const OutputLock whole(out);  // free again for a whole-folder run (rescan report)
+    const std::string msg = ioErrorOf([&] { OutputLock shard(out, {.index = 0, .count = 2, .owned = {}}); });
+    EXPECT_TRUE(contains(msg, "in use by another rescan run (pid " + me + ", lock " + (out / ".rescan.lock").string()))
+        << msg;
+  }
+  // The lock file of a killed shard is taken over.
+  writeText(shardLockPath(out, 1, 2), std::to_string(deadPid()) + "\n");
+  const OutputLock taken(out, {.index = 1, .count = 2, .owned = {}});
+  std::ifstream in(shardLockPath(out, 1, 2));
+  long pid = 0;
+  in >> pid;
+  EXPECT_EQ(pid, static_cast<long>(::getpid()));
+}
+
+// A shard removes debris only among what it writes itself: a staging file of another shard (on another
+// machine its pid is not running here) is left alone.
+TEST(OutputFolder, AShardRemovesOnlyItsOwnDebris) {
+  const auto out = fixtures::freshDir() / "out";
+  const std::string dead = std::to_string(deadPid());
+  writeText(out / "mine" / "steps" / ("mine_1.json.tmp-" + dead + "-0"), "{");
+  writeText(out / "mine" / ("model.old.tmp-" + dead + "-2") / "model.json", "{");
+  writeText(out / "baseline" / ("mine_1.ply.tmp-" + dead + "-1"), "half");
+  writeText(out / ("report.shard-1-of-2.json.tmp-" + dead + "-4"), "{");
+  writeText(out / "theirs" / "steps" / ("theirs_1.json.tmp-" + dead + "-0"), "{");
+  writeText(out / "baseline" / ("theirs_1.ply.tmp-" + dead + "-1"), "half");
+  writeText(out / "baseline" / ("mine_10.ply.tmp-" + dead + "-1"), "half");  // another file whose name starts alike
+  writeText(out / ("report.shard-2-of-2.json.tmp-" + dead + "-4"), "{");
+  const OutputLock lock(out, {.index = 0,
+                              .count = 2,
+                              .owned = {out / "mine", out / "baseline" / "mine_1.ply", out / "report.shard-1-of-2.json"}});
+  EXPECT_EQ(lock.debrisRemoved(), 4u);
+  EXPECT_FALSE(stdfs::exists(out / "mine" / "steps" / ("mine_1.json.tmp-" + dead + "-0")));
+  EXPECT_FALSE(stdfs::exists(out / "mine" / ("model.old.tmp-" + dead + "-2")));
+  EXPECT_FALSE(stdfs::exists(out / "baseline" / ("mine_1.ply.tmp-" + dead + "-1")));
+  EXPECT_FALSE(stdfs::exists(out / ("report.shard-1-of-2.json.tmp-" + dead + "-4")));
+  EXPECT_TRUE(stdfs::exists(out / "theirs" / "steps" / ("theirs_1.json.tmp-" + dead + "-0")));
+  EXPECT_TRUE(stdfs::exists(out / "baseline" / ("theirs_1.ply.tmp-" + dead + "-1")));
+  EXPECT_TRUE(stdfs::exists(out / "baseline" / ("mine_10.ply.tmp-" + dead + "-1")));
+  EXPECT_TRUE(stdfs::exists(out / ("report.shard-2-of-2.json.tmp-" + dead + "-4")));
 }
 
 TEST(OutputFolder, LinksOutOfTheFolderAreRefused) {
