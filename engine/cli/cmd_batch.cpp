@@ -1,12 +1,14 @@
 // rescan batch <dataset> --out <dir> [--jobs N] [--shard i/n]: every scene (or a shard of them), resumable,
 // one failing scene reported while the rest finish; then the evaluation, the no-motion baseline beside it,
-// and <dir>/report.md + report.json. Exit code 3 when some scenes failed.
+// and <dir>/report.md + report.json (a shard: report.shard-<i>-of-<n>.md + .json, merged by `rescan report`).
+// Exit code 3 when some scenes failed.
 #include <unistd.h>
 
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -21,6 +23,7 @@
 #include "engine/gpu/context.h"
 #include "engine/pipeline/batch.h"
 #include "engine/pipeline/report.h"
+#include "engine/pipeline/shards.h"
 #include "engine/store/dataset.h"
 #include "engine/store/output_folder.h"
 
@@ -72,13 +75,27 @@ void runBatchCommand(const BatchOptions& o) {
   store::refuseOutputInInputs(o.out, {.folders = {o.dataset}, .apart = {}});
   // A broken scene (folder, steps, equivalences, truth) fails alone; the others run and are reported.
   const store::Dataset ds = store::openDataset(o.dataset, store::SceneProblems::kRecord);
-  const store::OutputLock lock(o.out);
+  const std::filesystem::path out = o.out;
+  const std::filesystem::path baseline_dir = o.no_baseline ? std::filesystem::path() : out / "baseline";
   pipeline::BatchParams p;
-  p.scene = sceneRunParams(o.pipeline, o.input, !o.no_resume, &o.pictures);
   p.scenes = o.scenes;
+  std::tie(p.shard_index, p.shard_count) = pipeline::parseShard(o.shard);
+  // Shards of one batch share the folder (store::OutputShard): each writes report.shard-<i>-of-<n>.*, and
+  // `rescan report` merges them into report.md (engine/pipeline/shards.h).
+  const bool sharded = p.shard_count > 1;
+  const std::string suffix = sharded ? pipeline::shardSuffix(p.shard_index, p.shard_count) : "";
+  std::optional<store::OutputLock> lock;
+  if (sharded)
+    lock.emplace(out, store::OutputShard{.index = p.shard_index,
+                                         .count = p.shard_count,
+                                         .owned = pipeline::shardOutputs(pipeline::batchScenes(ds, p), out,
+                                                                         o.no_eval ? std::filesystem::path() : baseline_dir,
+                                                                         p.shard_index, p.shard_count)});
+  else
+    lock.emplace(out);
+  p.scene = sceneRunParams(o.pipeline, o.input, !o.no_resume, &o.pictures);
   p.jobs = o.jobs;
   p.check_scoring_inputs = !o.no_eval;
-  std::tie(p.shard_index, p.shard_count) = pipeline::parseShard(o.shard);
   if (globalOptions().device != "cpu") p.open_device = [] { return openDevice(); };
   p.progress = batchProgressPrinter("");
   const pipeline::BatchResult r = pipeline::runBatch(ds, o.out, p);
@@ -89,6 +106,7 @@ void runBatchCommand(const BatchOptions& o) {
   report.command = o.command;
   report.machine = machineText();
   report.batch = &r;
+  if (sharded) report.shard = pipeline::reportShard(ds, p, !o.no_eval, !o.no_baseline);
   for (const auto& s : r.scenes) {  // link each scene's contact sheet (the last picture written)
     std::vector<std::string> links;
     if (s.ok && !s.result.pictures.empty())
@@ -98,9 +116,7 @@ void runBatchCommand(const BatchOptions& o) {
   bool scoring_failed = false;
   if (!o.no_eval) {
     try {
-      auto scores = pipeline::scoreBatch(o.dataset, o.out, r,
-                                         o.no_baseline ? std::filesystem::path() : std::filesystem::path(o.out) / "baseline",
-                                         -1, p.scene.frame);
+      auto scores = pipeline::scoreBatch(o.dataset, o.out, r, baseline_dir, -1, p.scene.frame);
       report.ours = std::move(scores.ours);
       report.baseline = std::move(scores.baseline);
     } catch (const IoError& e) {  // the report is still written, without scores
@@ -108,10 +124,10 @@ void runBatchCommand(const BatchOptions& o) {
       std::fprintf(stderr, "rescan: error: batch scoring failed: %s\n", text::printable(e.what()).c_str());
     }
   }
-  const std::filesystem::path out = o.out;
-  if (pipeline::writeByStepPlot(report, out / "report_by_step.png")) report.by_step_plot = "report_by_step.png";
-  fs::writeFileAtomic(out / "report.json", pipeline::reportJson(report));
-  fs::writeFileAtomic(out / "report.md", pipeline::reportMarkdown(report));
+  const std::string plot = "report_by_step" + suffix + ".png";
+  if (pipeline::writeByStepPlot(report, out / plot)) report.by_step_plot = plot;
+  fs::writeFileAtomic(out / ("report" + suffix + ".json"), pipeline::reportJson(report));
+  fs::writeFileAtomic(out / ("report" + suffix + ".md"), pipeline::reportMarkdown(report));
 
   std::printf("rescan batch: %zu scenes (shard %s), %zu failed, %s, peak memory %.0f MiB\n", r.scenes.size(),
               o.shard.c_str(), r.failed, durationText(r.seconds).c_str(), static_cast<double>(r.peak_rss_bytes) / 1048576.0);
@@ -122,7 +138,8 @@ void runBatchCommand(const BatchOptions& o) {
                 s.ok ? "ok" : ("FAILED: " + text::printable(s.error)).c_str());
   if (report.ours) std::cout << "\nRescan engine\n" << overallTable(*report.ours);
   if (report.baseline) std::cout << "\nNo-motion baseline\n" << overallTable(*report.baseline);
-  std::cout << "\n  report " << (out / "report.md").string() << "\n";
+  std::cout << "\n  report " << (out / ("report" + suffix + ".md")).string() << "\n";
+  if (sharded) std::cout << "  when every shard is done: rescan report " << out.string() << "\n";
   if (r.failed || scoring_failed) globalOptions().exit_code = 3;
 }
 
@@ -130,11 +147,15 @@ void addBatchCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand("batch", "Every scene of a dataset: resumable, parallel, sharded, with a report");
   auto o = std::make_shared<BatchOptions>();
   cmd->add_option("dataset", o->dataset, "Dataset root (scene_list.txt, <scene>/gt_segmentation/)")->required();
-  cmd->add_option("--out", o->out, "Output folder: <out>/<scene>/..., report.md, report.json")->required();
+  cmd->add_option("--out", o->out,
+                  "Output folder: <out>/<scene>/..., report.md, report.json (a shard: report.shard-<i>-of-<n>.md, .json)")
+      ->required();
   cmd->add_option("--jobs", o->jobs, "Scenes processed at once (stages are parallel inside each)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
-  cmd->add_option("--shard", o->shard, "This machine's part i/n of the scene list (scenes p with p mod n = i-1)")
+  cmd->add_option("--shard", o->shard,
+                  "This machine's part i/n of the scene list (scenes p with p mod n = i-1); shards share --out, "
+                  "`rescan report <out>` merges their reports")
       ->capture_default_str();
   cmd->add_option("--scene", o->scenes, "Only this scene (repeatable)");
   cmd->add_flag("--no-resume", o->no_resume, "Recompute finished steps instead of skipping them");

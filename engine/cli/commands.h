@@ -30,6 +30,7 @@ void addRenderCommand(CLI::App& app);      // cmd_render.cpp: rescan render
 void addStepCommand(CLI::App& app);        // cmd_step.cpp: rescan step
 void addRunCommand(CLI::App& app);         // cmd_run.cpp: rescan run
 void addBatchCommand(CLI::App& app);       // cmd_batch.cpp: rescan batch
+void addReportCommand(CLI::App& app);      // cmd_report.cpp: rescan report (merges shard reports)
 void addDemoCommand(CLI::App& app);        // cmd_demo.cpp: rescan demo
 void addAblateCommand(CLI::App& app);      // cmd_ablate.cpp: rescan ablate
 

@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   cli::addStepCommand(app);
   cli::addRunCommand(app);
   cli::addBatchCommand(app);
+  cli::addReportCommand(app);
   cli::addDemoCommand(app);
   cli::addAblateCommand(app);
   cli::addSynthCommand(app);

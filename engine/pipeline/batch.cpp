@@ -41,6 +41,11 @@ std::pair<int, int> parseShard(const std::string& text) {
   }
 }
 
+std::vector<const store::Scene*> batchScenes(const store::Dataset& dataset, const BatchParams& params) {
+  return shardScenes(eval::selectScenes(dataset, params.scenes, /*require_usable=*/false), params.shard_index,
+                     params.shard_count);
+}
+
 namespace {
 // What the evaluation will read besides the predictions: equivalence files and truth.json. Throws their
 // IoError.
@@ -63,9 +68,7 @@ std::size_t peakRss() {
 BatchResult runBatch(const store::Dataset& dataset, const std::filesystem::path& out, const BatchParams& params) {
   if (params.jobs < 1) throw InvalidArgument("pipeline::runBatch: jobs must be >= 1, got " + std::to_string(params.jobs));
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<const store::Scene*> scenes =
-      shardScenes(eval::selectScenes(dataset, params.scenes, /*require_usable=*/false), params.shard_index,
-                  params.shard_count);
+  const std::vector<const store::Scene*> scenes = batchScenes(dataset, params);
   BatchResult result;
   result.scenes.resize(scenes.size());
 

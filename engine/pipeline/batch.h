@@ -60,6 +60,10 @@ std::vector<const store::Scene*> shardScenes(const std::vector<const store::Scen
 // Throws InvalidArgument naming the text for anything but two integers with 1 <= i <= n.
 std::pair<int, int> parseShard(const std::string& text);
 
+// The scenes runBatch runs with `params`: the selection (params.scenes, in the given order; else
+// scene_list.txt's), then the shard of it. Throws as runBatch.
+std::vector<const store::Scene*> batchScenes(const store::Dataset& dataset, const BatchParams& params);
+
 // Runs every scene of the shard. Never throws for a scene's failure (it is recorded, as is a scene the
 // dataset could not open: Scene::problem); throws InvalidArgument for bad parameters or unknown scene names.
 BatchResult runBatch(const store::Dataset& dataset, const std::filesystem::path& out, const BatchParams& params);

@@ -104,7 +104,8 @@ std::vector<PaperNumbers> paperNumbers() {
 }
 
 BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesystem::path& out, const BatchResult& batch,
-                       const std::filesystem::path& baseline_dir, int last_step, const io::ScanFrame& frame) {
+                       const std::filesystem::path& baseline_dir, int last_step, const io::ScanFrame& frame,
+                       BaselinePredictions baseline_predictions) {
   BatchScores scores;
   std::vector<std::string> ok;
   bool any_steps = false;
@@ -119,10 +120,12 @@ BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesyst
   ep.last_step = last_step;
   scores.ours = eval::evaluateDataset(dataset, out, ep);
   if (!baseline_dir.empty()) {
-    eval::BaselineRunParams bp;
-    bp.scenes = ok;
-    bp.frame = frame;
-    eval::runStaticBaseline(dataset, baseline_dir, bp);
+    if (baseline_predictions == BaselinePredictions::kCompute) {
+      eval::BaselineRunParams bp;
+      bp.scenes = ok;
+      bp.frame = frame;
+      eval::runStaticBaseline(dataset, baseline_dir, bp);
+    }
     scores.baseline = eval::evaluateDataset(dataset, baseline_dir, ep);
   }
   return scores;
@@ -157,6 +160,11 @@ std::string reportJson(const ReportInput& in) {
   j["seconds"] = b.seconds;
   j["peak_rss_bytes"] = b.peak_rss_bytes;
   j["failed"] = b.failed;
+  if (in.merged_shards > 0) j["merged_shards"] = in.merged_shards;
+  if (in.shard)
+    j["shard"] = {{"index", in.shard->index + 1}, {"count", in.shard->count}, {"dataset_root", in.shard->dataset_root},
+                  {"options", in.shard->options}, {"scenes", in.shard->scenes}, {"scored", in.shard->scored},
+                  {"baseline", in.shard->baseline}};
   if (in.ours) j["overall"] = scopeJson(in.ours->overall);
   if (in.baseline) j["baseline_overall"] = scopeJson(in.baseline->overall);
   if (in.ours) {
@@ -216,6 +224,10 @@ std::string reportMarkdown(const ReportInput& in) {
   os << "# Rescan batch report\n\n";
   os << "- dataset: `" << in.dataset << "`\n- command: `" << in.command << "`\n";
   if (!in.machine.empty()) os << "- machine: " << in.machine << "\n";
+  if (in.shard)
+    os << "- shard " << in.shard->index + 1 << " of " << in.shard->count << " (" << in.shard->scenes.size()
+       << " scenes in the batch); `rescan report` merges the shards into report.md once all are done\n";
+  if (in.merged_shards > 0) os << "- merged from " << in.merged_shards << " shards (seconds: their sum; memory: their peak)\n";
   std::snprintf(buf, sizeof buf, "- %zu scenes, %zu failed, %.1f s, peak memory %.0f MiB\n\n", b.scenes.size(), b.failed,
                 b.seconds, static_cast<double>(b.peak_rss_bytes) / (1024.0 * 1024.0));
   os << buf;

@@ -12,6 +12,17 @@
 
 namespace rescan::pipeline {
 
+// What a shard's report (BatchParams::shard_count > 1: report.shard-<i>-of-<n>.json, shards.h) records
+// beside the batch's, so that `rescan report` can check the shards are one batch and merge them.
+struct ReportShard {
+  int index = 0, count = 1;         // this shard, 0-based, of `count` (as BatchParams)
+  std::string dataset_root;         // the dataset's absolute path
+  std::string options;              // the pipeline options (SceneRunParams::options)
+  std::vector<std::string> scenes;  // the whole batch's scenes (every shard's), in order (batchScenes before the shard)
+  bool scored = true;               // evaluated (not --no-eval) ...
+  bool baseline = true;             // ... beside the no-motion baseline in <out>/baseline
+};
+
 struct ReportInput {
   std::string dataset;                         // dataset root as given
   std::string command;                         // the command line that produced the batch
@@ -22,6 +33,8 @@ struct ReportInput {
   // Per scene (same order as batch->scenes): picture paths relative to the report's folder (may be empty).
   std::vector<std::vector<std::string>> pictures;
   std::string by_step_plot;  // the writeByStepPlot picture relative to the report's folder (empty: none)
+  std::optional<ReportShard> shard;  // a shard's report: recorded as "shard" in the JSON
+  int merged_shards = 0;             // > 0: the report merges this many shards' (shards.h)
 };
 
 // The paper's numbers on its own 13-scene dataset (docs/reference.md, "The paper's numbers"): Semantic
@@ -37,15 +50,20 @@ std::vector<PaperNumbers> paperNumbers();
 std::vector<StageTime> meanStageTimes(const BatchResult& batch);
 
 // The metrics of a batch's finished scenes (predictions under `out`), and with a non-empty `baseline_dir`
-// the no-motion baseline written there and scored on the same scenes. Both absent when no finished scene
-// has a later step. `last_step` >= 0 scores only steps 1..last_step (a batch run with until_step); `frame`:
-// the scans' up axis and unit (SceneRunParams::frame), for the baseline. Throws as eval::evaluateDataset.
+// the no-motion baseline written there (kCompute; kRead: already written there, by the shards of a merged
+// batch) and scored on the same scenes. Both absent when no finished scene has a later step. `last_step`
+// >= 0 scores only steps 1..last_step (a batch run with until_step); `frame`: the scans' up axis and unit
+// (SceneRunParams::frame), for computing the baseline. Every scene is pooled with every other
+// (eval::evaluateDataset), so one call over a merged batch scores it exactly as one unsharded batch. Throws
+// as eval::evaluateDataset.
 struct BatchScores {
   std::optional<eval::EvalReport> ours, baseline;
 };
+enum class BaselinePredictions { kCompute, kRead };
 BatchScores scoreBatch(const std::filesystem::path& dataset, const std::filesystem::path& out, const BatchResult& batch,
                        const std::filesystem::path& baseline_dir, int last_step = -1,
-                       const io::ScanFrame& frame = {});
+                       const io::ScanFrame& frame = {},
+                       BaselinePredictions baseline_predictions = BaselinePredictions::kCompute);
 
 std::string reportMarkdown(const ReportInput& input);
 std::string reportJson(const ReportInput& input);
