@@ -26,8 +26,8 @@ using cli_support::rescanCmd;
 namespace {
 
 // Every subcommand engine/cli/main.cpp registers (and README "Commands" documents), in one list.
-const std::vector<std::string> kCommands = {"info",  "init", "eval",  "export-eval", "baseline", "step",   "run",
-                                            "batch", "demo", "ablate", "synth",      "propose",  "render"};
+const std::vector<std::string> kCommands = {"info",  "init",   "eval", "export-eval", "baseline", "step",    "run",
+                                            "batch", "report", "demo", "ablate",      "synth",    "propose", "render"};
 
 // The command names in the SUBCOMMANDS section of `rescan --help` (each entry's first word).
 std::set<std::string> listedCommands(const std::string& help) {

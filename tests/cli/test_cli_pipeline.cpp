@@ -1,7 +1,8 @@
 // The pipeline commands as a user runs them: a batch killed (SIGKILL) part-way and started again gives the
 // same files as an uninterrupted one, on another thread count too; `rescan step` writes its segmented scan,
 // record and model; `rescan ablate` rejects an unknown row naming it; a dataset in another frame (Z-up, another
-// unit) given with --up / --scale gives the same labels, written back in its own frame.
+// unit) given with --up / --scale gives the same labels, written back in its own frame; two shards of a batch
+// share one folder and `rescan report` merges their reports.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -175,4 +176,42 @@ TEST(CliPipeline, BatchReadsAndWritesInTheScansFrame) {
   const CmdResult plain = rescanCmd(common + (dir / "zmm").string() + " --out " + (dir / "plain").string(), dir);
   EXPECT_EQ(plain.code, 3) << plain.err;
   EXPECT_NE(plain.out.find("--scale"), std::string::npos) << plain.out;
+}
+
+// The README's Slurm job as processes on one machine: two shards of a batch run at once into one folder,
+// each writes its own report and no report.md; `rescan report` merges them (exit 0) and refuses the folder
+// with a shard report missing (exit 2, naming it).
+TEST(CliPipeline, ShardsShareAFolderAndReportMergesThem) {
+  const auto dir = fixtures::freshDir("shards");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 3, .scenes = 2, .steps = 2});
+  const stdfs::path out = dir / "out";
+  const std::string common =
+      "-q --device cpu batch " + (dir / "data").string() + " --no-pictures --iterations 4000 --out " + out.string();
+  const pid_t first = cli_support::rescanStart(common + " --shard 1/2", dir / "shard1.log");
+  ASSERT_GT(first, 0);
+  const CmdResult second = rescanCmd(common + " --shard 2/2", dir);
+  int status = 0;
+  waitpid(first, &status, 0);
+  ASSERT_EQ(second.code, 0) << second.err;
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(dir / "shard1.log");
+  EXPECT_NE(second.out.find("report " + (out / "report.shard-2-of-2.md").string()), std::string::npos) << second.out;
+  for (const char* name : {"report.shard-1-of-2.json", "report.shard-2-of-2.json", "report.shard-1-of-2.md"})
+    EXPECT_TRUE(stdfs::is_regular_file(out / name)) << name;
+  EXPECT_FALSE(stdfs::exists(out / "report.md"));
+  EXPECT_FALSE(stdfs::exists(out / ".rescan.lock"));  // the last shard out removed it
+
+  const CmdResult merged = rescanCmd("-q report " + out.string(), dir);
+  ASSERT_EQ(merged.code, 0) << merged.err;
+  const auto report = nlohmann::json::parse(slurp(out / "report.json"));
+  ASSERT_EQ(report["scenes"].size(), 2u);
+  EXPECT_EQ(report["merged_shards"], 2);
+  EXPECT_EQ(report["overall"]["scans"], 2);
+  EXPECT_TRUE(stdfs::is_regular_file(out / "report.md"));
+
+  stdfs::remove(out / "report.shard-1-of-2.json");
+  const CmdResult missing = rescanCmd("-q report " + out.string(), dir);
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find(out.string() + ": shard 1 of 2 is missing (no report.shard-1-of-2.json)"), std::string::npos)
+      << missing.err;
+  EXPECT_EQ(cli_support::lines(missing.err), 1) << missing.err;
 }
