@@ -16,3 +16,7 @@ target_link_libraries(rescan PRIVATE rescan_cli_commands TBB::tbb)
 rescan_warnings(rescan)
 # The binary lands at the top of the build folder: build/rescan.
 set_target_properties(rescan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# `cmake --install build --prefix <dir>` puts the tool at <dir>/bin/rescan (shaders are embedded; it needs
+# only the shared libraries of scripts/packages.txt at run time).
+include(GNUInstallDirs)
+install(TARGETS rescan RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
