@@ -277,6 +277,10 @@ OutputLock::OutputLock(const stdfs::path& folder) : path_(folder / ".rescan.lock
     writePid(fd_, path_);
     refuseLinksOutOf(folder);
     debris_ = removeStagingDebris(folder);
+    // Every live shard holds .rescan.lock shared, so with it held exclusively a shard's lock file is
+    // one left by a killed shard.
+    for (const auto& f : shardLockFiles(folder))
+      if (::unlink(f.path.c_str()) == 0) ++debris_;
   } catch (...) {
     ::unlink(path_.c_str());
     ::close(fd_);

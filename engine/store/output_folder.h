@@ -61,8 +61,8 @@ std::filesystem::path shardLockPath(const std::filesystem::path& folder, int ind
 
 // Holds <folder>/.rescan.lock for its lifetime: creates `folder`, takes the lock (IoError naming the
 // holder's pid when another live process has it: another whole-folder run, or the shards of a batch), then
-// checks links (refuseLinksOutOf) and removes debris (removeStagingDebris). The lock file is removed again
-// by the destructor.
+// checks links (refuseLinksOutOf) and removes debris (removeStagingDebris, and the lock files of killed
+// shards). The lock file is removed again by the destructor.
 //
 // With a shard: takes .rescan.lock shared (IoError naming the pid of a whole-folder run that has it), then
 // shardLockPath exclusively (IoError naming the pid of the other run of the same shard), refuses a folder

@@ -154,13 +154,20 @@ TEST(OutputFolder, ShardsOfOneBatchShareTheFolder) {
     EXPECT_TRUE(contains(msg, "in use by another rescan run (pid " + me + ", lock " + (out / ".rescan.lock").string()))
         << msg;
   }
-  // The lock file of a killed shard is taken over.
+  // The lock file of a killed shard is taken over by the next run of that shard ...
   writeText(shardLockPath(out, 1, 2), std::to_string(deadPid()) + "\n");
-  const OutputLock taken(out, {.index = 1, .count = 2, .owned = {}});
-  std::ifstream in(shardLockPath(out, 1, 2));
-  long pid = 0;
-  in >> pid;
-  EXPECT_EQ(pid, static_cast<long>(::getpid()));
+  {
+    const OutputLock taken(out, {.index = 1, .count = 2, .owned = {}});
+    std::ifstream in(shardLockPath(out, 1, 2));
+    long pid = 0;
+    in >> pid;
+    EXPECT_EQ(pid, static_cast<long>(::getpid()));
+  }
+  // ... and removed by a whole-folder run, which no shard can run beside.
+  writeText(shardLockPath(out, 0, 3), std::to_string(deadPid()) + "\n");
+  const OutputLock whole(out);
+  EXPECT_FALSE(stdfs::exists(shardLockPath(out, 0, 3)));
+  EXPECT_EQ(whole.debrisRemoved(), 1u);
 }
 
 // A shard removes debris only among what it writes itself: a staging file of another shard (on another
