@@ -20,8 +20,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: bench_normals <scan.ply> [<scan.ply> ...]\n");
     return 2;
   }
+  points::NormalParams params;
+  int first = 1;
+  if (std::string(argv[1]) == "--no-open-side") params.open_side = false, ++first;
+  if (argc > first + 1 && std::string(argv[first]) == "--reach") params.open_reach = std::stof(argv[first + 1]), first += 2;
+  if (argc > first + 1 && std::string(argv[first]) == "--margin") params.open_margin = std::stof(argv[first + 1]), first += 2;
   std::printf("%-60s %9s %10s %10s %8s\n", "scan", "points", "oriented", "fit<30deg", "seconds");
-  for (int a = 1; a < argc; ++a) {
+  for (int a = first; a < argc; ++a) {
     try {
       const PointCloud given = io::readPointCloud(argv[a]);
       if (!given.hasNormals()) {
@@ -31,7 +36,7 @@ int main(int argc, char** argv) {
       PointCloud c = given;
       c.normals.clear();
       const auto t0 = std::chrono::steady_clock::now();
-      points::estimateNormals(c);
+      points::estimateNormals(c, params);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::size_t same = 0, fit = 0;
       const double cos30 = std::cos(30.0 * 3.14159265358979 / 180.0);
@@ -40,6 +45,14 @@ int main(int argc, char** argv) {
         same += d > 0.0;
         fit += std::abs(d) > cos30;
       }
+      std::size_t wrong_h = 0, wrong_static = 0, wrong_other = 0, wrong_down = 0;
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        if (c.normals[i].dot(given.normals[i]) > 0.f) continue;
+        if (std::abs(c.normals[i].y()) > 0.8f) { ++wrong_h; wrong_down += given.normals[i].y() < 0.f; }
+        else if (given.hasClasses() && given.class_id[i] <= 2) ++wrong_static;
+        else ++wrong_other;
+      }
+      std::fprintf(stderr, "wrong: horizontal %zu (truth down %zu), wall/floor %zu, other %zu\n", wrong_h, wrong_down, wrong_static, wrong_other);
       const double n = static_cast<double>(c.size());
       std::printf("%-60s %9zu %10.4f %10.4f %8.2f\n", argv[a], c.size(), static_cast<double>(same) / n,
                   static_cast<double>(fit) / n, s);

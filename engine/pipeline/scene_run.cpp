@@ -47,6 +47,7 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   j["objects"] = r.objects;
   j["spacing"] = r.spacing;
   j["stayed"] = r.stayed;
+  j["normals_estimated"] = r.normals_estimated;
   j["oracle_static_mask"] = r.oracle_static_mask;
   j["options"] = r.options;
   json stages = json::array();
@@ -82,6 +83,7 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
     r.objects = j.at("objects").get<std::size_t>();
     r.spacing = j.value("spacing", 0.0);  // records before these fields have neither
     r.stayed = j.value("stayed", std::size_t{0});
+    r.normals_estimated = j.value("normals_estimated", false);
     r.oracle_static_mask = j.at("oracle_static_mask").get<bool>();
     r.options = j.value("options", std::string());
     for (const auto& s : j.at("stages")) r.times.push_back({s.at("stage").get<std::string>(), s.at("seconds").get<double>()});
@@ -188,6 +190,7 @@ StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, 
   rec.objects = r.model.objects.size();
   rec.spacing = r.spacing;
   rec.stayed = r.stayed.size();
+  rec.normals_estimated = r.normals_estimated;
   rec.oracle_static_mask = r.oracle_static_mask;
   return rec;
 }

@@ -151,7 +151,10 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   PointCloud scan = *input.scan;
   scan.class_id.clear();
   scan.instance_id.clear();
-  if (!scan.hasNormals()) points::estimateNormals(scan);
+  if (!scan.hasNormals()) {
+    points::estimateNormals(scan);
+    out.normals_estimated = true;
+  }
   out.spacing = points::medianSpacing(scan.positions, points::spacingStride(scan.size()));
   const StepParams params = atSpacing(given, out.spacing);
   const Arrangement& previous = model.arrangements.back();
@@ -282,7 +285,15 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
       const std::int32_t uid = src.arrangement.placements[i].uid;
       if (src.kept[i] && arranged.arrangement.find(uid)) uc.unmoved_uids.push_back(uid);  // not the vanished
     }
-    transfer::UpdateResult updated = transfer::updateModel(model, out.segmented, arranged.arrangement, params.update, uc);
+    // Fusion takes the scan's normals; estimated ones (above, in the room's context) rather than each
+    // object's own estimate. The segmented scan written out keeps the input's attributes.
+    PointCloud with_normals;
+    if (out.normals_estimated) {
+      with_normals = out.segmented;
+      with_normals.normals = scan.normals;
+    }
+    transfer::UpdateResult updated = transfer::updateModel(model, out.normals_estimated ? with_normals : out.segmented,
+                                                           arranged.arrangement, params.update, uc);
     out.model = std::move(updated.model);
     if (updated.instance_id.size() == out.segmented.size()) {  // new objects carved out of the scan
       out.segmented.instance_id = std::move(updated.instance_id);

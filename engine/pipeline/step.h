@@ -122,6 +122,7 @@ struct StepResult {
   std::size_t kept_points = 0;      // scan points labelled from the previous scan (unmoved objects, structure)
   transfer::FillResult fill;        // points labelled by the static fill and by growth
   double spacing = 0.0;                                // the scan's median point spacing, metres
+  bool normals_estimated = false;                      // the scan had no normals: estimated (points/normals.h)
   std::vector<arrange::StayDecision> stayed;           // placements returned to the previous pose (stay.h)
   std::vector<arrange::RescueDecision> rescued;        // placements replaced by a proposal (rescue.h)
   std::vector<transfer::VanishedObject> vanished;      // placements left out after smoothing (vanished.h)

@@ -8,16 +8,26 @@
 #include <vector>
 
 #include "engine/core/error.h"
+#include "engine/points/normals.h"
 
 namespace rescan::store {
 
-InitResult initModel(const PointCloud& scan, const std::string& scan_name, const InitParams& params) {
+InitResult initModel(const PointCloud& given, const std::string& scan_name, const InitParams& params) {
   const std::string what = "initModel: scan '" + scan_name + "'";
-  if (!scan.hasClasses()) throw InvalidArgument(what + " has no class_id attribute (a segmented scan is required)");
-  if (!scan.hasInstances()) throw InvalidArgument(what + " has no instance_id attribute (a segmented scan is required)");
-  scan.validate(what);
+  if (!given.hasClasses()) throw InvalidArgument(what + " has no class_id attribute (a segmented scan is required)");
+  if (!given.hasInstances()) throw InvalidArgument(what + " has no instance_id attribute (a segmented scan is required)");
+  given.validate(what);
 
   InitResult result;
+  // Normals in the room's context, before the objects are cut out of it: an object alone has no room
+  // around it to tell its open side (points/normals.h), so its normals would face its own centre.
+  PointCloud with_normals;
+  if (!given.hasNormals() && !given.empty()) {
+    with_normals = given;
+    points::estimateNormals(with_normals);
+    result.normals_estimated = true;
+  }
+  const PointCloud& scan = result.normals_estimated ? with_normals : given;
   // Instance id -> point indices, in increasing id (so objects come out sorted by uid).
   std::map<std::int32_t, std::vector<std::uint32_t>> members;
   for (std::size_t i = 0; i < scan.size(); ++i) {

@@ -21,6 +21,7 @@ struct InitResult {
   std::size_t unassigned_points = 0;     // points without an instance
   std::size_t mixed_class_instances = 0; // instances whose points disagree on class (majority taken)
   std::set<std::int32_t> unknown_classes; // class ids of points that params.classes does not list (each once)
+  bool normals_estimated = false;         // the scan had no normals: estimated on the whole scan (points/normals.h)
 };
 
 // One object per instance id of `scan` (which must have class_id and instance_id; InvalidArgument

@@ -107,6 +107,35 @@ TEST(SceneRun, RemovedObjectsAreReportedDisappeared) {
     EXPECT_EQ(model.arrangements.back().find(uid), nullptr) << uid;
 }
 
+// The same scene from scans without normals (ScanNet and 3RScan label files have none): the step estimates
+// them and says so, and every metric stays within 0.01 of the run with the scanner's normals.
+TEST(SceneRun, ScansWithoutNormalsScoreAsWithThem) {
+  const Shared& s = shared();
+  const store::Scene& scene = s.ds.scenes.at(0);
+  const stdfs::path dir = fixtures::freshDir("scene_run_no_normals");
+  stdfs::copy(s.root, dir / "data", stdfs::copy_options::recursive);
+  const store::Dataset ds = store::openDataset(dir / "data");
+  for (const auto& st : ds.scenes.at(0).steps) {
+    PointCloud c = io::readPointCloud(st.ply.string());
+    c.normals.clear();
+    io::writePly(st.ply.string(), c, {.reference_layout = false});
+  }
+  ASSERT_FALSE(io::readPointCloud(ds.scenes.at(0).steps.at(1).ply.string()).hasNormals());
+  SceneRunParams params;
+  params.pictures = false;
+  const SceneRunResult run = runScene(ds.scenes.at(0), ds.classes, dir / "out", nullptr, params);
+  for (const StepRecord& rec : run.steps) EXPECT_TRUE(rec.normals_estimated) << rec.k;
+  for (const StepRecord& rec : s.run.steps) EXPECT_FALSE(rec.normals_estimated) << rec.k;
+  eval::DatasetEvalParams ep;
+  ep.scenes = {scene.name};
+  const auto with = eval::evaluateDataset(s.root, s.run.predictions, ep).overall;
+  const auto without = eval::evaluateDataset(dir / "data", run.predictions, ep).overall;
+  EXPECT_NEAR(without.instance_transfer.mean, with.instance_transfer.mean, 0.01);
+  EXPECT_NEAR(without.instance_transfer.moved_mean, with.instance_transfer.moved_mean, 0.01);
+  EXPECT_NEAR(without.variants.at(0).semantic_label.mean_iou, with.variants.at(0).semantic_label.mean_iou, 0.01);
+  EXPECT_NEAR(without.variants.at(0).semantic_instance.ap50, with.variants.at(0).semantic_instance.ap50, 0.01);
+}
+
 TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
   const Shared& s = shared();
   const store::Scene& scene = s.ds.scenes.at(0);
@@ -160,11 +189,13 @@ TEST(SceneRun, StepRecordRoundTrips) {
   r.points = 10;
   r.spacing = 0.025;
   r.stayed = 4;
+  r.normals_estimated = true;
   r.options = "seed=1 weights=pipeline";
   const StepRecord back = parseStepRecord(stepRecordJson(r, ClassTable::nyu40()), "mem");
   EXPECT_EQ(back.k, 2);
   EXPECT_DOUBLE_EQ(back.spacing, 0.025);
   EXPECT_EQ(back.stayed, 4u);
+  EXPECT_TRUE(back.normals_estimated);
   ASSERT_EQ(back.changes.size(), 2u);
   EXPECT_EQ(back.changes[0].kind, ChangeKind::kMoved);
   EXPECT_DOUBLE_EQ(back.changes[0].distance, 0.8);

@@ -58,6 +58,30 @@ TEST(InitModel, SegmentedRoomGivesOneObjectPerInstance) {
   EXPECT_NO_THROW(m.validate());
 }
 
+TEST(InitModel, AScanWithoutNormalsGetsThemInTheRoomsContext) {
+  PointCloud room = fixtures::segmentedRoom();
+  room.normals.clear();
+  const InitResult r = initModel(room, "room_0.ply");
+  EXPECT_TRUE(r.normals_estimated);
+  EXPECT_FALSE(initModel(fixtures::segmentedRoom(), "room_0.ply").normals_estimated);
+  // The chairs' and the table's sides face out of the object (into the room), as a scanner's normals do
+  // (towards the room's vertical axis alone, 17 % would: the furniture stands around the centre).
+  std::size_t sides = 0, outward = 0;
+  for (const ObjectModel& o : r.model.objects) {
+    ASSERT_EQ(o.geometry.normals.size(), o.geometry.size()) << "uid " << o.uid;
+    if (r.model.isStatic(o)) continue;
+    for (std::size_t i = 0; i < o.geometry.size(); ++i) {
+      const Vec3f& n = o.geometry.normals[i];
+      if (std::abs(n.y()) > 0.5f) continue;
+      ++sides;
+      // Object frame: the x-z centroid is at the origin.
+      outward += n.x() * o.geometry.positions[i].x() + n.z() * o.geometry.positions[i].z() > 0.f;
+    }
+  }
+  ASSERT_GT(sides, 100u);
+  EXPECT_GT(static_cast<double>(outward) / static_cast<double>(sides), 0.8) << outward << " of " << sides;
+}
+
 TEST(InitModel, DynamicObjectsCentredOnFloorWithHeightKept) {
   const PointCloud room = fixtures::segmentedRoom();
   const InitResult r = initModel(room, "room_0.ply");
