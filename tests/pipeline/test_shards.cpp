@@ -25,6 +25,7 @@ namespace rescan::pipeline {
 namespace {
 
 namespace stdfs = std::filesystem;
+using fixtures::invalidArgumentOf;
 using nlohmann::json;
 
 // Two tiny rooms of one inductive step each, then a scene whose first scan is cut short (it fails at once).
@@ -94,19 +95,6 @@ std::vector<std::string> sceneNames(const json& report) {
   std::vector<std::string> names;
   for (const auto& s : report.at("scenes")) names.push_back(s.at("scene").get<std::string>());
   return names;
-}
-
-std::string invalidArgumentOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InvalidArgument, got: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InvalidArgument, nothing thrown";
-  return {};
 }
 
 TEST(Shards, MergedReportIsTheUnshardedBatchs) {

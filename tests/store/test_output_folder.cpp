@@ -17,23 +17,11 @@ namespace rescan::store {
 namespace {
 namespace stdfs = std::filesystem;
 using fixtures::contains;
+using fixtures::invalidArgumentOf;
 
 void writeText(const stdfs::path& p, const std::string& text) {
   stdfs::create_directories(p.parent_path());
   std::ofstream(p, std::ios::binary) << text;
-}
-
-std::string invalidArgumentOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InvalidArgument, got: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InvalidArgument, nothing thrown";
-  return {};
 }
 
 // The pid of a process that has exited (and been reaped): no process holds it now.

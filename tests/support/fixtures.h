@@ -6,6 +6,7 @@
 #include <exception>
 #include <filesystem>
 #include <string>
+#include <utility>
 
 #include "engine/core/error.h"
 #include "engine/core/mesh.h"
@@ -42,20 +43,25 @@ PointCloud seatAndBack(float spacing);
 // table (class 7), each with its own instance id (walls 0..3, floor 4, table 5, chairs 6, 7).
 PointCloud segmentedRoom(float spacing = 0.05f);
 
-// Runs `f`, expects it to throw rescan::IoError, and returns the message (a test failure otherwise).
-template <typename F>
-std::string ioErrorOf(F&& f) {
+// Runs `f`, expects it to throw `E` (named `name` in failures), and returns the message (a test failure
+// otherwise).
+template <typename E, typename F>
+std::string messageOf(F&& f, const char* name) {
   try {
     f();
-  } catch (const IoError& e) {
+  } catch (const E& e) {
     return e.what();
   } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected IoError, got another exception: " << e.what();
+    ADD_FAILURE() << "expected " << name << ", got another exception: " << e.what();
     return {};
   }
-  ADD_FAILURE() << "expected IoError, nothing thrown";
+  ADD_FAILURE() << "expected " << name << ", nothing thrown";
   return {};
 }
+template <typename F>
+std::string ioErrorOf(F&& f) { return messageOf<IoError>(std::forward<F>(f), "IoError"); }
+template <typename F>
+std::string invalidArgumentOf(F&& f) { return messageOf<InvalidArgument>(std::forward<F>(f), "InvalidArgument"); }
 
 inline bool startsWith(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
 inline bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
