@@ -261,6 +261,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     for (std::size_t i = 0; i < scan.size(); ++i)
       if (kept_point[i]) instance[i] = transferred.instance_id[i];
   }
+  out.fill = transfer::fillLabels(scan, statics.is_static, model, arranged.arrangement, instance, params.fill);
   if (params.vanish.enabled && input.previous_scan && input.previous_scan->hasInstances()) {
     out.vanished = transfer::findVanished(model, arranged.arrangement, scan, instance, *input.previous_scan, params.vanish).vanished;
     for (const transfer::VanishedObject& v : out.vanished) {
@@ -268,10 +269,9 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
                  v.around_now, " points around its place (", v.around_before, " before)");
       auto& pls = arranged.arrangement.placements;
       pls.erase(std::remove_if(pls.begin(), pls.end(), [&](const Placement& p) { return p.uid == v.uid; }), pls.end());
-      std::replace(instance.begin(), instance.end(), v.uid, kNoInstance);  // label fill gives them to their neighbours
+      std::replace(instance.begin(), instance.end(), v.uid, kNoInstance);  // its few points: unlabelled
     }
   }
-  out.fill = transfer::fillLabels(scan, statics.is_static, model, arranged.arrangement, instance, params.fill);
   out.times.push_back({"smooth", since(t0)});
 
   out.segmented = *input.scan;
