@@ -68,7 +68,7 @@ struct StepParams {
   transfer::TransferParams transfer;
   transfer::SmoothParams smooth;
   bool smooth_enabled = true;       // graph-cut smoothing of the transferred labels
-  // Objects the arrangement kept that the smoothed segmentation gives next to none of their previous points,
+  // Objects the arrangement kept that the segmentation (after label fill) gives next to none of their previous points,
   // at a place the scan saw, are left out: gone (engine/transfer/vanished.h). Needs StepInput::previous_scan.
   transfer::VanishParams vanish;
   transfer::FillParams fill;        // static fill and growth of the labels transfer leaves out (label_fill.h)
@@ -125,7 +125,7 @@ struct StepResult {
   bool normals_estimated = false;                      // the scan had no normals: estimated (points/normals.h)
   std::vector<arrange::StayDecision> stayed;           // placements returned to the previous pose (stay.h)
   std::vector<arrange::RescueDecision> rescued;        // placements replaced by a proposal (rescue.h)
-  std::vector<transfer::VanishedObject> vanished;      // placements left out after smoothing (vanished.h)
+  std::vector<transfer::VanishedObject> vanished;      // placements left out after label fill (vanished.h)
   std::vector<arrange::LookalikeDecision> reassigned;  // lookalikes given another place or left out
   std::vector<arrange::CarryDecision> carried;         // objects on a moved support (carry.h), applied or not
   bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)
