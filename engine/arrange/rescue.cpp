@@ -31,9 +31,13 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
     const ObjectModel& o = objectOf(model, p.uid, "rescuePoorPlacements");
     if (!model.isStatic(o) && !o.geometry.empty()) boxes.push_back({p.uid, boxOf(o, p.pose)});
   }
+  // Every object of the model: those of the previous arrangement, and those gone from it (left out or
+  // vanished at an earlier step) that the scan shows again somewhere.
   std::vector<std::int32_t> uids;
+  for (const ObjectModel& o : model.objects) uids.push_back(o.uid);
   for (const Placement& p : previous.placements) uids.push_back(p.uid);
   std::sort(uids.begin(), uids.end());
+  uids.erase(std::unique(uids.begin(), uids.end()), uids.end());
   for (const std::int32_t uid : uids) {
     const ObjectModel& obj = objectOf(model, uid, "rescuePoorPlacements");
     if (model.isStatic(obj) || obj.geometry.empty()) continue;

@@ -1,11 +1,9 @@
 #pragma once
 // Re-identification of poorly explained placements, a pass after the arrangement (docs/arrangement.md,
-// "Rescue"): an object of the previous arrangement placed with a score below `poor_score`, or left out, takes
+// "Rescue"): an object of the model placed with a score below `poor_score`, or left out (of this arrangement,
+// or of the previous one: gone at an earlier step and seen again), takes
 // its own best proposal instead when that scores above `min_score`, at least `min_gain` above the chosen
 // pose, and no other placed dynamic object occupies it (posed boxes overlapping by more than `max_overlap`).
-// Objects gone from the previous arrangement are not looked at: a removed desk would take the new place of
-// its moved lookalike (measured on the paper preset), so an object once gone returns only through the
-// arrangement itself.
 #include <cstdint>
 #include <vector>
 

@@ -58,6 +58,21 @@ TEST(Rescue, AnObjectLeftOutIsAddedAtItsProposal) {
   EXPECT_EQ(r.arrangement.placements.back().uid, kChair);  // sorted by uid
 }
 
+TEST(Rescue, AnObjectGoneFromThePreviousArrangementReturnsWhereTheScanShowsIt) {
+  RescueCase c;
+  // The chair was left out at an earlier step (hidden, or taken away and brought back): absent from both
+  // the previous and the chosen arrangement, it is still the model's, and the scan shows it at chair_new.
+  Arrangement previous = c.f.previous;
+  previous.placements.erase(previous.placements.begin() + 3);
+  c.chosen.placements.erase(c.chosen.placements.begin() + 3);
+  const RescueResult r = rescuePoorPlacements(c.f.model, previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.rescued.size(), 1u);
+  EXPECT_EQ(r.rescued[0].uid, kChair);
+  EXPECT_FALSE(r.rescued[0].was_placed);
+  ASSERT_NE(r.arrangement.find(kChair), nullptr);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_new));
+}
+
 TEST(Rescue, APlaceAnotherObjectOccupiesIsNotTaken) {
   RescueCase c;
   c.chosen.placements[1].pose = Pose::floor(1.5, -1.4, 0.0);  // the table stands there
