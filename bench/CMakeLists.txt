@@ -1,4 +1,5 @@
-# Google Benchmark executables, one per hot path; not registered with ctest.
+# Google Benchmark executables, one per hot path; not registered with ctest, except that gpu_check.sh (the
+# check for a machine with a GPU) runs in its --quick form on whatever Vulkan device there is, so it cannot rot.
 # Each bench_<name>.cpp becomes the executable bench_<name>, linked against every engine library.
 file(GLOB RESCAN_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 set(RESCAN_BENCH_LIBS rescan_core)
@@ -14,3 +15,6 @@ foreach(src ${RESCAN_BENCH_SOURCES})
   target_link_libraries(${name} PRIVATE ${RESCAN_BENCH_LIBS} benchmark::benchmark benchmark::benchmark_main)
   rescan_warnings(${name})
 endforeach()
+
+add_test(NAME BenchGpuCheck COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gpu_check.sh --quick ${CMAKE_BINARY_DIR}/gpu_check)
+set_tests_properties(BenchGpuCheck PROPERTIES ENVIRONMENT "RESCAN_BUILD=${CMAKE_BINARY_DIR}" TIMEOUT 900)
