@@ -4,7 +4,8 @@
 file(GLOB RESCAN_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 set(RESCAN_BENCH_LIBS rescan_core)
 foreach(lib rescan_points rescan_io rescan_store rescan_spatial rescan_eval rescan_synth rescan_gpu rescan_kernels
-            rescan_vdb_field rescan_vdb_surface rescan_vdb rescan_render rescan_propose rescan_arrange rescan_transfer rescan_pipeline)
+            rescan_vdb_field rescan_vdb_surface rescan_vdb rescan_render rescan_propose rescan_arrange rescan_transfer rescan_pipeline
+            rescan_shaders)
   if(TARGET ${lib})
     list(APPEND RESCAN_BENCH_LIBS ${lib})
   endif()

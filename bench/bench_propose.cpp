@@ -1,7 +1,7 @@
 // The whole pose-proposal stage (Rescan section 3.3) per scan on `rescan synth` presets, Vulkan (lavapipe
 // here) against the CPU reference, with ICP on the survivors (default) or at every grid pose
-// (icp_everywhere). Counters: seconds per scan, poses scored, point-poses/s, the fraction of lavapipe's
-// peak (~27 GFLOP/s on both cores, counted with kernels::kScoreFlopsPerPointPose), and proposal recall
+// (icp_everywhere). Counters: seconds per scan, poses scored, point-poses/s, the fraction of the Vulkan
+// device's measured peak (bench/peak.h; counted with kernels::kScoreFlopsPerPointPose), and proposal recall
 // (an object present in the scan has a candidate within 0.2 m: the paper's figure 3 protocol) and
 // precision (its best candidate is within 0.2 m). Datasets are generated once under $TMPDIR.
 // The label names the device. Args: preset (0 tiny, 1 paper with one scene, 2 the whole paper preset:
@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 
+#include "bench/peak.h"
 #include "engine/core/fs.h"
 #include "engine/gpu/context.h"
 #include "engine/io/ply.h"
@@ -24,8 +25,6 @@
 
 namespace rescan {
 namespace {
-
-constexpr double kLavapipePeakFlops = 27e9;
 
 struct SceneData {
   std::vector<PointCloud> scans;  // steps 0..K-1
@@ -123,7 +122,8 @@ void BM_ProposeStage(benchmark::State& state) {
   state.counters["seconds_per_scan"] = seconds / n;
   state.counters["poses_scored_per_scan"] = static_cast<double>(scored) / n;
   state.counters["point_poses_per_s"] = static_cast<double>(evals) / seconds;
-  state.counters["frac_lavapipe_peak"] = static_cast<double>(evals) * kernels::kScoreFlopsPerPointPose / seconds / kLavapipePeakFlops;
+  if (ctx)
+    state.counters["frac_vulkan_peak"] = static_cast<double>(evals) * kernels::kScoreFlopsPerPointPose / seconds / bench::devicePeakFlops(*ctx);
   state.counters["recall"] = present ? static_cast<double>(recalled) / static_cast<double>(present) : 0.0;
   state.counters["precision_top1"] = present ? static_cast<double>(top) / static_cast<double>(present) : 0.0;
   state.counters["candidates_per_object"] = present ? static_cast<double>(candidates) / static_cast<double>(present) : 0.0;

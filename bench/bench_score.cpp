@@ -1,11 +1,13 @@
 // Pose scoring and ICP kernels (Rescan section 3.3): poses scored per second, Vulkan (lavapipe here)
 // against the CPU reference, across object sizes and pose counts; and the NearestField build.
 // Counters: poses/s, point-poses/s, GFLOP/s (useful arithmetic, kernels/propose/score_poses.h) and the fraction
-// of lavapipe's peak (~27 GFLOP/s on both cores of this machine, docs/propose.md). Label: the device.
+// of the Vulkan device's peak, measured in the same process (bench/peak.h; on lavapipe the CPU rows compare
+// with the same cores' peak). Label: the device.
 #include <benchmark/benchmark.h>
 
 #include <memory>
 
+#include "bench/peak.h"
 #include "engine/core/random.h"
 #include "engine/gpu/context.h"
 #include "kernels/propose/icp_step.h"
@@ -14,8 +16,6 @@
 
 namespace rescan {
 namespace {
-
-constexpr double kLavapipePeakFlops = 27e9;
 
 PointCloud boxSurface(const Vec3f& lo, const Vec3f& hi, float s) {
   PointCloud c;
@@ -94,8 +94,9 @@ void scoreBench(benchmark::State& state, bool gpu_path) {
   state.counters["point_poses_per_s"] = benchmark::Counter(pp, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["flops_per_pose"] = kernels::kScoreFlopsPerPointPose * static_cast<double>(obj.size());
   state.counters["GFLOP_per_s"] = benchmark::Counter(pp * kernels::kScoreFlopsPerPointPose * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["frac_lavapipe_peak"] =
-      benchmark::Counter(pp * kernels::kScoreFlopsPerPointPose / kLavapipePeakFlops, benchmark::Counter::kIsIterationInvariantRate);
+  if (f.ctx)
+    state.counters["frac_vulkan_peak"] = benchmark::Counter(pp * kernels::kScoreFlopsPerPointPose / bench::devicePeakFlops(*f.ctx),
+                                                            benchmark::Counter::kIsIterationInvariantRate);
   state.counters["points"] = static_cast<double>(obj.size());
   state.SetLabel(kernels::deviceName(gpu_path ? f.ctx.get() : nullptr) + " (Vulkan device: " +
                  (f.ctx ? f.ctx->deviceName() : std::string("none")) + ")");
@@ -123,8 +124,9 @@ void icpBench(benchmark::State& state, bool gpu_path) {
   state.counters["poses_per_s"] = benchmark::Counter(static_cast<double>(poses.size()), benchmark::Counter::kIsIterationInvariantRate);
   state.counters["point_poses_per_s"] = benchmark::Counter(pp, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["flops_per_pose"] = kernels::kIcpFlopsPerPointPose * static_cast<double>(obj.size());
-  state.counters["frac_lavapipe_peak"] =
-      benchmark::Counter(pp * kernels::kIcpFlopsPerPointPose / kLavapipePeakFlops, benchmark::Counter::kIsIterationInvariantRate);
+  if (f.ctx)
+    state.counters["frac_vulkan_peak"] = benchmark::Counter(pp * kernels::kIcpFlopsPerPointPose / bench::devicePeakFlops(*f.ctx),
+                                                            benchmark::Counter::kIsIterationInvariantRate);
   state.SetLabel(kernels::deviceName(gpu_path ? f.ctx.get() : nullptr));
 }
 void BM_IcpStepCpu(benchmark::State& s) { icpBench(s, false); }
