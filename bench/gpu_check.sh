@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The check for a machine with a GPU, in one prepared script: the GPU, kernel and renderer tests with the
-# GPU's Vulkan device selected, the kernel and renderer benchmarks, and one batch with `--device vulkan`,
-# on the GPU and on lavapipe (the CPU's Vulkan), with the kernel times side by side.
+# GPU's Vulkan device selected, the device's peak, the kernel and renderer benchmarks, and one batch with
+# `--device vulkan`, on the GPU and on lavapipe (the CPU's Vulkan), with the kernel times side by side.
 #   bench/gpu_check.sh [--quick] [--gpu NAME] [OUT_DIR]     (default out/gpu_check; needs a Release build in
 #                                                            build/, or in the folder RESCAN_BUILD names)
 #   --gpu NAME      a part of the GPU's Vulkan device name (default: nvidia; case does not matter)
@@ -29,7 +29,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 out="${out:-$root/out/gpu_check}"
-for f in "$bin" "$build/bench/bench_score" "$build/bench/bench_render"; do
+for f in "$bin" "$build/bench/bench_peak" "$build/bench/bench_score" "$build/bench/bench_render"; do
   [ -x "$f" ] || { echo "gpu_check: $f not built; run scripts/setup.sh first" >&2; exit 1; }
 done
 mkdir -p "$out"
@@ -50,8 +50,9 @@ echo "$names" | grep -qi llvmpipe && devices+=(llvmpipe)
 status=0
 if [ "$quick" = 1 ]; then
   preset=(--preset tiny --seed 1) min_time=0.05 score_filter='Vulkan/.*/2000/' render_filter='EmptyFrame|Triangles1M|Points1M/1/'
+  peak_filter='/(1024|65536)/'
 else
-  preset=(--preset cluttered --seed 1 --scenes 2) min_time=0.5 score_filter='Vulkan' render_filter='.'
+  preset=(--preset cluttered --seed 1 --scenes 2) min_time=0.5 score_filter='Vulkan' render_filter='.' peak_filter='.'
 fi
 data="$out/${preset[1]}-data"
 [ -f "$data/scene_list.txt" ] || "$bin" -q synth "${preset[@]}" --out "$data" >"$out/synth.log" 2>&1 ||
@@ -69,6 +70,8 @@ for dev in "${devices[@]}"; do
   else
     echo "  tests:  FAILED, see $d/ctest.log"; grep -E '\(Failed\)|\*\*\*' "$d/ctest.log" | head -10 | sed 's/^/    /'; status=1
   fi
+  "$build/bench/bench_peak" --benchmark_filter="$peak_filter" --benchmark_min_time="$min_time" --benchmark_format=csv \
+    >"$d/bench_peak.csv" 2>"$d/bench_peak.log" || { echo "  bench_peak FAILED, see $d/bench_peak.log"; status=1; }
   "$build/bench/bench_score" --benchmark_filter="$score_filter" --benchmark_min_time="$min_time" --benchmark_format=csv \
     >"$d/bench_score.csv" 2>"$d/bench_score.log" || { echo "  bench_score FAILED, see $d/bench_score.log"; status=1; }
   "$build/bench/bench_render" --benchmark_filter="$render_filter" --benchmark_min_time="$min_time" --benchmark_format=csv \
@@ -100,7 +103,7 @@ echo
 python3 - "$out" "${devices[@]}" <<'EOF'
 import csv, sys, os
 out, devices = sys.argv[1], sys.argv[2:]
-def times(path):
+def times(path, peak):
     rows = {}
     if not os.path.exists(path): return rows
     lines = open(path).read().splitlines()
@@ -109,17 +112,18 @@ def times(path):
     for r in csv.DictReader(lines[start:]):
         if r.get('error_occurred') == 'true' or not r.get('real_time'): continue
         scale = {'ns': 1e-6, 'us': 1e-3, 'ms': 1.0, 's': 1e3}.get(r.get('time_unit', 'ns'), 1e-6)
-        rows[r['name']] = float(r['real_time']) * scale
+        rows[r['name']] = float(r['best_GFLOP_per_s']) if peak else float(r['real_time']) * scale
     return rows
-for bench in ('bench_score', 'bench_render'):
-    per = [times(os.path.join(out, d, bench + '.csv')) for d in devices]
+for bench in ('bench_peak', 'bench_score', 'bench_render'):
+    peak = bench == 'bench_peak'
+    per = [times(os.path.join(out, d, bench + '.csv'), peak) for d in devices]
     names = sorted(set().union(*per), key=lambda n: next(i for i, p in enumerate(per) if n in p) * 1000 + list(next(p for p in per if n in p)).index(n))
-    print(f"{bench} (ms per iteration)")
+    print(f"{bench} ({'GFLOP/s, best dispatch' if peak else 'ms per iteration'})")
     print("  " + f"{'benchmark':44s}" + "".join(f"{d:>12s}" for d in devices) + ("   speed-up" if len(devices) == 2 else ""))
     for n in names:
         v = [p.get(n) for p in per]
         cells = "".join(f"{x:12.3f}" if x is not None else f"{'-':>12s}" for x in v)
-        ratio = f"   {v[1] / v[0]:8.1f}x" if len(v) == 2 and v[0] and v[1] else ""
+        ratio = f"   {(v[0] / v[1] if peak else v[1] / v[0]):8.1f}x" if len(v) == 2 and v[0] and v[1] else ""
         print(f"  {n:44s}{cells}{ratio}")
 EOF
 echo
