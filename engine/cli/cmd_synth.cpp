@@ -1,5 +1,5 @@
 // rescan synth --preset tiny|paper|large|cluttered|cluttered-long [--seed N] [--scenes N] [--steps N]
-// [--spacing M] --out <dir>: the synthetic rescan benchmark.
+// [--spacing M] [--still] --out <dir>: the synthetic rescan benchmark.
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -16,6 +16,7 @@ struct SynthOptions {
   int scenes = 0;
   int steps = 0;
   float spacing = 0.f;
+  bool still = false;
 };
 
 void runSynth(const SynthOptions& o) {
@@ -26,6 +27,7 @@ void runSynth(const SynthOptions& o) {
   p.scenes = o.scenes;
   p.steps = o.steps;
   p.spacing = o.spacing;
+  p.still = o.still;
   // progress for the larger presets on stderr (results go to stdout)
   if (p.preset != synth::Preset::kTiny && !globalOptions().quiet)
     p.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
@@ -62,6 +64,9 @@ void addSynthCommand(CLI::App& app) {
                   "Point spacing of the scans in metres (default: the preset's: tiny 0.02, paper and large 0.01, cluttered "
                   "0.025)")
       ->check(CLI::Range(0.002f, 0.2f));
+  cmd->add_flag("--still", o->still,
+               "Nothing moves, appears or disappears: the same room scanned again at every step (the scans vary as "
+               "always), to show false changes");
   cmd->add_option("--out", o->out, "Dataset folder to write")->required();
   cmd->callback([o] { runSynth(*o); });
 }

@@ -402,6 +402,7 @@ DatasetSummary writeDataset(const DatasetParams& params) {
     const std::uint64_t scene_seed = hashIndex(params.seed, static_cast<std::uint64_t>(s));
     SceneParams sp = presetSceneParams(params.preset, s);
     if (params.steps > 0) sp.steps = params.steps;
+    if (params.still) sp.motion.moves = sp.motion.swaps = sp.motion.removals = sp.motion.additions = {0, 0};
     const SyntheticScene scene = generateScene(sp, scene_seed, name);
     const auto dir = params.out / name;
     SceneSummary ss;

@@ -42,6 +42,8 @@ struct DatasetParams {
   int steps = 0;               // steps of every scene, 2..12; 0: the preset's
   float spacing = 0.f;         // Poisson-disk spacing of the scans, metres, 0.002..0.2; 0: the preset's
                                // (tiny 2 cm, paper and large 1 cm, cluttered 2.5 cm)
+  bool still = false;          // nothing moves, appears or disappears: every step is the same room scanned
+                               // again (the scans' paths and coverage vary as always), to show false changes
   // Called after each written scan with a one-line message (the CLI prints it to stderr). Optional.
   std::function<void(const std::string&)> progress;
 };

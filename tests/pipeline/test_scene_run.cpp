@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "engine/arrange/placements.h"
 #include "engine/core/fs.h"
 #include "engine/eval/baseline.h"
 #include "engine/eval/changes.h"
@@ -134,6 +135,47 @@ TEST(SceneRun, ScansWithoutNormalsScoreAsWithThem) {
   EXPECT_NEAR(without.instance_transfer.moved_mean, with.instance_transfer.moved_mean, 0.01);
   EXPECT_NEAR(without.variants.at(0).semantic_label.mean_iou, with.variants.at(0).semantic_label.mean_iou, 0.01);
   EXPECT_NEAR(without.variants.at(0).semantic_instance.ap50, with.variants.at(0).semantic_instance.ap50, 0.01);
+}
+
+// The tiny room scanned four times while nothing moves (`synth --still`: only the scans' paths and coverage
+// differ): no object is reported moved, appeared or gone, no object is added, every step scores at least
+// the no-motion baseline, and no pose drifts from step 0 over the three steps.
+TEST(SceneRun, AStillRoomScannedAgainReportsNoChangeAndDoesNotDrift) {
+  const stdfs::path dir = fixtures::freshDir("scene_run_still");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 1, .steps = 4, .still = true});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const store::Scene& scene = ds.scenes.at(0);
+  ASSERT_EQ(scene.steps.size(), 4u);
+  ASSERT_TRUE(scene.truth.has_value());
+  for (const auto& [k, t] : eval::loadTruthChanges(*scene.truth))
+    ASSERT_TRUE(t.moved.empty() && t.disappeared.empty() && t.appeared.empty()) << "the truth changes nothing; step " << k;
+  SceneRunParams params;
+  params.pictures = false;
+  const SceneRunResult run = runScene(scene, ds.classes, dir / "out", nullptr, params);
+  ASSERT_EQ(run.steps.size(), 3u);
+  for (const StepRecord& rec : run.steps)
+    for (const ObjectChange& c : rec.changes)
+      EXPECT_EQ(c.kind, ChangeKind::kUnchanged) << "step " << rec.k << ": uid " << c.uid << " " << changeKindName(c.kind);
+  const TemporalModel model = store::loadModel(sceneModelPath(dir / "out", scene.name));
+  const Arrangement& first = model.arrangements.front();
+  const Arrangement& last = model.arrangements.back();
+  EXPECT_EQ(last.placements.size(), first.placements.size());
+  for (const Placement& p : first.placements) {
+    const Placement* q = last.find(p.uid);
+    ASSERT_NE(q, nullptr) << "uid " << p.uid << " lost";
+    EXPECT_LT(p.pose.floorDistanceTo(q->pose), params.step.unmoved_distance) << "uid " << p.uid;
+    EXPECT_LT(std::abs(arrange::yawDelta(p.pose, q->pose)), params.step.unmoved_yaw) << "uid " << p.uid;
+  }
+  eval::DatasetEvalParams ep;
+  const eval::EvalReport ours = eval::evaluateDataset(dir / "data", run.predictions, ep);
+  eval::runStaticBaseline(dir / "data", dir / "baseline", {});
+  const eval::EvalReport base = eval::evaluateDataset(dir / "data", dir / "baseline", ep);
+  ASSERT_EQ(ours.by_step.size(), base.by_step.size());
+  for (std::size_t i = 0; i < ours.by_step.size(); ++i) {
+    EXPECT_GE(ours.by_step[i].instance_transfer.mean, base.by_step[i].instance_transfer.mean) << "step index " << i;
+    EXPECT_GE(ours.by_step[i].variants.at(0).semantic_label.mean_iou, base.by_step[i].variants.at(0).semantic_label.mean_iou)
+        << "step index " << i;
+  }
 }
 
 TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
