@@ -18,11 +18,11 @@
 namespace rescan::arrange {
 namespace {
 
-double motionOf(const Placement* before, const Pose& to, const LookalikeParams& p) {
+// Motion charged to a member the previous arrangement places (`before`), moving to `to`.
+double motionOf(const Placement& before, const Pose& to, const LookalikeParams& p) {
   if (!p.least_motion) return 0.0;
-  if (!before) return p.unseen_motion;
-  const double unseen = before->score < p.slot_score ? p.unseen_motion : 0.0;
-  return unseen + before->pose.floorDistanceTo(to) + p.yaw_weight * std::abs(yawDelta(before->pose, to));
+  const double unseen = before.score < p.slot_score ? p.unseen_motion : 0.0;
+  return unseen + before.pose.floorDistanceTo(to) + p.yaw_weight * std::abs(yawDelta(before.pose, to));
 }
 
 void checkLookalike(const LookalikeParams& p) {
@@ -116,6 +116,17 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       }
     // Rows: members, then one dummy per slot (a slot left empty); columns: slots, then one dummy per member
     // (a member left without a slot).
+    // A member the previous arrangement does not place (found gone, or never seen) is charged more than any
+    // member it does place could move to any slot here: it comes back only at a place none of those fills.
+    std::vector<double> motion(nm * ns, 0.0);
+    double longest = 0.0;
+    for (std::size_t m = 0; m < nm; ++m)
+      if (const Placement* before = previous.find(members[m]))
+        for (std::size_t s = 0; s < ns; ++s)
+          if (fill[m * ns + s].ok) longest = std::max(longest, motion[m * ns + s] = motionOf(*before, fill[m * ns + s].pose, params));
+    for (std::size_t m = 0; m < nm; ++m)
+      if (params.least_motion && !previous.find(members[m]))
+        for (std::size_t s = 0; s < ns; ++s) motion[m * ns + s] = params.unseen_motion + longest;
     std::vector<double> cost(n * n, 0.0);
     for (std::size_t m = 0; m < nm; ++m) {
       const std::optional<Vec3f> ref = appearance && params.colour_weight > 0.0 ? appearance->reference(members[m]) : std::nullopt;
@@ -125,7 +136,7 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
         if (f.ok && ref)
           if (const std::optional<Vec3f> shown = appearance->at(objectOf(model, members[m], "assignLookalikes"), f.pose))
             colour = params.colour_weight * std::max(0.0, double((*shown - *ref).norm()) - params.colour_noise);
-        cost[m * n + s] = f.ok ? motionOf(previous.find(members[m]), f.pose, params) + colour - kFill +
+        cost[m * n + s] = f.ok ? motion[m * ns + s] + colour - kFill +
                                      (slots[s].occupant == members[m] ? 0.0 : kSwitch)
                                : kInfeasible;
       }

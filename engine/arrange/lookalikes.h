@@ -22,8 +22,11 @@ struct LookalikeParams {
                                     //   (docs/arrangement.md "Lookalikes" says why not more)
   double match_radius = 0.25;       // metres on the floor: a proposal this close to a slot is at that slot
   double yaw_weight = 0.2;          // metres of motion charged per radian of yaw
-  double unseen_motion = 3.0;       // metres charged on top to a member the previous scan did not show (left
-                                    //   out, or placed scoring below slot_score: most likely taken away)
+  double unseen_motion = 3.0;       // metres charged on top to a member the previous arrangement placed
+                                    //   scoring below slot_score (most likely taken away); one it left out
+                                    //   (found gone, or never seen) is charged this plus the longest move
+                                    //   any member it placed could make to a slot, so it returns only to a
+                                    //   place no member seen there fills
   double max_overlap = 0.25;        // as RescueParams: an unoccupied proposal's box overlaps no placed
   double contact = 0.02;            //   object's by more than this (fraction; boxes shrunk by contact, metres;
                                     //   1: no check)

@@ -101,6 +101,26 @@ TEST(Lookalikes, AChairThePreviousScanDidNotShowIsChargedAsTakenAway) {
   EXPECT_TRUE(r.arrangement.find(kC12)->pose.isApprox(c.D));
 }
 
+TEST(Lookalikes, AChairFoundGoneLosesToALookalikeSeenLastTimeHoweverFarThatMoved) {
+  // Chair 12 was found gone last time (the previous arrangement leaves it out). Chair 11 moved 3.5 m from B
+  // to E, more than unseen_motion; the arrangement put chair 12 there. The chair seen last time takes E.
+  LookalikeCase c;
+  c.previous.placements.pop_back();
+  const Pose E = Pose::floor(0.0, 3.5, 0.0);
+  for (auto& op : c.proposals.objects) op.candidates = {{c.A, 0.9, op.uid == kC10}, {E, 0.8, false}};
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, E, 0.8}});
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  ASSERT_NE(r.arrangement.find(kC11), nullptr);
+  EXPECT_TRUE(r.arrangement.find(kC11)->pose.isApprox(E));
+  EXPECT_EQ(r.arrangement.find(kC12), nullptr) << "chair 12 stays gone";
+  // Where no chair seen last time can fill the place, the chair found gone keeps it.
+  for (auto& op : c.proposals.objects)
+    if (op.uid != kC12) op.candidates = {{c.A, 0.9, op.uid == kC10}};
+  const LookalikeResult alone = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  ASSERT_NE(alone.arrangement.find(kC12), nullptr);
+  EXPECT_TRUE(alone.arrangement.find(kC12)->pose.isApprox(E));
+}
+
 TEST(Lookalikes, UnmovedObjectsKeepTheirPlaces) {
   LookalikeCase c;
   // Nothing moved; every chair's proposals hold all three places equally well.
