@@ -30,9 +30,11 @@ void checkLookalike(const LookalikeParams& p) {
   const auto unit = [](double x) { return x >= 0.0 && x <= 1.0; };
   if (!unit(p.slot_score) || !unit(p.proposal_score) || !unit(p.score_tolerance) || !unit(p.max_overlap))
     bad("slot_score, proposal_score, score_tolerance and max_overlap must be in [0, 1]");
-  for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact, p.colour_weight, p.colour_noise})
+  for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact, p.colour_weight, p.colour_noise,
+                         p.unmoved_distance, p.unmoved_yaw})
     if (!(m >= 0.0) || !std::isfinite(m))
-      bad("match_radius, yaw_weight, unseen_motion, contact, colour_weight and colour_noise must be finite and >= 0");
+      bad("match_radius, yaw_weight, unseen_motion, contact, colour_weight, colour_noise, unmoved_distance and unmoved_yaw "
+          "must be finite and >= 0");
 }
 
 }  // namespace
@@ -127,20 +129,40 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     for (std::size_t m = 0; m < nm; ++m)
       if (params.least_motion && !previous.find(members[m]))
         for (std::size_t s = 0; s < ns; ++s) motion[m * ns + s] = params.unseen_motion + longest;
-    std::vector<double> cost(n * n, 0.0);
+    std::vector<double> colour(nm * ns, 0.0);
     for (std::size_t m = 0; m < nm; ++m) {
       const std::optional<Vec3f> ref = appearance && params.colour_weight > 0.0 ? appearance->reference(members[m]) : std::nullopt;
-      for (std::size_t s = 0; s < ns; ++s) {
-        const Fill& f = fill[m * ns + s];
-        double colour = 0.0;
-        if (f.ok && ref)
-          if (const std::optional<Vec3f> shown = appearance->at(objectOf(model, members[m], "assignLookalikes"), f.pose))
-            colour = params.colour_weight * std::max(0.0, double((*shown - *ref).norm()) - params.colour_noise);
-        cost[m * n + s] = f.ok ? motion[m * ns + s] + colour - kFill +
-                                     (slots[s].occupant == members[m] ? 0.0 : kSwitch)
-                               : kInfeasible;
-      }
+      for (std::size_t s = 0; s < ns; ++s)
+        if (fill[m * ns + s].ok && ref)
+          if (const std::optional<Vec3f> shown = appearance->at(objectOf(model, members[m], "assignLookalikes"), fill[m * ns + s].pose))
+            colour[m * ns + s] = params.colour_weight * std::max(0.0, double((*shown - *ref).norm()) - params.colour_noise);
     }
+    // Pinned: a member at its previous pose that explains scan points there (its own slot) and shows its
+    // colour there keeps that slot.
+    std::vector<std::size_t> pinned_slot(nm, ns);
+    for (std::size_t m = 0; m < nm; ++m) {
+      const Placement* before = previous.find(members[m]);
+      for (std::size_t s = 0; s < ns && params.pin_unmoved && before; ++s)
+        if (slots[s].occupant == members[m] && colour[m * ns + s] == 0.0 &&
+            withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw))
+          pinned_slot[m] = s;
+    }
+    const auto pinnedBySomeoneElse = [&](std::size_t m, std::size_t s) {
+      for (std::size_t o = 0; o < nm; ++o)
+        if (o != m && pinned_slot[o] == s) return true;
+      return false;
+    };
+    std::vector<double> cost(n * n, 0.0);
+    for (std::size_t m = 0; m < nm; ++m)
+      for (std::size_t s = 0; s < ns; ++s) {
+        const bool allowed = fill[m * ns + s].ok && (pinned_slot[m] == ns || pinned_slot[m] == s) && !pinnedBySomeoneElse(m, s);
+        cost[m * n + s] = allowed ? motion[m * ns + s] + colour[m * ns + s] - kFill + (slots[s].occupant == members[m] ? 0.0 : kSwitch)
+                                  : kInfeasible;
+      }
+    // A pinned member is never left without its slot.
+    for (std::size_t m = 0; m < nm; ++m)
+      if (pinned_slot[m] < ns)
+        for (std::size_t d = ns; d < n; ++d) cost[m * n + d] = kInfeasible;
     const std::vector<std::size_t> col_of = minCostAssignment(cost, n);
 
     bool changes = false;

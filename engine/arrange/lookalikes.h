@@ -38,6 +38,14 @@ struct LookalikeParams {
   // two paints of one kind by 0.1-0.5), so ids follow colour where shape and place cannot tell.
   double colour_weight = 20.0;      // metres per unit of colour difference
   double colour_noise = 0.08;       // colour difference charged nothing
+  // A member the arrangement placed at its previous pose (within these; the step sets them from
+  // StepParams::unmoved_distance / unmoved_yaw) scoring at least slot_score, whose colour there (with an
+  // Appearance) differs from its previous colour by no more than colour_noise, keeps that slot: its old
+  // place still explains the scan, so no other member takes it and it fills no other slot, whatever the
+  // matching does with its neighbours (without this, filling one more slot elsewhere could move it away).
+  bool pin_unmoved = true;
+  double unmoved_distance = 0.03;   // metres on the floor
+  double unmoved_yaw = 0.0873;      // radians (5 degrees)
 };
 
 struct LookalikeDecision {

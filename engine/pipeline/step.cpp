@@ -195,9 +195,11 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   stay.unmoved_yaw = params.unmoved_yaw;
   arrange::RescueParams rescue = params.rescue;
   arrange::LookalikeParams lookalike = params.lookalike;
+  lookalike.unmoved_distance = params.unmoved_distance;
+  lookalike.unmoved_yaw = params.unmoved_yaw;
   if (!params.arrange.enabled.intersection) stay.max_overlap = rescue.max_overlap = lookalike.max_overlap = 1.0;
   if (!params.arrange.enabled.hysteresis) {  // staying where it was is the hysteresis prior too
-    lookalike.least_motion = false;
+    lookalike.least_motion = lookalike.pin_unmoved = false;
     stay.enabled = false;
   }
   if (stay.enabled) {

@@ -121,6 +121,26 @@ TEST(Lookalikes, AChairFoundGoneLosesToALookalikeSeenLastTimeHoweverFarThatMoved
   EXPECT_TRUE(alone.arrangement.find(kC12)->pose.isApprox(E));
 }
 
+TEST(Lookalikes, AChairStillExplainingItsOldPlaceKeepsItWhateverItsNeighboursDo) {
+  // Nothing moved. Chair 11's place went unseen (placed there scoring 0.05); its proposals find chair 10's
+  // place, and chair 10's find another place D (a proposal on clutter). Filling every slot would move chair
+  // 10 to D and chair 11 onto chair 10's place; chair 10 still explains its old place, so it keeps it.
+  LookalikeCase c;
+  c.proposals.objects = {{.uid = kC10, .class_id = 5, .candidates = {{c.A, 0.9, true}, {c.D, 0.8, false}}},
+                         {.uid = kC11, .class_id = 5, .candidates = {{c.A, 0.88, false}}},
+                         {.uid = kC12, .class_id = 5, .candidates = {{c.C, 0.9, true}}}};
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.9}, {kC11, c.B, 0.05}, {kC12, c.C, 0.9}});
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  EXPECT_TRUE(r.changed.empty());
+  expectSamePlacements(r.arrangement, chosen);
+  LookalikeParams unpinned;
+  unpinned.pin_unmoved = false;
+  const LookalikeResult u = assignLookalikes(c.model, c.previous, chosen, c.proposals, unpinned);
+  ASSERT_NE(u.arrangement.find(kC10), nullptr);
+  EXPECT_TRUE(u.arrangement.find(kC10)->pose.isApprox(c.D)) << "without the pin, one more slot filled wins";
+  EXPECT_TRUE(u.arrangement.find(kC11)->pose.isApprox(c.A));
+}
+
 TEST(Lookalikes, UnmovedObjectsKeepTheirPlaces) {
   LookalikeCase c;
   // Nothing moved; every chair's proposals hold all three places equally well.
