@@ -9,8 +9,9 @@ project(rescan_engine VERSION 0.1.0 LANGUAGES CXX C)
 #      kernels <- gpu, points (+ shaders);  render <- gpu (+ shaders)
 #   3  eval <- store, points;  propose <- kernels, vdb field, store;  arrange <- kernels, vdb;
 #      transfer <- spatial, vdb surface, store
-#   4  pipeline <- propose, arrange, transfer, eval (render and gpu inside only)
-#   5  cli (the `rescan` tool) <- everything
+#   4  register <- arrange, kernels, vdb field
+#   5  pipeline <- propose, arrange, register, transfer, eval (render and gpu inside only)
+#   6  cli (the `rescan` tool) <- everything
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -58,6 +59,7 @@ add_subdirectory(vdb)
 add_subdirectory(render)
 add_subdirectory(engine/propose)
 add_subdirectory(engine/arrange)
+add_subdirectory(engine/register)
 add_subdirectory(engine/transfer)
 add_subdirectory(engine/pipeline)
 add_subdirectory(engine/cli)

@@ -52,8 +52,14 @@ void runStepCommand(const StepOptions& o) {
     if (stdfs::path(o.model).filename() == "model" && stdfs::is_regular_file(beside, ec)) previous = beside.string();
   }
   PointCloud prev;
-  if (!previous.empty()) prev = loadLabelledCloud(previous, o.input);
-  else
+  if (!previous.empty()) {
+    prev = loadLabelledCloud(previous, o.input);
+    // An earlier step's segmented scan in its scan's frame: into the model's, with the record beside it.
+    const stdfs::path record = stdfs::path(previous).parent_path() / "step.json";
+    std::error_code ec;
+    if (stdfs::is_regular_file(record, ec))
+      prev = pipeline::predictionInModelFrame(std::move(prev), pipeline::parseStepRecord(fs::readFile(record), record.string()));
+  } else
     log::warn("rescan step: no --previous segmented scan; every label is derived from the model (unmoved objects "
               "may lose points at their borders)");
   const auto ctx = openDevice();
@@ -67,9 +73,10 @@ void runStepCommand(const StepOptions& o) {
   const pipeline::StepResult r = pipeline::runStepOnDistinctPoints(si, ctx.get(), stepParams(o.pipeline));
 
   const int k = r.arrangement.step;
-  const pipeline::StepRecord rec = pipeline::makeStepRecord(r, "", k, o.scan, in.cloud.size());
+  const pipeline::OutputFrame frame = outputFrame(o.pipeline);
+  const pipeline::StepRecord rec = pipeline::makeStepRecord(r, "", k, o.scan, in.cloud.size(), frame);
   const stdfs::path out = o.out;
-  io::writePly((out / "segmented.ply").string(), r.segmented, {.frame = o.input.frame()});
+  io::writePly((out / "segmented.ply").string(), pipeline::segmentedIn(r, in.cloud, frame), {.frame = o.input.frame()});
   fs::writeFileAtomic(out / "step.json", pipeline::stepRecordJson(rec, model.classes));
   store::saveModel(r.model, out / "model");
   std::vector<stdfs::path> pictures;

@@ -40,6 +40,13 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
       ->capture_default_str();
   cmd->add_option("--hysteresis-absent", o.absent,
                   "Hysteresis score of an object the new arrangement leaves out (negative: not counted, as the paper)");
+  cmd->add_flag("--no-register", o.no_register,
+                "Take every scan as already in the model's frame (the first scan's: Y up, metres): no registration");
+  cmd->add_option("--frame", o.frame,
+                  "Frame of the segmented scans written: scan (each scan's own coordinates, as given) or model (moved "
+                  "into the model's frame by the registration)")
+      ->check(CLI::IsMember({"scan", "model"}))
+      ->capture_default_str();
   cmd->add_flag("--oracle-static", o.oracle_static,
                 "ORACLE, for comparison only: take the static-structure mask from the scan's ground-truth labels");
   cmd->add_flag("--no-smooth", o.no_smooth, "Skip the graph-cut smoothing of transferred labels");
@@ -80,12 +87,17 @@ pipeline::StepParams stepParams(const PipelineOptions& o) {
   p.arrange.enabled.intersection = !o.no_intersection;
   p.arrange.enabled.hysteresis = !o.no_hysteresis;
   p.propose.yaw_steps = o.yaw_steps;
+  p.registration.enabled = !o.no_register;
   if (o.absent > -1.5) p.arrange.hysteresis.absent = o.absent;
   p.statics.oracle_from_labels = o.oracle_static;
   p.smooth_enabled = !o.no_smooth;
   p.update_enabled = !o.no_fusion;
   p.keep_unmoved_labels = !o.no_keep;
   return p;
+}
+
+pipeline::OutputFrame outputFrame(const PipelineOptions& o) {
+  return o.frame == "model" ? pipeline::OutputFrame::kModel : pipeline::OutputFrame::kScan;
 }
 
 std::string optionsText(const PipelineOptions& o) {
@@ -96,7 +108,9 @@ std::string optionsText(const PipelineOptions& o) {
          " yaw-steps=" + std::to_string(o.yaw_steps) + " hysteresis-absent=" + absent +
          " oracle-static=" + flag(o.oracle_static) + " smooth=" + flag(!o.no_smooth) + " fusion=" + flag(!o.no_fusion) +
          " keep-unmoved=" + flag(!o.no_keep) + " coverage=" + flag(!o.no_coverage) + " geometry=" + flag(!o.no_geometry) +
-         " intersection=" + flag(!o.no_intersection) + " hysteresis=" + flag(!o.no_hysteresis);
+         " intersection=" + flag(!o.no_intersection) + " hysteresis=" + flag(!o.no_hysteresis) +
+         // Only where they differ from the defaults, so runs from before these options still resume.
+         (o.no_register ? " register=0" : "") + (o.frame != "scan" ? " frame=" + o.frame : "");
 }
 
 pipeline::SceneRunParams sceneRunParams(const PipelineOptions& o, const ScanOptions& input, bool resume,
@@ -104,6 +118,7 @@ pipeline::SceneRunParams sceneRunParams(const PipelineOptions& o, const ScanOpti
   pipeline::SceneRunParams p;
   p.step = stepParams(o);
   p.frame = input.frame();
+  p.output_frame = outputFrame(o);
   p.resume = resume;
   p.options = optionsText(o) + input.optionsText();
   p.pictures = pictures && !pictures->none;

@@ -26,6 +26,8 @@ struct PipelineOptions {
   bool no_smooth = false, no_fusion = false, no_keep = false;
   bool no_coverage = false, no_geometry = false, no_intersection = false, no_hysteresis = false;
   int yaw_steps = 10;
+  bool no_register = false;       // scans already in the model's frame: no registration
+  std::string frame = "scan";     // frame of the segmented scans written: scan (as given) | model
   double absent = -2.0;           // hysteresis score of a disappeared object (< -1.5: the pipeline default)
 };
 
@@ -41,6 +43,7 @@ struct PictureOptions {
 };
 void addPictureOptions(CLI::App* cmd, PictureOptions& o);
 pipeline::StepParams stepParams(const PipelineOptions& o);
+pipeline::OutputFrame outputFrame(const PipelineOptions& o);  // --frame
 // Every option as "name=value" words (recorded in step records; a resumed run must match it).
 std::string optionsText(const PipelineOptions& o);
 // What `run`, `batch` and `ablate` give runScene: the step parameters, the scans' frame, the options text

@@ -1,6 +1,7 @@
 // Change-report renderings (see step_text.h).
 #include "engine/cli/step_text.h"
 
+#include <cmath>
 #include <cstdio>
 
 namespace rescan::cli {
@@ -16,7 +17,13 @@ std::string stepSummary(const pipeline::StepRecord& r) {
     std::snprintf(b, sizeof b, "%s%s %.1f", i ? ", " : "", r.times[i].stage.c_str(), r.times[i].seconds);
     s += b;
   }
-  return s + ")";
+  s += ")";
+  if (r.registration.applied) {  // the scan was moved into the model's frame first
+    const Vec3d& t = r.registration.translation;
+    std::snprintf(b, sizeof b, "; registered: turned %.1f deg, shifted %.2f m", r.registration.yaw_deg, std::hypot(t.x(), t.z()));
+    s += b;
+  }
+  return s;
 }
 
 std::string changeTable(const pipeline::StepRecord& r, const ClassTable& classes) {

@@ -50,6 +50,22 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   j["normals_estimated"] = r.normals_estimated;
   j["oracle_static_mask"] = r.oracle_static_mask;
   j["options"] = r.options;
+  const RegistrationRecord& g = r.registration;
+  json matrix = json::array();
+  const Mat4d m = g.pose.matrix();
+  for (int row = 0; row < 4; ++row)
+    for (int col = 0; col < 4; ++col) matrix.push_back(m(row, col));
+  j["registration"] = {{"enabled", g.enabled},
+                       {"applied", g.applied},
+                       {"yaw_deg", g.yaw_deg},
+                       {"tilt_deg", g.tilt_deg},
+                       {"translation", {g.translation.x(), g.translation.y(), g.translation.z()}},
+                       {"matrix", matrix},
+                       {"static_score", g.static_score},
+                       {"full_score", g.full_score},
+                       {"candidates", g.candidates},
+                       {"seconds", g.seconds}};
+  j["frame"] = r.frame;
   json stages = json::array();
   for (const auto& t : r.times) stages.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
   j["stages"] = stages;
@@ -86,6 +102,32 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
     r.normals_estimated = j.value("normals_estimated", false);
     r.oracle_static_mask = j.at("oracle_static_mask").get<bool>();
     r.options = j.value("options", std::string());
+    if (j.contains("registration")) {  // records before registration have none
+      const json& g = j.at("registration");
+      RegistrationRecord& rg = r.registration;
+      rg.enabled = g.at("enabled").get<bool>();
+      rg.applied = g.at("applied").get<bool>();
+      rg.yaw_deg = g.at("yaw_deg").get<double>();
+      rg.tilt_deg = g.at("tilt_deg").get<double>();
+      const auto& t = g.at("translation");
+      rg.translation = Vec3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>());
+      const auto& mv = g.at("matrix");
+      if (mv.size() != 16) throw IoError(path + ": registration matrix has " + std::to_string(mv.size()) + " numbers, not 16");
+      Mat4d m;
+      for (int row = 0; row < 4; ++row)
+        for (int col = 0; col < 4; ++col) m(row, col) = mv.at(static_cast<std::size_t>(row * 4 + col)).get<double>();
+      try {
+        rg.pose = Pose::fromMatrix(m);
+      } catch (const InvalidArgument& e) {
+        throw IoError(path + ": registration matrix: " + e.what());
+      }
+      rg.static_score = g.at("static_score").get<double>();
+      rg.full_score = g.at("full_score").get<double>();
+      rg.candidates = g.at("candidates").get<std::size_t>();
+      rg.seconds = g.at("seconds").get<double>();
+    }
+    r.frame = j.value("frame", std::string("scan"));
+    if (r.frame != "scan" && r.frame != "model") throw IoError(path + ": frame '" + r.frame + "' is neither scan nor model");
     for (const auto& s : j.at("stages")) r.times.push_back({s.at("stage").get<std::string>(), s.at("seconds").get<double>()});
     for (const auto& c : j.at("changes")) {
       ObjectChange oc{.uid = c.at("uid").get<std::int32_t>(), .class_id = c.at("class").get<std::int32_t>()};
@@ -131,17 +173,23 @@ int finishedSteps(const stdfs::path& out, const store::Scene& scene, TemporalMod
 }
 
 // Pictures of steps 0..last from the written predictions, the scans' ground truth (when labelled) and the
-// final model, then the contact sheet.
+// final model, then the contact sheet; every cloud in the model's frame (`records`: steps 1..last).
 std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::path& out, int last,
-                                       const TemporalModel& model, gpu::Context* ctx, const SceneRunParams& params) {
+                                       const TemporalModel& model, const std::vector<StepRecord>& records,
+                                       gpu::Context* ctx, const SceneRunParams& params) {
   StepPictureWriter writer(ctx, params.picture_width, params.picture_height, scene.name);
   if (!writer.available()) return {};
   std::vector<stdfs::path> written;
   const stdfs::path dir = out / scene.name / "pictures";
   for (int k = 0; k <= last; ++k) {
-    const PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(),
+    PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(),
                                                {.frame = params.frame, .require_labels = true});
     PointCloud gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
+    if (k >= 1 && static_cast<std::size_t>(k) <= records.size()) {
+      const StepRecord& rec = records[static_cast<std::size_t>(k) - 1];
+      pred = predictionInModelFrame(std::move(pred), rec);
+      if (rec.registration.applied) gt = transformed(gt, rec.registration.pose);  // the scan's file: its own frame
+    }
     const bool has_gt = gt.hasClasses() && gt.hasInstances() && gt.size() == pred.size();
     StepPictureSpec spec;
     spec.step = k;
@@ -169,12 +217,19 @@ StepResult runStepOnDistinctPoints(const StepInput& input, gpu::Context* ctx, co
   in.scan = &scan.cloud;
   if (previous) in.previous_scan = &previous->cloud;
   StepResult r = runStep(in, ctx, params);
-  if (scan.collapsed) r.segmented = points::expandLabels(*input.scan, r.segmented, scan.of);
+  if (scan.collapsed)  // every input point, in the frame the step left its distinct points in
+    r.segmented = points::expandLabels(r.registration.applied ? transformed(*input.scan, r.registration.pose) : *input.scan,
+                                       r.segmented, scan.of);
   return r;
 }
 
+PointCloud predictionInModelFrame(PointCloud prediction, const StepRecord& record) {
+  if (record.frame == "scan" && record.registration.applied) return transformed(prediction, record.registration.pose);
+  return prediction;
+}
+
 StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, const std::string& scan,
-                          std::size_t points) {
+                          std::size_t points, OutputFrame frame) {
   StepRecord rec;
   rec.scene = scene;
   rec.k = k;
@@ -192,6 +247,18 @@ StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, 
   rec.stayed = r.stayed.size();
   rec.normals_estimated = r.normals_estimated;
   rec.oracle_static_mask = r.oracle_static_mask;
+  const registration::Registration& g = r.registration;
+  rec.registration = {.enabled = r.registration_enabled,
+                      .applied = g.applied,
+                      .pose = g.pose,
+                      .yaw_deg = g.yaw_deg,
+                      .tilt_deg = g.tilt_deg,
+                      .translation = g.translation,
+                      .static_score = g.static_score,
+                      .full_score = g.full_score,
+                      .candidates = g.candidates,
+                      .seconds = g.seconds};
+  rec.frame = std::string(outputFrameName(frame));
   return rec;
 }
 
@@ -224,6 +291,7 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
     result.resumed = static_cast<std::size_t>(done);
     previous = io::readPointCloud(scenePredictionPath(out, scene.name, done).string(),
                                   {.frame = params.frame, .require_labels = true});
+    previous = predictionInModelFrame(std::move(previous), result.steps.back());
     say(done, "resumed");
   } else {
     say(0, "init");
@@ -253,10 +321,11 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
     in.on_stage = [&](std::string_view stage) { say(k, std::string(stage)); };
     StepResult r = runStepOnDistinctPoints(in, ctx, params.step);
 
-    StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size());
+    StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size(), params.output_frame);
     rec.options = params.options;
 
-    io::writePly(scenePredictionPath(out, scene.name, k).string(), r.segmented, {.frame = params.frame});
+    io::writePly(scenePredictionPath(out, scene.name, k).string(), segmentedIn(r, scan, params.output_frame),
+                 {.frame = params.frame});
     fs::writeFileAtomic(sceneRecordPath(out, scene.name, k), stepRecordJson(rec, classes));
     store::saveModel(r.model, sceneModelPath(out, scene.name));
     result.steps.push_back(std::move(rec));
@@ -265,7 +334,7 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
   }
   if (params.pictures) {
     say(last, "pictures");
-    result.pictures = writePictures(scene, out, last, model, ctx, params);
+    result.pictures = writePictures(scene, out, last, model, result.steps, ctx, params);
   }
   say(last, "done");
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

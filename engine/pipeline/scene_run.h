@@ -25,6 +25,20 @@
 
 namespace rescan::pipeline {
 
+// What registration did in a step (docs/run_format.md, "registration").
+struct RegistrationRecord {
+  bool enabled = false;             // it ran (false: --no-register, or a record from before registration)
+  bool applied = false;             // the scan was moved into the model's frame by `pose`
+  Pose pose;                        // scan frame -> model frame (identity when not applied)
+  double yaw_deg = 0.0;             // of the found correction about +Y, applied or not
+  double tilt_deg = 0.0;            // of the scan's floor against +Y
+  Vec3d translation = Vec3d::Zero();  // of the found correction, metres
+  double static_score = 0.0;        // the scan's static points explained by the model's structure
+  double full_score = 0.0;          // every point against the whole model (only for near ties; else 0)
+  std::size_t candidates = 0;       // poses scored
+  double seconds = 0.0;
+};
+
 struct StepRecord {
   std::string scene;
   int k = 0;
@@ -40,6 +54,8 @@ struct StepRecord {
   bool normals_estimated = false;      // the scan had no normals; the step estimated them
   bool oracle_static_mask = false;
   std::string options;                 // SceneRunParams::options of the run that computed the step
+  RegistrationRecord registration;
+  std::string frame = "scan";          // the frame the prediction was written in: "scan" or "model"
 };
 
 // runStep on the distinct points of the scan and of the previous scan (points::collapseDuplicates: piles
@@ -48,9 +64,13 @@ struct StepRecord {
 // The point counts of the result (static_points, labelled_points, ...) count distinct points.
 StepResult runStepOnDistinctPoints(const StepInput& input, gpu::Context* ctx, const StepParams& params);
 
-// The record of one computed step (scene may be empty for `rescan step`).
+// The record of one computed step (scene may be empty for `rescan step`), its prediction written in `frame`.
 StepRecord makeStepRecord(const StepResult& result, const std::string& scene, int k, const std::string& scan,
-                          std::size_t points);
+                          std::size_t points, OutputFrame frame = OutputFrame::kScan);
+
+// A prediction read back from a step's output (written in record.frame) in the model's frame: moved by the
+// record's registration pose when it was applied and the prediction is in the scan's frame.
+PointCloud predictionInModelFrame(PointCloud prediction, const StepRecord& record);
 
 // JSON text of a record (class names from `classes`), and back. parseStepRecord throws IoError naming `path`.
 std::string stepRecordJson(const StepRecord& record, const ClassTable& classes);
@@ -60,7 +80,7 @@ struct SceneProgress {
   std::string scene;
   int k = 0;           // step being computed (0: init from the ground truth)
   int last = 0;        // the scene's last step
-  std::string stage;   // "init", "propose", "static", "arrange", "transfer", "smooth", "update", "resumed", "done"
+  std::string stage;   // "init", "register", "propose", "static", "arrange", "transfer", "smooth", "update", "resumed", "done"
   // "scene_0002 step 2/3: arrange"; scene-level events ("finished", "failed: ...") as "scene_0002: finished"
   std::string text() const {
     if (stage == "finished" || stage.rfind("failed", 0) == 0) return scene + ": " + stage;
@@ -75,6 +95,9 @@ struct SceneRunParams {
   // (Y-up, metres), predictions are written back in the files' frame; the model store stays in the
   // engine's frame.
   io::ScanFrame frame;
+  // The frame of the predictions: the scan's own (the default: every point as in its file) or the model's.
+  // The model store is in the model's frame either way.
+  OutputFrame output_frame = OutputFrame::kScan;
   bool resume = true;   // skip finished steps (see the header comment); false: start again from step 0
   // The caller's text for the pipeline options (the CLI writes its flags), kept in every step record. A
   // resumed run whose finished steps were computed with other options fails with an IoError naming the

@@ -18,6 +18,19 @@
 
 namespace rescan::pipeline {
 
+std::string_view outputFrameName(OutputFrame frame) { return frame == OutputFrame::kModel ? "model" : "scan"; }
+
+PointCloud segmentedIn(const StepResult& result, const PointCloud& scan, OutputFrame frame) {
+  if (frame == OutputFrame::kModel || !result.registration.applied) return result.segmented;
+  if (scan.size() != result.segmented.size())
+    throw InvalidArgument("pipeline::segmentedIn: " + std::to_string(result.segmented.size()) + " segmented points for a scan of " +
+                          std::to_string(scan.size()));
+  PointCloud out = scan;
+  out.class_id = result.segmented.class_id;
+  out.instance_id = result.segmented.instance_id;
+  return out;
+}
+
 std::string_view changeKindName(ChangeKind kind) {
   switch (kind) {
     case ChangeKind::kUnchanged: return "unchanged";
@@ -155,15 +168,23 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     points::estimateNormals(scan);
     out.normals_estimated = true;
   }
+  auto stage = [&](const char* name) {
+    if (input.on_stage) input.on_stage(name);
+    return Clock::now();
+  };
+  // Into the model's frame first: every stage after this one assumes it.
+  if (given.registration.enabled) {
+    const auto t_reg = stage("register");
+    out.registration = registration::registerScan(model, scan, ctx, input.scan_name, given.registration, given.statics);
+    out.registration_enabled = true;
+    if (out.registration.applied) scan = transformed(scan, out.registration.pose);
+    out.times.push_back({"register", since(t_reg)});
+  }
   out.spacing = points::medianSpacing(scan.positions, points::spacingStride(scan.size()));
   const StepParams params = atSpacing(given, out.spacing);
   const Arrangement& previous = model.arrangements.back();
   const std::int32_t step = previous.step + 1;
 
-  auto stage = [&](const char* name) {
-    if (input.on_stage) input.on_stage(name);
-    return Clock::now();
-  };
   auto t0 = stage("propose");
   const propose::ProposeResult proposals = propose::proposePoses(model, scan, ctx, params.propose);
   out.times.push_back({"propose", since(t0)});
@@ -274,7 +295,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   }
   out.times.push_back({"smooth", since(t0)});
 
-  out.segmented = *input.scan;
+  out.segmented = out.registration.applied ? transformed(*input.scan, out.registration.pose) : *input.scan;
   out.segmented.instance_id = instance;
   out.segmented.class_id = transfer::classesOf(model, instance);
 

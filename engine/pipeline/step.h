@@ -1,7 +1,7 @@
 #pragma once
 // One inductive step of Rescan (paper section 3, docs/stages.md): from the temporal model M_{i-1} and a new
 // scan S_i to a segmentation of S_i whose instance ids are the model's uids, and the updated model M_i.
-//   pose proposal -> static structure -> arrangement optimisation -> stay, rescue, lookalikes, carry (the passes
+//   registration (the scan into the model's frame, engine/register/registration.h) -> pose proposal -> static structure -> arrangement optimisation -> stay, rescue, lookalikes, carry (the passes
 //   that finish it) -> segmentation transfer -> graph-cut smoothing -> label fill -> fusion and model update
 // No GPU, OpenVDB or Embree type is visible here: the Vulkan context is forward-declared and passed through
 // (nullptr = CPU reference kernels).
@@ -26,6 +26,7 @@
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
 #include "engine/propose/propose.h"
+#include "engine/register/registration.h"
 #include "engine/transfer/label_fill.h"
 #include "engine/transfer/model_update.h"
 #include "engine/transfer/smoothing.h"
@@ -39,6 +40,9 @@ class Context;
 namespace rescan::pipeline {
 
 struct StepParams {
+  // The scan into the model's frame first (engine/register/registration.h); registration.enabled = false
+  // for scans already in it. Its floor and walls are found with `statics` below.
+  registration::RegisterParams registration;
   propose::ProposeParams propose;
   arrange::StaticParams statics;    // statics.oracle_from_labels: ORACLE mask from the scan's GT (comparison only)
   // The paper's arrangement (weights {2.0, 0.3, 1.0, 1.8}), except that an object of the previous
@@ -104,13 +108,17 @@ struct ObjectChange {
 };
 
 struct StageTime {
-  std::string stage;       // "propose", "static", "arrange" (with the passes after it), "transfer", "smooth",
+  std::string stage;       // "register" (when enabled), "propose", "static", "arrange" (with the passes after it), "transfer", "smooth",
                            // "update"
   double seconds = 0.0;
 };
 
 struct StepResult {
-  PointCloud segmented;             // the input scan's points in input order, with class_id and instance_id
+  // The input scan's points in input order, with class_id and instance_id, in the model's frame (moved by
+  // registration.pose when registration.applied; segmentedIn gives the scan's own frame).
+  PointCloud segmented;
+  registration::Registration registration;  // what registration found (all zero when it was off)
+  bool registration_enabled = false;        // registration ran
   TemporalModel model;              // M_i: the new arrangement appended, geometry fused, new objects added
   Arrangement arrangement;          // A_i (also model.arrangements.back())
   std::vector<ObjectChange> changes;  // every dynamic object of M_{i-1} or M_i, by uid
@@ -134,5 +142,14 @@ struct StepResult {
 // Throws InvalidArgument for a missing model or scan, a model without arrangements, a previous scan without
 // labels; the stages' own errors otherwise (InvalidArgument, GpuError).
 StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& params = {});
+
+// The frame segmented scans are written in: the scan's own (its file's coordinates, the default: the
+// points exactly as given, with labels) or the model's (moved by the registration).
+enum class OutputFrame { kScan, kModel };
+std::string_view outputFrameName(OutputFrame frame);  // "scan", "model"
+
+// result.segmented in `frame`: kModel as it is; kScan the step's input `scan` (as given, before
+// registration) with the segmentation's labels. InvalidArgument when the sizes differ.
+PointCloud segmentedIn(const StepResult& result, const PointCloud& scan, OutputFrame frame);
 
 }  // namespace rescan::pipeline

@@ -1,0 +1,250 @@
+// Registration of a later scan to the model's frame (see registration.h): gravity from the floor, yaw and
+// floor translation from wall pairs, scored and refined with the proposals' kernels on static structure.
+#include "engine/register/registration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+
+#include "engine/core/error.h"
+#include "engine/core/log.h"
+#include "engine/points/normals.h"
+#include "engine/points/sampling.h"
+#include "kernels/propose/device_field.h"
+
+namespace rescan::registration {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr std::size_t kMaxScorePoints = 65535;  // the scoring kernel's limit per object
+
+// Heading of a horizontal direction, in the sense of Pose::floor's yaw (+X towards -Z is positive), so
+// that turning by yaw adds yaw to it.
+double heading(const Vec3d& n) { return std::atan2(-n.z(), n.x()); }
+
+double wrapAngle(double a) {
+  a = std::remainder(a, 2.0 * std::numbers::pi);
+  return a <= -std::numbers::pi ? a + 2.0 * std::numbers::pi : a;
+}
+
+Vec3d horizontal(const Vec3d& n) {
+  Vec3d h(n.x(), 0.0, n.z());
+  const double l = h.norm();
+  return l > 1e-9 ? Vec3d(h / l) : Vec3d::UnitX();
+}
+
+// `cloud` with normals (estimated on a copy when missing).
+PointCloud withNormals(const PointCloud& cloud) {
+  PointCloud c = cloud;
+  if (!c.hasNormals() && !c.empty()) points::estimateNormals(c);
+  return c;
+}
+
+// Positions and normals of the points where mask is 1 (all points without a mask), Poisson-disk thinned to
+// at most kMaxScorePoints: the scored object.
+PointCloud scoredSample(const PointCloud& cloud, const std::vector<std::uint8_t>* mask, float radius, std::uint64_t seed) {
+  PointCloud c;
+  c.positions.reserve(cloud.size());
+  c.normals.reserve(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (mask && !(*mask)[i]) continue;
+    c.positions.push_back(cloud.positions[i]);
+    c.normals.push_back(cloud.normals[i]);
+  }
+  if (c.empty()) return c;
+  for (float r = radius;; r *= 1.5f) {
+    PointCloud s = points::poissonDisk(c, {.radius = r, .seed = seed});
+    if (s.size() <= kMaxScorePoints) {
+      s.radius.clear();
+      return s;
+    }
+  }
+}
+
+// A wall constraint on the floor translation t of one yaw: n . t = c (n horizontal, unit).
+struct Constraint {
+  Vec3d n;
+  double c = 0.0;
+};
+
+struct Candidate {
+  Pose pose;
+  double score = 0.0;
+};
+
+void addUnique(std::vector<Pose>& poses, const Pose& p) {
+  for (const Pose& q : poses)
+    if (q.distanceTo(p) < 0.02 && q.rotationAngleTo(p) < 0.5 * kDeg) return;
+  poses.push_back(p);
+}
+
+}  // namespace
+
+PointCloud placedGeometry(const TemporalModel& model, bool all) {
+  PointCloud out;
+  if (model.arrangements.empty()) return out;
+  for (const Placement& pl : model.arrangements.back().placements) {
+    const ObjectModel* o = model.find(pl.uid);
+    if (!o || o->geometry.empty() || (!all && !model.isStatic(*o))) continue;
+    PointCloud g = transformed(o->geometry, pl.pose);
+    PointCloud slim;
+    slim.positions = std::move(g.positions);
+    slim.normals = std::move(g.normals);
+    out = concatenate(out, slim);
+  }
+  return out;
+}
+
+Registration registerScan(const TemporalModel& model, const PointCloud& scan_in, gpu::Context* ctx,
+                          const std::string& scan_name, const RegisterParams& params,
+                          const arrange::StaticParams& statics_in) {
+  const auto t0 = Clock::now();
+  if (model.arrangements.empty()) throw InvalidArgument("registration::registerScan: the model has no arrangement");
+  if (scan_in.empty()) throw InvalidArgument("registration::registerScan: the scan '" + scan_name + "' has no points");
+  if (!(params.sample_radius > 0.f) || !(params.tie_margin >= 0.0) || params.refine < 1)
+    throw InvalidArgument("registration::registerScan: sample_radius must be > 0, tie_margin >= 0, refine >= 1");
+  auto refuse = [&](const std::string& why) {
+    return IoError(scan_name + ": cannot register the scan to the model: " + why +
+                   " (a scan already in the model's frame can skip registration: --no-register)");
+  };
+  Registration out;
+  arrange::StaticParams statics = statics_in;
+  statics.oracle_from_labels = false;
+
+  // The model's static structure, and its floor and walls.
+  const PointCloud model_static = withNormals(placedGeometry(model, false));
+  if (model_static.empty()) throw refuse("the model has no static structure (floor, walls)");
+  const arrange::StaticStructure ms = arrange::detectStaticStructure(model_static, statics);
+  if (!ms.has_floor) throw refuse("no floor found in the model's static structure");
+  out.model_walls = ms.walls.size();
+
+  // Gravity: the scan's floor normal to +Y, its height to the model's.
+  const PointCloud scan = withNormals(scan_in);
+  const arrange::StaticStructure ss = arrange::detectStaticStructure(scan, statics);
+  if (!ss.has_floor) throw refuse("no floor found in the scan");
+  out.scan_walls = ss.walls.size();
+  if (ss.walls.empty() || ms.walls.empty())
+    throw refuse("nothing fixes the yaw: " + std::to_string(ss.walls.size()) + " walls found in the scan, " +
+                 std::to_string(ms.walls.size()) + " in the model");
+  const Mat3d tilt = Eigen::Quaterniond::FromTwoVectors(ss.floor.normal, Vec3d::UnitY()).toRotationMatrix();
+  out.tilt_deg = std::acos(std::clamp(ss.floor.normal.dot(Vec3d::UnitY()), -1.0, 1.0)) / kDeg;
+  // Planes n . x + d = 0 with n up: the turned floor is y = -d.
+  const double dy = -ms.floor.offset - (-ss.floor.offset);
+
+  // Candidate yaws: a scan wall normal onto a model wall normal, either sign; 0 first.
+  std::vector<double> yaws{0.0};
+  auto addYaw = [&](double y) {
+    y = wrapAngle(y);
+    for (const double q : yaws)
+      if (std::abs(wrapAngle(q - y)) < 0.5 * kDeg) return;
+    yaws.push_back(y);
+  };
+  std::vector<Vec3d> scan_normals;  // walls, turned upright, horizontal
+  for (const arrange::Plane& w : ss.walls) scan_normals.push_back(horizontal(tilt * w.normal));
+  for (const Vec3d& sn : scan_normals)
+    for (const arrange::Plane& mw : ms.walls) {
+      const double base = heading(horizontal(mw.normal)) - heading(sn);
+      addYaw(base);
+      addYaw(base + std::numbers::pi);
+    }
+
+  // Per yaw, the floor translations that put parallel walls onto each other.
+  const double cos_parallel = std::cos(params.wall_parallel_deg * kDeg);
+  const double sin_apart = std::sin(params.min_constraint_angle_deg * kDeg);
+  std::vector<Pose> poses{Pose::identity()};
+  for (const double yaw : yaws) {
+    const Pose turn = Pose::floor(0.0, 0.0, yaw);
+    const Mat3d R = turn.R * tilt;
+    std::vector<Constraint> cons;
+    for (std::size_t i = 0; i < ss.walls.size(); ++i) {
+      const Vec3d sn = turn.R * scan_normals[i];
+      for (const arrange::Plane& mw : ms.walls) {
+        const Vec3d mn = horizontal(mw.normal);
+        const double dot = sn.dot(mn);
+        if (std::abs(dot) < cos_parallel) continue;
+        const double sign = dot < 0.0 ? -1.0 : 1.0;
+        cons.push_back({mn, sign * ss.walls[i].offset - mw.offset});
+      }
+    }
+    std::vector<Vec3d> ts{Vec3d::Zero()};
+    for (const Constraint& c : cons) ts.push_back(c.c * c.n);
+    for (std::size_t i = 0; i < cons.size(); ++i)
+      for (std::size_t j = i + 1; j < cons.size(); ++j) {
+        const double det = cons[i].n.x() * cons[j].n.z() - cons[i].n.z() * cons[j].n.x();
+        if (std::abs(det) < sin_apart) continue;
+        const double x = (cons[i].c * cons[j].n.z() - cons[j].c * cons[i].n.z()) / det;
+        const double z = (cons[i].n.x() * cons[j].c - cons[j].n.x() * cons[i].c) / det;
+        ts.emplace_back(x, 0.0, z);
+      }
+    for (const Vec3d& t : ts) {
+      if (Eigen::Vector2d(t.x(), t.z()).norm() > params.max_translation) continue;
+      addUnique(poses, Pose{R, Vec3d(t.x(), dy, t.z())});
+    }
+  }
+  out.candidates = poses.size();
+
+  // Score every candidate on a coarse sample of the scan's structure, refine the best on a finer one.
+  const NearestField static_field = vdb::buildNearestField(model_static, params.field);
+  const kernels::DeviceField sfield(ctx, static_field);
+  const PointCloud coarse = scoredSample(scan, &ss.is_static, 2.0f * params.sample_radius, statics.seed);
+  const PointCloud fine = scoredSample(scan, &ss.is_static, params.sample_radius, statics.seed);
+  if (fine.empty()) throw refuse("no static structure found in the scan");
+  const std::vector<double> coarse_scores = kernels::scorePoses(sfield, coarse, poses, params.score);
+  std::vector<std::size_t> order(poses.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return coarse_scores[a] > coarse_scores[b]; });
+  order.resize(std::min(order.size(), params.refine));
+  std::vector<Pose> best;
+  for (const std::size_t i : order) best.push_back(poses[i]);
+  const kernels::IcpRefineResult refined = kernels::refinePoses(sfield, fine, best, params.icp);
+  const std::vector<double> fine_scores = kernels::scorePoses(sfield, fine, refined.poses, params.score);
+
+  std::size_t pick = 0;
+  for (std::size_t i = 1; i < fine_scores.size(); ++i)
+    if (fine_scores[i] > fine_scores[pick]) pick = i;
+  const double top = fine_scores[pick];
+  if (top < params.min_score)
+    throw refuse("no pose explains the scan's static structure (best " + std::to_string(top) + " of " +
+                 std::to_string(poses.size()) + " candidates, at least " + std::to_string(params.min_score) +
+                 " needed; " + std::to_string(ss.walls.size()) + " walls in the scan, " +
+                 std::to_string(ms.walls.size()) + " in the model)");
+  // Near ties (a symmetric room): every scan point against the whole model.
+  std::vector<Pose> tied;
+  std::vector<std::size_t> tied_index;
+  for (std::size_t i = 0; i < fine_scores.size(); ++i)
+    if (fine_scores[i] >= top - params.tie_margin) {
+      tied.push_back(refined.poses[i]);
+      tied_index.push_back(i);
+    }
+  if (tied.size() > 1) {
+    const PointCloud model_all = withNormals(placedGeometry(model, true));
+    const NearestField all_field = vdb::buildNearestField(model_all, params.field);
+    const kernels::DeviceField afield(ctx, all_field);
+    const PointCloud every = scoredSample(scan, nullptr, params.sample_radius, statics.seed);
+    const std::vector<double> full = kernels::scorePoses(afield, every, tied, params.score);
+    std::size_t b = 0;
+    for (std::size_t i = 1; i < full.size(); ++i)
+      if (full[i] > full[b]) b = i;
+    pick = tied_index[b];
+    out.full_score = full[b];
+  }
+  out.static_score = fine_scores[pick];
+  out.found = refined.poses[pick];
+  out.yaw_deg = out.found.yaw() / kDeg;
+  out.translation = out.found.t;
+  out.applied = out.found.t.norm() >= params.apply_translation ||
+                Pose::identity().rotationAngleTo(out.found) >= params.apply_rotation_deg * kDeg;
+  out.pose = out.applied ? out.found : Pose::identity();
+  out.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  log::debug(scan_name, ": registration: yaw ", out.yaw_deg, " deg, tilt ", out.tilt_deg, " deg, translation (",
+             out.translation.x(), ", ", out.translation.y(), ", ", out.translation.z(), ") m, static score ",
+             out.static_score, ", ", out.candidates, " candidates, ", out.applied ? "applied" : "within noise, not applied",
+             " (", out.seconds, " s)");
+  return out;
+}
+
+}  // namespace rescan::registration
