@@ -49,9 +49,9 @@ struct RegisterParams {
   std::size_t refine = 8;              // best candidates refined by ICP
   double tie_margin = 0.05;            // static scores within this of the best are compared on every point
   double min_score = 0.5;              // best static score below this: the scan cannot be registered
-  // Not applied below both (see the header comment). Registering a scan that is already aligned finds a
-  // few millimetres and about 0.1 degree (RANSAC planes on 2-3 cm points and the ICP's convergence), and
-  // 1 cm is a third of the step's unmoved distance, so such a correction is noise, not a motion.
+  // Not applied below both (see the header comment). Registering an aligned tiny-preset scan finds about
+  // 1 mm and 0.01 degree (RANSAC planes on 2 cm points, the ICP's convergence); 1 cm is a third of the
+  // step's unmoved distance, so a smaller correction is noise, not a motion; 0.5 degree is 1.7 cm at 2 m.
   double apply_translation = 0.01;     // metres (3D)
   double apply_rotation_deg = 0.5;     // degrees (tilt and yaw together)
   kernels::ScoreParams score;          // the proposals' pose score (10 cm correspondences)

@@ -166,5 +166,51 @@ TEST(Registration, RefusesAScanItCannotRegisterNamingIt) {
   EXPECT_NE(b.find("yaw"), std::string::npos) << b;
 }
 
+// A scene whose later scans are turned and shifted: predictions in the scans' own frame (their points as in
+// their files), the records keep the transform, and a run stopped after step 1 and resumed (the previous
+// scan read back from a scan-frame prediction) writes the same step 2 as an uninterrupted run.
+TEST(Registration, SceneRunOnTurnedScansResumesInTheModelFrame) {
+  const stdfs::path dir = fixtures::freshDir("registration_scene");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 1});
+  store::Dataset ds = store::openDataset(dir / "data");
+  const store::Scene& scene = ds.scenes.at(0);
+  const Pose m = motion(-70, 0.8, -1.1);
+  for (std::size_t k = 1; k < scene.steps.size(); ++k) {
+    const std::string path = scene.steps[k].ply.string();
+    io::writePly(path, transformed(io::readPointCloud(path), m));
+  }
+  SceneRunParams params;
+  params.pictures = false;
+  params.step.arrange.iterations = 2000;  // the same in both runs; shorter
+  const SceneRunResult whole = runScene(scene, ds.classes, dir / "whole", nullptr, params);
+  SceneRunParams first = params;
+  first.until_step = 1;
+  runScene(scene, ds.classes, dir / "parts", nullptr, first);
+  const SceneRunResult rest = runScene(scene, ds.classes, dir / "parts", nullptr, params);
+  EXPECT_EQ(rest.resumed, 1u);
+  ASSERT_EQ(whole.steps.size(), 2u);
+  for (const StepRecord& r : whole.steps) {
+    EXPECT_TRUE(r.registration.applied) << r.k;
+    EXPECT_NEAR(r.registration.yaw_deg, 70.0, 0.1) << r.k;
+    EXPECT_EQ(r.frame, "scan");
+  }
+  const int last = static_cast<int>(scene.steps.size()) - 1;
+  for (int k = 1; k <= last; ++k) {
+    const PointCloud truth = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string());
+    const PointCloud a = io::readPointCloud(scenePredictionPath(dir / "whole", scene.name, k).string(), {.require_labels = true});
+    const PointCloud b = io::readPointCloud(scenePredictionPath(dir / "parts", scene.name, k).string(), {.require_labels = true});
+    EXPECT_EQ(a.positions, truth.positions) << k;  // the scan's own frame
+    EXPECT_EQ(a.instance_id, b.instance_id) << k;
+    // Labels of the turned scan as of the aligned one: truth instances mostly found again.
+    std::size_t agree = 0, labelled = 0;
+    for (std::size_t i = 0; i < truth.size(); ++i)
+      if (truth.instance_id[i] != kNoInstance) {
+        ++labelled;
+        agree += a.instance_id[i] == truth.instance_id[i];
+      }
+    EXPECT_GT(static_cast<double>(agree) / static_cast<double>(labelled), 0.9) << k;
+  }
+}
+
 }  // namespace
 }  // namespace rescan::pipeline
