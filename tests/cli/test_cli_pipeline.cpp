@@ -2,11 +2,14 @@
 // same files as an uninterrupted one, on another thread count too; `rescan step` writes its segmented scan,
 // record and model; `rescan ablate` rejects an unknown row naming it; a dataset in another frame (Z-up, another
 // unit) given with --up / --scale gives the same labels, written back in its own frame; two shards of a batch
-// share one folder and `rescan report` merges their reports.
+// share one folder and `rescan report` merges their reports; `rescan step` registers a turned scan
+// (written in its own frame, or the model's with --frame model), or takes it as it is with --no-register, and
+// refuses one without walls naming it.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <string>
@@ -124,6 +127,59 @@ TEST(CliPipeline, StepWritesSegmentedScanRecordAndModel) {
                                   dir);
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("picture-size"), std::string::npos) << bad.err;
+}
+
+TEST(CliPipeline, StepRegistersATurnedScanUnlessToldNotTo) {
+  const auto dir = fixtures::freshDir("register");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const auto& steps = ds.scenes.at(0).steps;
+  ASSERT_EQ(rescanCmd("-q init " + steps.at(0).ply.string() + " --out " + (dir / "m0").string(), dir).code, 0);
+  // Step 1 turned by 30 degrees about +Y and shifted 1.2 m; and its floor alone (nothing fixes the yaw).
+  const PointCloud aligned = io::readPointCloud(steps.at(1).ply.string());
+  const PointCloud turned = transformed(aligned, Pose::floor(1.2, 0.0, 30.0 * 3.14159265358979 / 180.0));
+  io::writePly((dir / "turned.ply").string(), turned);
+  PointCloud floor_only;
+  const Aabb box = bounds(aligned);
+  for (std::size_t i = 0; i < aligned.size(); ++i)
+    if (aligned.positions[i].y() < box.min.y() + 0.3f) floor_only.appendFrom(aligned, i);
+  io::writePly((dir / "floor_only.ply").string(), floor_only);
+  auto step = [&](const std::string& scan, const std::string& out, const std::string& flags) {
+    return rescanCmd("-q --device cpu step --model " + (dir / "m0").string() + " --scan " + (dir / scan).string() +
+                         " --previous " + steps.at(0).ply.string() + " --out " + (dir / out).string() +
+                         " --no-pictures --iterations 2000 " + flags,
+                     dir);
+  };
+  const CmdResult r = step("turned.ply", "s", "");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("registered: turned -30.0 deg, shifted 1.20 m"), std::string::npos) << r.out;
+  const auto rec = nlohmann::json::parse(slurp(dir / "s" / "step.json"));
+  EXPECT_TRUE(rec["registration"]["applied"].get<bool>());
+  EXPECT_NEAR(rec["registration"]["yaw_deg"].get<double>(), -30.0, 0.1);
+  EXPECT_EQ(rec["frame"], "scan");
+  const PointCloud seg = io::readPointCloud((dir / "s" / "segmented.ply").string(), {.require_labels = true});
+  EXPECT_EQ(seg.positions, turned.positions);  // the scan's own frame by default
+
+  const CmdResult m = step("turned.ply", "m", "--frame model --no-fusion");
+  ASSERT_EQ(m.code, 0) << m.err;
+  const PointCloud segm = io::readPointCloud((dir / "m" / "segmented.ply").string(), {.require_labels = true});
+  ASSERT_EQ(segm.size(), aligned.size());
+  double worst = 0.0;  // back in the model's frame, where the aligned scan is
+  for (std::size_t i = 0; i < aligned.size(); i += 37) worst = std::max(worst, double((segm.positions[i] - aligned.positions[i]).norm()));
+  EXPECT_LT(worst, 0.01);
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "m" / "step.json"))["frame"], "model");
+
+  const CmdResult n = step("turned.ply", "n", "--no-register --no-fusion");
+  ASSERT_EQ(n.code, 0) << n.err;
+  const auto nrec = nlohmann::json::parse(slurp(dir / "n" / "step.json"));
+  EXPECT_FALSE(nrec["registration"]["enabled"].get<bool>());
+  const PointCloud segn = io::readPointCloud((dir / "n" / "segmented.ply").string(), {.require_labels = true});
+  EXPECT_EQ(segn.positions, turned.positions);
+
+  const CmdResult bad = step("floor_only.ply", "f", "");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("floor_only.ply: cannot register the scan to the model: nothing fixes the yaw"), std::string::npos)
+      << bad.err;
 }
 
 TEST(CliPipeline, AblateRejectsAnUnknownRow) {
