@@ -116,14 +116,17 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   statics.oracle_from_labels = false;
 
   // The model's static structure, and its floor and walls.
+  // Floors and walls are found on Poisson-disk subsets (sample_radius): their planes are least-squares fits
+  // to thousands of points either way, and only the scored subset of the scan needs a static mask.
   const PointCloud model_static = withNormals(placedGeometry(model, false));
   if (model_static.empty()) throw refuse("the model has no static structure (floor, walls)");
-  const arrange::StaticStructure ms = arrange::detectStaticStructure(model_static, statics);
+  const arrange::StaticStructure ms =
+      arrange::detectStaticStructure(scoredSample(model_static, nullptr, params.sample_radius, statics.seed), statics);
   if (!ms.has_floor) throw refuse("no floor found in the model's static structure");
   out.model_walls = ms.walls.size();
 
   // Gravity: the scan's floor normal to +Y, its height to the model's.
-  const PointCloud scan = withNormals(scan_in);
+  const PointCloud scan = scoredSample(withNormals(scan_in), nullptr, params.sample_radius, statics.seed);
   const arrange::StaticStructure ss = arrange::detectStaticStructure(scan, statics);
   if (!ss.has_floor) throw refuse("no floor found in the scan");
   out.scan_walls = ss.walls.size();
@@ -190,8 +193,8 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   // Score every candidate on a coarse sample of the scan's structure, refine the best on a finer one.
   const NearestField static_field = vdb::buildNearestField(model_static, params.field);
   const kernels::DeviceField sfield(ctx, static_field);
-  const PointCloud coarse = scoredSample(scan, &ss.is_static, 2.0f * params.sample_radius, statics.seed);
   const PointCloud fine = scoredSample(scan, &ss.is_static, params.sample_radius, statics.seed);
+  const PointCloud coarse = scoredSample(fine, nullptr, 2.0f * params.sample_radius, statics.seed);
   if (fine.empty()) throw refuse("no static structure found in the scan");
   const std::vector<double> coarse_scores = kernels::scorePoses(sfield, coarse, poses, params.score);
   std::vector<std::size_t> order(poses.size());
@@ -224,8 +227,7 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
     const PointCloud model_all = withNormals(placedGeometry(model, true));
     const NearestField all_field = vdb::buildNearestField(model_all, params.field);
     const kernels::DeviceField afield(ctx, all_field);
-    const PointCloud every = scoredSample(scan, nullptr, params.sample_radius, statics.seed);
-    const std::vector<double> full = kernels::scorePoses(afield, every, tied, params.score);
+    const std::vector<double> full = kernels::scorePoses(afield, scan, tied, params.score);
     std::size_t b = 0;
     for (std::size_t i = 1; i < full.size(); ++i)
       if (full[i] > full[b]) b = i;

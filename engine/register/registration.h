@@ -4,7 +4,8 @@
 // (Y up, metres, the first scan's floor and walls where they were).
 //
 //   1. gravity: the scan's RANSAC floor (engine/arrange/static_structure.h) turned to +Y, its height moved
-//      to the floor of the model's static structure;
+//      to the floor of the model's static structure (floors and walls found on sample_radius Poisson-disk
+//      subsets of the scan and of the model's structure);
 //   2. candidates: every yaw that turns a scan wall normal onto a model wall normal (either sign, so 90 and
 //      180 degree symmetric rooms give all their look-alike yaws), and per yaw the floor translations that
 //      put parallel walls onto each other (pairs of non-parallel wall constraints, single constraints, none),

@@ -1,7 +1,8 @@
 // Registration of later scans to the model's frame (engine/register/registration.h) on the tiny synthetic
 // preset: a step-1 scan turned about +Y (10 to 180 degrees) and shifted (up to 2 m) is found again, and a
 // step on it labels every point as the step on the aligned scan does; an aligned scan is left exactly as it
-// is; a scan without a floor or without walls is refused with its name; --no-register leaves a scan as is.
+// is; a square room's look-alike turns are told apart by its furniture; a scan without a floor or without
+// walls is refused with its name; --no-register leaves a scan as is.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -85,6 +86,21 @@ TEST(Registration, FindsTurnedAndShiftedScans) {
                 g.candidates, g.seconds);
     EXPECT_LT(residual.t.norm(), 0.02) << "yaw " << c.yaw << " shift " << c.x << ", " << c.z;
     EXPECT_LT(Pose::identity().rotationAngleTo(residual), 0.3 * kDeg) << "yaw " << c.yaw;
+  }
+}
+
+// A square room (fixtures::segmentedRoom: 4 x 4 m, walls alike on every side): its static structure looks
+// the same at 0, 90, 180 and 270 degrees, and only the furniture (which stayed) tells the turns apart.
+TEST(Registration, SymmetricRoomIsToldApartByTheFurniture) {
+  const PointCloud room = fixtures::segmentedRoom(0.04f);
+  const TemporalModel model = store::initModel(room, "room").model;
+  for (const double yaw : {90.0, 180.0, 270.0}) {
+    const Pose m = motion(yaw, 0.6, -0.9);
+    const registration::Registration g = registration::registerScan(model, transformed(room, m), nullptr, "room");
+    const Pose residual = g.pose * m;
+    EXPECT_LT(residual.t.norm(), 0.02) << yaw;
+    EXPECT_LT(Pose::identity().rotationAngleTo(residual), 0.5 * kDeg) << yaw;
+    EXPECT_GT(g.full_score, 0.0) << yaw;  // the tie was there and was broken by every point
   }
 }
 
