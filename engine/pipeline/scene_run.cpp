@@ -63,8 +63,7 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
                        {"matrix", matrix},
                        {"static_score", g.static_score},
                        {"full_score", g.full_score},
-                       {"candidates", g.candidates},
-                       {"seconds", g.seconds}};
+                       {"candidates", g.candidates}};
   j["frame"] = r.frame;
   json stages = json::array();
   for (const auto& t : r.times) stages.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
@@ -124,7 +123,6 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
       rg.static_score = g.at("static_score").get<double>();
       rg.full_score = g.at("full_score").get<double>();
       rg.candidates = g.at("candidates").get<std::size_t>();
-      rg.seconds = g.at("seconds").get<double>();
     }
     r.frame = j.value("frame", std::string("scan"));
     if (r.frame != "scan" && r.frame != "model") throw IoError(path + ": frame '" + r.frame + "' is neither scan nor model");
@@ -256,8 +254,7 @@ StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, 
                       .translation = g.translation,
                       .static_score = g.static_score,
                       .full_score = g.full_score,
-                      .candidates = g.candidates,
-                      .seconds = g.seconds};
+                      .candidates = g.candidates};
   rec.frame = std::string(outputFrameName(frame));
   return rec;
 }

@@ -35,8 +35,7 @@ struct RegistrationRecord {
   Vec3d translation = Vec3d::Zero();  // of the found correction, metres
   double static_score = 0.0;        // the scan's static points explained by the model's structure
   double full_score = 0.0;          // every point against the whole model (only for near ties; else 0)
-  std::size_t candidates = 0;       // poses scored
-  double seconds = 0.0;
+  std::size_t candidates = 0;       // poses scored (its time is the "register" stage's)
 };
 
 struct StepRecord {

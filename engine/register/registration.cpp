@@ -12,6 +12,7 @@
 #include "engine/core/log.h"
 #include "engine/points/normals.h"
 #include "engine/points/sampling.h"
+#include "engine/points/spacing.h"
 #include "kernels/propose/device_field.h"
 
 namespace rescan::registration {
@@ -82,6 +83,16 @@ void addUnique(std::vector<Pose>& poses, const Pose& p) {
   poses.push_back(p);
 }
 
+// Floor and walls of a Poisson-disk subset: its points are sample_radius apart or more, so the finder's
+// connected pieces are linked over 1.5 spacings at least (at its own 5 cm voxels a 5-10 cm subset would fall
+// apart into single points, and no floor would be found).
+arrange::StaticStructure findStructure(const PointCloud& cloud, const arrange::StaticParams& statics) {
+  arrange::StaticParams p = statics;
+  const double spacing = points::medianSpacing(cloud.positions, points::spacingStride(cloud.size()));
+  p.component_cell = std::max(p.component_cell, static_cast<float>(1.5 * spacing));
+  return arrange::detectStaticStructure(cloud, p);
+}
+
 }  // namespace
 
 PointCloud placedGeometry(const TemporalModel& model, bool all) {
@@ -120,14 +131,13 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   // to thousands of points either way, and only the scored subset of the scan needs a static mask.
   const PointCloud model_static = withNormals(placedGeometry(model, false));
   if (model_static.empty()) throw refuse("the model has no static structure (floor, walls)");
-  const arrange::StaticStructure ms =
-      arrange::detectStaticStructure(scoredSample(model_static, nullptr, params.sample_radius, statics.seed), statics);
+  const arrange::StaticStructure ms = findStructure(scoredSample(model_static, nullptr, params.sample_radius, statics.seed), statics);
   if (!ms.has_floor) throw refuse("no floor found in the model's static structure");
   out.model_walls = ms.walls.size();
 
   // Gravity: the scan's floor normal to +Y, its height to the model's.
   const PointCloud scan = scoredSample(withNormals(scan_in), nullptr, params.sample_radius, statics.seed);
-  const arrange::StaticStructure ss = arrange::detectStaticStructure(scan, statics);
+  const arrange::StaticStructure ss = findStructure(scan, statics);
   if (!ss.has_floor) throw refuse("no floor found in the scan");
   out.scan_walls = ss.walls.size();
   if (ss.walls.empty() || ms.walls.empty())

@@ -304,15 +304,23 @@ class Corpus:
         p = self.ply("t0_70k_identical.ply", ply_bytes(same))
         self.case("init/70k_identical", ["init", p, "--out", self.out("init_identical")], 0, "", input=p)
         p = self.ply("t1_70k_identical.ply", ply_bytes([q[:10] for q in same], props=UNLABELLED))
+        # One distinct point shows no floor to register by: refused naming the file; taken as it is (the
+        # collapse of coincident points is what these cases test), it runs.
+        self.case("step/70k_identical_unregistrable", ["step", "--model", self.store, "--scan", p, "--previous",
+                                                       self.good0, "--out", self.out("step_identical_reg"),
+                                                       "--no-pictures", "--iterations", "200"],
+                  2, "<input>: cannot register the scan to the model: no floor found in the scan", input=p)
         self.case("step/70k_identical", ["step", "--model", self.store, "--scan", p, "--previous", self.good0,
-                                         "--out", self.out("step_identical"), "--no-pictures", "--iterations", "200"],
+                                         "--out", self.out("step_identical"), "--no-pictures", "--iterations", "200",
+                                         "--no-register"],
                   0, "", input=p)
         rnd = random.Random(1)
         jitter = [(q[0] + rnd.uniform(-1e-3, 1e-3), q[1] + rnd.uniform(-1e-3, 1e-3), q[2] + rnd.uniform(-1e-3, 1e-3))
                   + q[3:10] for q in same]
         p = self.ply("t1_70k_within_1mm.ply", ply_bytes(jitter, props=UNLABELLED))
         self.case("step/70k_within_1mm", ["step", "--model", self.store, "--scan", p, "--previous", self.good0,
-                                          "--out", self.out("step_jitter"), "--no-pictures", "--iterations", "200"],
+                                          "--out", self.out("step_jitter"), "--no-pictures", "--iterations", "200",
+                                          "--no-register"],
                   0, "", input=p, points_out=("segmented.ply", len(jitter)))
         pile = room(labels=False) + [room(labels=False)[0]] * 20000
         p = self.ply("t1_room_with_pile.ply", ply_bytes(pile, props=UNLABELLED))
