@@ -10,15 +10,8 @@
 
 namespace rescan::arrange {
 
-double yawDelta(const Pose& a, const Pose& b) {
-  double d = b.yaw() - a.yaw();
-  while (d > std::numbers::pi) d -= 2 * std::numbers::pi;
-  while (d <= -std::numbers::pi) d += 2 * std::numbers::pi;
-  return d;
-}
-
 bool withinMotion(const Pose& a, const Pose& b, double distance, double yaw) {
-  return a.floorDistanceTo(b) <= distance && std::abs(yawDelta(a, b)) <= yaw;
+  return !MotionTolerance{.distance = distance, .yaw = yaw}.moved(a, b);
 }
 
 const ObjectModel& objectOf(const TemporalModel& model, std::int32_t uid, const char* fn) {

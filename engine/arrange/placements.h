@@ -4,15 +4,16 @@
 #include <cstdint>
 
 #include "engine/core/math.h"
+#include "engine/core/motion.h"
 #include "engine/core/model.h"
 
 namespace rescan::arrange {
 
-// b's yaw minus a's, wrapped to (-pi, pi], radians.
-double yawDelta(const Pose& a, const Pose& b);
+using ::rescan::yawDelta;  // engine/core/motion.h
 
-// Whether b is within `distance` metres on the floor and `yaw` radians of a: the one "unmoved" test
-// (StepParams::unmoved_distance / unmoved_yaw) of the passes, transfer and the change report.
+// Whether b is within `distance` metres on the floor and `yaw` radians of a: not MotionTolerance::moved
+// (engine/core/motion.h) with StepParams::unmoved_distance / unmoved_yaw, the one "unmoved" test of the
+// passes, transfer and the change report.
 bool withinMotion(const Pose& a, const Pose& b, double distance, double yaw);
 
 // The model's object `uid`; InvalidArgument naming `fn` when the model lacks it.
