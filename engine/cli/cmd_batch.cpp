@@ -106,6 +106,7 @@ void runBatchCommand(const BatchOptions& o) {
   report.command = o.command;
   report.machine = machineText();
   report.batch = &r;
+  report.classes = ds.classes;
   if (sharded) report.shard = pipeline::reportShard(ds, p, !o.no_eval, !o.no_baseline);
   for (const auto& s : r.scenes) {  // link each scene's contact sheet (the last picture written)
     std::vector<std::string> links;

@@ -57,6 +57,7 @@ void addReportCommand(CLI::App& app) {
     report.merged_shards = set.count;
     bool scoring_failed = false;
     if (set.batch.scored) {
+      report.classes = store::openDataset(dataset, store::SceneProblems::kRecord).classes;  // names in the change lists
       try {
         auto scores = pipeline::scoreBatch(dataset, out, set.result,
                                            set.batch.baseline ? out / "baseline" : std::filesystem::path(), -1, {},

@@ -57,7 +57,9 @@ void runRun(const RunOptions& o) {
 
   eval::DatasetEvalParams ep;
   ep.scenes = {r.scene};
-  const eval::EvalReport report = eval::evaluateDataset(o.dataset, r.predictions, ep);
+  // <out>, not <out>/<scene>/predictions: the step records beside the predictions are found there, and the
+  // change report is scored and set beside the truth (docs/eval_format.md, "Change report").
+  const eval::EvalReport report = eval::evaluateDataset(o.dataset, o.out, ep);
   fs::writeFileAtomic(r.dir / "eval.json", eval::toJson(report) + "\n");
   std::cout << "\nRescan (" << (r.dir / "eval.json").string() << ")\n" << overallTable(report);
   if (o.no_baseline) return;

@@ -26,10 +26,20 @@ std::string changeTable(const pipeline::StepRecord& r, const ClassTable& classes
     if (c.kind == pipeline::ChangeKind::kUnchanged) continue;
     const std::string what = classes.name(c.class_id) + " " + std::to_string(c.uid);
     if (c.kind == pipeline::ChangeKind::kMoved)
-      std::snprintf(b, sizeof b, "    %-12s %-22s %6.2f m %7.1f deg\n", "moved", what.c_str(), c.distance, c.yaw_deg);
+      std::snprintf(b, sizeof b, "    %-12s %-22s %6.2f m %7.1f deg", "moved", what.c_str(), c.distance, c.yaw_deg);
     else
-      std::snprintf(b, sizeof b, "    %-12s %-22s\n", std::string(pipeline::changeKindName(c.kind)).c_str(), what.c_str());
+      std::snprintf(b, sizeof b, "    %-12s %-22s", std::string(pipeline::changeKindName(c.kind)).c_str(), what.c_str());
     s += b;
+    // Where from and where to (x, z in metres; absent in records before these fields).
+    if (c.from) {
+      std::snprintf(b, sizeof b, "  from (%.2f, %.2f)", c.from->x, c.from->z);
+      s += b;
+    }
+    if (c.to) {
+      std::snprintf(b, sizeof b, "  %s (%.2f, %.2f)", c.from ? "to" : "at", c.to->x, c.to->z);
+      s += b;
+    }
+    s += "\n";
   }
   return s;
 }

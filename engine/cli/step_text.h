@@ -1,5 +1,5 @@
 #pragma once
-// One-line and table renderings of a step's change report, shared by `rescan step`, `run` and `batch`.
+// One-line and table renderings of a step's change report, shared by `rescan step`, `run`, `track` and `batch`.
 #include <string>
 
 #include "engine/core/class_table.h"
@@ -9,7 +9,8 @@ namespace rescan::cli {
 
 // "3 moved, 1 appeared, 0 disappeared, 9 unchanged; 4.2 s (propose 2.1, static 0.3, ...)"
 std::string stepSummary(const pipeline::StepRecord& record);
-// One line per moved / appeared / disappeared object: "  moved        chair 12    0.84 m   90.0 deg".
+// One line per moved / appeared / disappeared object, with its places where the record has them:
+// "  moved        chair 12    0.84 m   90.0 deg  from (1.20, -0.35) to (0.62, 0.11)".
 std::string changeTable(const pipeline::StepRecord& record, const ClassTable& classes);
 
 }  // namespace rescan::cli

@@ -3,5 +3,5 @@
 # baseline (baseline.cpp: points::GridIndex).
 rescan_library(rescan_eval
   SOURCES metrics.cpp changes.cpp evaluate.cpp export.cpp baseline.cpp
-  DEPS rescan_core rescan_store rescan_io rescan_points
-  PRIVATE_DEPS nlohmann_json::nlohmann_json TBB::tbb)
+  DEPS rescan_core rescan_store rescan_io rescan_points nlohmann_json::nlohmann_json
+  PRIVATE_DEPS TBB::tbb)

@@ -170,7 +170,9 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
           if (t == truth_changes->end()) throw IoError(scene->truth->string() + ": no entry for step " + std::to_string(step.k));
           // step 1: model uids are the instance ids of the labelled scan 0 (identity)
           const auto* before = step.k == 1 ? nullptr : (prev_map && prev_k == step.k - 1 ? &*prev_map : nullptr);
-          counts.back().changes = scoreChanges(loadReportedChanges(*record), now, before, t->second);
+          const std::vector<ReportedChange> reported = loadReportedChanges(*record, /*keep_unchanged=*/true);
+          counts.back().changes = scoreChanges(reported, now, before, t->second);  // unchanged entries score nothing
+          counts.back().changes->checks = checkChanges(reported, now, before, t->second);
         }
         prev_map = std::move(now);
       }

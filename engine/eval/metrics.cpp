@@ -586,6 +586,7 @@ EvalReport computeReport(std::span<const StepCounts> steps, const MetricParams& 
     sr.metrics.scene = s->scene;
     sr.metrics.k = s->k;
     sr.instances = s->instances;
+    if (s->changes) sr.change_checks = s->changes->checks;
     report.steps.push_back(std::move(sr));
   }
   std::map<int, std::vector<const StepCounts*>> by_k;
@@ -705,6 +706,10 @@ std::string toJson(const EvalReport& report, int indent) {
                                  {"unlabelled", i.unlabelled},
                                  {"iou", i.iou},
                                  {"changed", i.changed}});
+    if (!s.change_checks.empty()) {
+      js["change_checks"] = nlohmann::json::array();
+      for (const auto& c : s.change_checks) js["change_checks"].push_back(changeCheckJson(c));
+    }
     j["steps"].push_back(js);
   }
   j["by_step"] = nlohmann::json::array();

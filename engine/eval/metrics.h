@@ -228,6 +228,7 @@ struct ScopeResult {
 struct StepResult {
   ScopeResult metrics;
   std::vector<InstanceIoU> instances;
+  std::vector<ChangeCheck> change_checks;  // the change report beside the truth (changes.h), when scored
 };
 
 struct EvalReport {

@@ -149,6 +149,84 @@ std::vector<StageTime> meanStageTimes(const BatchResult& batch) {
   return order;
 }
 
+namespace {
+
+const std::vector<eval::ChangeCheck>* changeChecks(const std::optional<eval::EvalReport>& r, const std::string& scene, int k) {
+  if (!r) return nullptr;
+  for (const auto& s : r->steps)
+    if (s.metrics.scene == scene && s.metrics.k == k && !s.change_checks.empty()) return &s.change_checks;
+  return nullptr;
+}
+
+// "(1.23, -0.45, 90°)" or "-".
+std::string placeText(const std::optional<FloorPlace>& p) {
+  if (!p) return "-";
+  char b[96];
+  std::snprintf(b, sizeof b, "(%.2f, %.2f, %ld\u00b0)", p->x, p->z, std::lround(p->yaw_deg));
+  return b;
+}
+
+std::string motionText(double distance, double yaw_deg) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.2f m | %ld\u00b0", distance, std::lround(yaw_deg));
+  return b;
+}
+
+// One step's change list in markdown: the engine's changes, and with the truth the truth's beside them.
+void changeListMarkdown(std::ostringstream& os, const StepRecord& st, const std::vector<eval::ChangeCheck>* checks,
+                        const ClassTable& classes) {
+  if (checks) {
+    os << "| uid | class | engine | from (x, z, yaw) | to (x, z, yaw) | distance | angle | truth | from | to | distance | "
+          "angle | verdict |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+    for (const auto& c : *checks) {
+      os << "| " << (c.uid >= 0 ? std::to_string(c.uid) : "-") << " | " << classes.name(c.class_id) << " | ";
+      if (c.engine) {
+        const bool moved = c.engine->kind == eval::ReportedKind::kMoved || c.engine->kind == eval::ReportedKind::kUnchanged;
+        os << eval::reportedKindName(c.engine->kind) << " | " << placeText(c.engine->from) << " | " << placeText(c.engine->to)
+           << " | " << (moved ? motionText(c.engine->distance, c.engine->yaw_deg) : "- | -") << " | ";
+      } else {
+        os << "not found | - | - | - | - | ";
+      }
+      if (c.truth) {
+        const bool moved = c.truth->kind == eval::ReportedKind::kMoved || c.truth->kind == eval::ReportedKind::kUnchanged;
+        os << eval::reportedKindName(c.truth->kind) << " | " << placeText(c.truth->from) << " | " << placeText(c.truth->to) << " | "
+           << (moved && c.truth->from && c.truth->to ? motionText(c.truth->distance, c.truth->yaw_deg) : "- | -") << " | ";
+      } else {
+        os << (c.instance >= 0 ? "unchanged" : "no GT object") << " | - | - | - | - | ";
+      }
+      const bool ok = c.verdict == eval::ChangeCheck::Verdict::kOk;
+      os << (ok ? "" : "**") << eval::verdictName(c.verdict) << (ok ? "" : "**") << " |\n";
+    }
+    return;
+  }
+  os << "| uid | class | change | from (x, z, yaw) | to (x, z, yaw) | distance | angle |\n| --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& c : st.changes) {
+    if (c.kind == ChangeKind::kUnchanged) continue;
+    os << "| " << c.uid << " | " << classes.name(c.class_id) << " | " << changeKindName(c.kind) << " | " << placeText(c.from) << " | "
+       << placeText(c.to) << " | " << (c.kind == ChangeKind::kMoved ? motionText(c.distance, c.yaw_deg) : "- | -") << " |\n";
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// A step's changes in report.json: the engine's, unchanged ones left out.
+json stepChangesJson(const StepRecord& st, const ClassTable& classes) {
+  json list = json::array();
+  for (const auto& c : st.changes) {
+    if (c.kind == ChangeKind::kUnchanged) continue;
+    json e{{"uid", c.uid}, {"class", c.class_id}, {"class_name", classes.name(c.class_id)},
+           {"change", std::string(changeKindName(c.kind))}, {"distance", c.distance}, {"yaw_deg", c.yaw_deg}};
+    if (c.from) e["from"] = eval::floorPlaceJson(*c.from);
+    if (c.to) e["to"] = eval::floorPlaceJson(*c.to);
+    list.push_back(std::move(e));
+  }
+  return list;
+}
+
+}  // namespace
+
 std::string reportJson(const ReportInput& in) {
   json j;
   j["format"] = "rescan-report";
@@ -202,8 +280,18 @@ std::string reportJson(const ReportInput& in) {
           appeared += c.kind == ChangeKind::kAppeared;
           disappeared += c.kind == ChangeKind::kDisappeared;
         }
-        steps.push_back({{"k", st.k}, {"seconds", st.seconds}, {"stages", times}, {"moved", moved},
-                         {"appeared", appeared}, {"disappeared", disappeared}});
+        json e_step{{"k", st.k}, {"seconds", st.seconds}, {"stages", times}, {"moved", moved},
+                    {"appeared", appeared}, {"disappeared", disappeared}, {"changes", stepChangesJson(st, in.classes)}};
+        if (const auto* checks = changeChecks(in.ours, s.scene, st.k)) {
+          json list = json::array();
+          for (const auto& c : *checks) {
+            json cj = eval::changeCheckJson(c);
+            cj["class_name"] = in.classes.name(c.class_id);
+            list.push_back(std::move(cj));
+          }
+          e_step["change_checks"] = std::move(list);
+        }
+        steps.push_back(std::move(e_step));
       }
       e["steps"] = steps;
       e["resumed_steps"] = s.result.resumed;
@@ -289,6 +377,26 @@ std::string reportMarkdown(const ReportInput& in) {
     if (i < in.pictures.size())
       for (const auto& p : in.pictures[i]) os << "[" << std::filesystem::path(p).filename().string() << "](" << p << ") ";
     os << "|\n";
+  }
+
+  os << "\n## Changes\n\nPer step, every object the engine found moved, appeared or disappeared since the step before: "
+        "from and to are the object's place on the floor (x, z in metres; yaw in degrees, relative to the object's "
+        "orientation in the scan that first showed it), distance and angle the move between them (docs/run_format.md). "
+        "With truth.json the truth's change of the matched object is beside it (its yaw is the whole pose's), and "
+        "**missed**, **false** and **wrong kind** mark the disagreements (docs/eval_format.md).\n";
+  for (const auto& s : b.scenes) {
+    if (!s.ok) continue;
+    for (const auto& st : s.result.steps) {
+      const auto* checks = changeChecks(in.ours, s.scene, st.k);
+      const bool any = checks || std::any_of(st.changes.begin(), st.changes.end(),
+                                             [](const ObjectChange& c) { return c.kind != ChangeKind::kUnchanged; });
+      os << "\n### " << s.scene << " step " << st.k << "\n\n";
+      if (!any) {
+        os << "Nothing moved, appeared or disappeared.\n";
+        continue;
+      }
+      changeListMarkdown(os, st, checks, in.classes);
+    }
   }
 
   os << "\n## Time\n\n| stage | mean seconds per step |\n| --- | --- |\n";

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/core/class_table.h"
 #include "engine/eval/metrics.h"
 #include "engine/pipeline/batch.h"
 
@@ -34,6 +35,7 @@ struct ReportInput {
   std::vector<std::vector<std::string>> pictures;
   std::string by_step_plot;  // the writeByStepPlot picture relative to the report's folder (empty: none)
   std::optional<ReportShard> shard;  // a shard's report: recorded as "shard" in the JSON
+  ClassTable classes = ClassTable::nyu40();  // names of the classes in the change lists
   int merged_shards = 0;             // > 0: the report merges this many shards' (shards.h)
 };
 

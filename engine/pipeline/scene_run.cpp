@@ -12,6 +12,7 @@
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
 #include "engine/core/log.h"
+#include "engine/eval/changes.h"
 #include "engine/io/ply.h"
 #include "engine/points/distinct.h"
 #include "engine/points/room_check.h"
@@ -30,6 +31,7 @@ stdfs::path sceneRecordPath(const stdfs::path& out, const std::string& scene, in
   return out / scene / "steps" / (scene + "_" + std::to_string(k) + ".json");
 }
 stdfs::path sceneModelPath(const stdfs::path& out, const std::string& scene) { return out / scene / "model"; }
+
 
 std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   json j;
@@ -55,12 +57,15 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   j["stages"] = stages;
   json changes = json::array();
   for (const auto& c : r.changes) {
-    changes.push_back({{"uid", c.uid},
-                       {"class", c.class_id},
-                       {"class_name", classes.name(c.class_id)},
-                       {"change", std::string(changeKindName(c.kind))},
-                       {"distance", c.distance},
-                       {"yaw_deg", c.yaw_deg}});
+    json e = {{"uid", c.uid},
+              {"class", c.class_id},
+              {"class_name", classes.name(c.class_id)},
+              {"change", std::string(changeKindName(c.kind))},
+              {"distance", c.distance},
+              {"yaw_deg", c.yaw_deg}};
+    if (c.from) e["from"] = eval::floorPlaceJson(*c.from);
+    if (c.to) e["to"] = eval::floorPlaceJson(*c.to);
+    changes.push_back(std::move(e));
   }
   j["changes"] = changes;
   return j.dump(2) + "\n";
@@ -96,6 +101,8 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
                 : ChangeKind::kUnchanged;
       oc.distance = c.at("distance").get<double>();
       oc.yaw_deg = c.at("yaw_deg").get<double>();
+      oc.from = eval::floorPlaceIn(c, "from");
+      oc.to = eval::floorPlaceIn(c, "to");
       r.changes.push_back(oc);
     }
     return r;
@@ -141,8 +148,9 @@ std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::p
   for (int k = 0; k <= last; ++k) {
     const PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(),
                                                {.frame = params.frame, .require_labels = true});
-    PointCloud gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
-    const bool has_gt = gt.hasClasses() && gt.hasInstances() && gt.size() == pred.size();
+    PointCloud gt;
+    if (params.truth_pictures) gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
+    const bool has_gt = params.truth_pictures && gt.hasClasses() && gt.hasInstances() && gt.size() == pred.size();
     StepPictureSpec spec;
     spec.step = k;
     spec.prediction = &pred;

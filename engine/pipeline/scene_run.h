@@ -85,6 +85,9 @@ struct SceneRunParams {
   // one opened for rendering when the kernels run on the CPU). No Vulkan device: a warning, no pictures.
   bool pictures = true;
   int picture_width = 800, picture_height = 600;  // pixels per picture
+  // The truth and errors pictures from the scans' own labels where they have them; false: never (the
+  // scans of `rescan track` are the user's, whatever labels they carry are not a ground truth).
+  bool truth_pictures = true;
   // Called as each stage of every step starts (progress displays); see SceneProgress::text().
   std::function<void(const SceneProgress&)> progress;
 };

@@ -106,7 +106,9 @@ std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, cons
     std::int32_t cls = 0;
     if (!dynamicClass(before_model, b.uid, cls)) continue;
     ObjectChange c{.uid = b.uid, .class_id = cls};
+    c.from = FloorPlace::of(b.pose);
     if (const Placement* a = after.find(b.uid)) {
+      c.to = FloorPlace::of(a->pose);
       c.distance = b.pose.floorDistanceTo(a->pose);
       c.yaw_deg = arrange::yawDelta(b.pose, a->pose) * 180.0 / std::numbers::pi;
       c.kind = unmoved(b, *a, params) ? ChangeKind::kUnchanged : ChangeKind::kMoved;
@@ -118,7 +120,7 @@ std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, cons
   for (const Placement& a : after.placements) {
     std::int32_t cls = 0;
     if (before.find(a.uid) || !dynamicClass(after_model, a.uid, cls)) continue;
-    out.push_back({.uid = a.uid, .class_id = cls, .kind = ChangeKind::kAppeared});
+    out.push_back({.uid = a.uid, .class_id = cls, .kind = ChangeKind::kAppeared, .to = FloorPlace::of(a.pose)});
   }
   std::sort(out.begin(), out.end(), [](const ObjectChange& x, const ObjectChange& y) { return x.uid < y.uid; });
   return out;

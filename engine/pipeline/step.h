@@ -13,6 +13,7 @@
 // geometry alone.
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -24,6 +25,7 @@
 #include "engine/arrange/static_structure.h"
 #include "engine/arrange/stay.h"
 #include "engine/core/model.h"
+#include "engine/core/motion.h"
 #include "engine/core/point_cloud.h"
 #include "engine/propose/propose.h"
 #include "engine/transfer/label_fill.h"
@@ -75,8 +77,10 @@ struct StepParams {
   transfer::UpdateParams update;
   bool update_enabled = true;       // geometry fusion and new objects (off: the model keeps its geometry)
   bool keep_unmoved_labels = true;  // see the header comment; needs StepInput::previous_scan
-  double unmoved_distance = 0.03;   // metres on the floor: closer to the previous pose counts as unmoved
-  double unmoved_yaw = 0.0873;      // radians (5 degrees)
+  // Closer to the previous pose than both counts as unmoved (metres on the floor, radians): the change
+  // report's "moved" (MotionTolerance, engine/core/motion.h), whose defaults these are.
+  double unmoved_distance = MotionTolerance{}.distance;
+  double unmoved_yaw = MotionTolerance{}.yaw;
   // Scan density (docs/stages.md, "Scan density"): the radii that link scan points to one another grow with
   // the scan's median point spacing s, so that a 2-3 cm scan is linked as a 1 cm one is: label fill's
   // grow_link and new objects' component_radius become max(their value, link_spacings * s). 0: as given.
@@ -94,13 +98,17 @@ struct StepInput {
 enum class ChangeKind { kUnchanged, kMoved, kAppeared, kDisappeared };
 std::string_view changeKindName(ChangeKind kind);  // "unchanged", "moved", "appeared", "disappeared"
 
-// What a person re-scanning a room wants to know first: every object that moved, appeared or disappeared.
+// What a person re-scanning a room wants to know first: every object that moved, appeared or disappeared,
+// from where to where. Positions are the object frame's origin (the x-z centroid of the object's points in
+// the scan that first showed it), yaws are relative to the object's orientation then.
 struct ObjectChange {
   std::int32_t uid = 0;
   std::int32_t class_id = 0;
   ChangeKind kind = ChangeKind::kUnchanged;
-  double distance = 0.0;   // metres on the floor between the previous and the new pose (moved)
-  double yaw_deg = 0.0;    // degrees of rotation about +Y, in (-180, 180] (moved)
+  double distance = 0.0;   // metres on the floor between the previous and the new pose (moved, unchanged)
+  double yaw_deg = 0.0;    // degrees of rotation about +Y, in (-180, 180] (moved, unchanged)
+  std::optional<FloorPlace> from;  // the previous pose (moved, unchanged, disappeared); absent in old records
+  std::optional<FloorPlace> to;    // the new pose (moved, unchanged, appeared); absent in old records
 };
 
 struct StageTime {

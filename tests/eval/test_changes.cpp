@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
@@ -159,6 +161,93 @@ TEST(Changes, StepRecordChanges) {
   EXPECT_EQ(c[1].kind, ReportedKind::kAppeared);
   fs::writeFileAtomic(dir / "bad.json", R"({"changes": [{"uid": 1, "change": "teleported"}]})");
   EXPECT_THROW(loadReportedChanges(dir / "bad.json"), IoError);
+}
+
+TEST(Changes, StepRecordPlacesAreOptional) {
+  // A record written before from / to existed reads as before; a new one gives both places.
+  const auto dir = fixtures::freshDir();
+  fs::writeFileAtomic(dir / "old.json", R"({"changes": [{"uid": 1, "class": 5, "change": "moved", "distance": 0.5, "yaw_deg": 10}]})");
+  const auto old_changes = loadReportedChanges(dir / "old.json");
+  ASSERT_EQ(old_changes.size(), 1u);
+  EXPECT_EQ(old_changes[0].class_id, 5);
+  EXPECT_DOUBLE_EQ(old_changes[0].distance, 0.5);
+  EXPECT_FALSE(old_changes[0].from.has_value());
+  EXPECT_FALSE(old_changes[0].to.has_value());
+  fs::writeFileAtomic(dir / "new.json", R"({"changes": [{"uid": 1, "change": "moved", "from": {"x": 1, "z": 2, "yaw_deg": 0},
+                                            "to": {"x": 1.5, "z": 2, "yaw_deg": 10}},
+                                            {"uid": 2, "change": "unchanged", "from": {"x": 0, "z": 0, "yaw_deg": 0}}]})");
+  const auto both = loadReportedChanges(dir / "new.json", /*keep_unchanged=*/true);
+  ASSERT_EQ(both.size(), 2u);
+  ASSERT_TRUE(both[0].from && both[0].to);
+  EXPECT_EQ(*both[0].to, (FloorPlace{1.5, 2, 10}));
+  EXPECT_EQ(both[1].kind, ReportedKind::kUnchanged);
+  fs::writeFileAtomic(dir / "bad.json", R"({"changes": [{"uid": 1, "change": "moved", "to": {"x": 1}}]})");
+  EXPECT_THROW(loadReportedChanges(dir / "bad.json"), IoError);
+}
+
+// A truth.json pose: yaw (degrees) about +Y, then (x, 0, z); 16 numbers row-major.
+std::string poseJson(double x, double z, double yaw_deg) {
+  const double a = yaw_deg * 3.14159265358979323846 / 180.0, c = std::cos(a), s = std::sin(a);
+  char b[256];
+  std::snprintf(b, sizeof b, "[%.17g, 0, %.17g, %.17g, 0, 1, 0, 0, %.17g, 0, %.17g, %.17g, 0, 0, 0, 1]", c, s, x, -s, c, z);
+  return b;
+}
+
+TEST(Changes, CheckSetsTheTruthBesideEachReportAndFlagsTheDisagreements) {
+  // Truth of step 1: 2 moved from (1, 1) to (2, 1) turning 90 degrees, 3 moved 1 m, 4 removed, 8 new, 5 moved
+  // 1 cm (unchanged within the tolerance). The engine: uid 2 moved (ok), 3 unchanged (missed), 5 moved
+  // (false), 4 moved (wrong kind: it was removed); nothing on 8's points (missed, not found).
+  const auto dir = fixtures::freshDir();
+  const std::string truth = R"({"steps": [
+    {"k": 0, "objects": [{"instance": 2, "class": 5, "pose": )" + poseJson(1, 1, 0) + R"(}, {"instance": 3, "class": 5, "pose": )" +
+                            poseJson(0, 0, 0) + R"(}, {"instance": 4, "class": 7, "pose": )" + poseJson(3, 3, 0) +
+                            R"(}, {"instance": 5, "class": 7, "pose": )" + poseJson(4, 4, 0) + R"(}], "changes": []},
+    {"k": 1, "objects": [{"instance": 2, "class": 5, "pose": )" + poseJson(2, 1, 90) + R"(}, {"instance": 3, "class": 5, "pose": )" +
+                            poseJson(1, 0, 0) + R"(}, {"instance": 5, "class": 7, "pose": )" + poseJson(4.01, 4, 0) +
+                            R"(}, {"instance": 8, "class": 39, "pose": )" + poseJson(5, 5, 0) + R"(}],
+     "changes": [{"instance": 2, "type": "moved", "distance": 1.0, "yaw_deg": 90},
+                 {"instance": 3, "type": "moved", "distance": 1.0, "yaw_deg": 0},
+                 {"instance": 4, "type": "removed"}, {"instance": 8, "type": "new"},
+                 {"instance": 5, "type": "moved", "distance": 0.01, "yaw_deg": 0}]}]})";
+  fs::writeFileAtomic(dir / "truth.json", truth);
+  const TruthChanges t = loadTruthChanges(dir / "truth.json").at(1);
+  ASSERT_EQ(t.details.size(), 5u);  // by instance: 2, 3, 4, 5, 8
+  EXPECT_EQ(t.details[0].kind, ReportedKind::kMoved);
+  ASSERT_TRUE(t.details[0].from && t.details[0].to);
+  EXPECT_NEAR(t.details[0].from->x, 1.0, 1e-9);
+  EXPECT_NEAR(t.details[0].to->x, 2.0, 1e-9);
+  EXPECT_NEAR(t.details[0].yaw_deg, 90.0, 1e-6);
+  EXPECT_EQ(t.details[2].kind, ReportedKind::kDisappeared);
+  EXPECT_FALSE(t.details[2].to.has_value());
+  EXPECT_EQ(t.details[3].kind, ReportedKind::kUnchanged);  // 1 cm
+  EXPECT_EQ(t.details[4].kind, ReportedKind::kAppeared);
+  EXPECT_FALSE(t.details[4].from.has_value());
+
+  const std::vector<ReportedChange> report{
+      {.uid = 2, .kind = ReportedKind::kMoved, .class_id = 5, .distance = 0.98, .yaw_deg = 88, .from = FloorPlace{1, 1, 0}, .to = FloorPlace{1.98, 1, 88}},
+      {.uid = 3, .kind = ReportedKind::kUnchanged, .class_id = 5},
+      {.uid = 4, .kind = ReportedKind::kMoved, .class_id = 7},
+      {.uid = 5, .kind = ReportedKind::kMoved, .class_id = 7},
+      {.uid = 6, .kind = ReportedKind::kUnchanged, .class_id = 7}};
+  const std::map<std::int32_t, std::int32_t> now{{2, 2}, {3, 3}, {4, 4}, {5, 5}, {6, 6}};
+  const std::vector<ChangeCheck> checks = checkChanges(report, now, nullptr, t);
+  ASSERT_EQ(checks.size(), 5u);
+  using V = ChangeCheck::Verdict;
+  EXPECT_EQ(checks[0].verdict, V::kOk);
+  ASSERT_TRUE(checks[0].truth && checks[0].engine);
+  EXPECT_NEAR(checks[0].truth->to->x, checks[0].engine->to->x, 0.05);
+  EXPECT_EQ(checks[1].verdict, V::kMissed);
+  EXPECT_EQ(checks[1].uid, 3);
+  EXPECT_EQ(checks[2].verdict, V::kWrongKind);
+  EXPECT_EQ(checks[2].truth->kind, ReportedKind::kDisappeared);
+  EXPECT_EQ(checks[3].verdict, V::kFalse);
+  EXPECT_EQ(checks[4].verdict, V::kMissed);
+  EXPECT_EQ(checks[4].instance, 8);
+  EXPECT_FALSE(checks[4].engine.has_value());
+  EXPECT_EQ(verdictName(V::kWrongKind), "wrong kind");
+  // The same tolerance as the engine's: the 1 cm move is unchanged, a 4 cm one would be moved.
+  EXPECT_FALSE(TruthChangeParams{}.moved.moved(0.01, 0.0));
+  EXPECT_TRUE(TruthChangeParams{}.moved.moved(0.04, 0.0));
 }
 
 // n points of GT instance g predicted as p (class 5 throughout).

@@ -107,6 +107,50 @@ TEST(SceneRun, RemovedObjectsAreReportedDisappeared) {
     EXPECT_EQ(model.arrangements.back().find(uid), nullptr) << uid;
 }
 
+// The change report a person reads first: every object found moved is listed from where to where, and
+// set beside the truth (eval's change checks) it went where truth.json moved it. Engine places are the
+// object frame's origin (the x-z centroid of its first points), the truth's the template's origin (below
+// the footprint centre): they differ by that offset, turned with the object, so positions are compared
+// within 0.3 m and the move's distance within 0.1 m. The turn is compared for chairs only (within 10
+// degrees): desks, tables and lamps look the same turned by 180 degrees or any angle, so their yaw is the
+// engine's choice.
+TEST(SceneRun, MovedObjectsAreListedFromWhereTheTruthHadThemToWhereItMovedThem) {
+  const Shared& s = shared();
+  const eval::EvalReport report = eval::evaluateDataset(s.root, s.out);  // the step records beside the predictions
+  std::size_t ok_moves = 0, ok_chair_moves = 0, lines = 0;
+  for (const auto& step : report.steps) {
+    const StepRecord& rec = s.run.steps.at(static_cast<std::size_t>(step.metrics.k - 1));
+    for (const ObjectChange& c : rec.changes) {
+      EXPECT_EQ(c.from.has_value(), c.kind != ChangeKind::kAppeared) << "uid " << c.uid;
+      EXPECT_EQ(c.to.has_value(), c.kind != ChangeKind::kDisappeared) << "uid " << c.uid;
+      if (c.from && c.to) EXPECT_NEAR(std::hypot(c.to->x - c.from->x, c.to->z - c.from->z), c.distance, 1e-9);
+    }
+    for (const eval::ChangeCheck& c : step.change_checks) {
+      ++lines;
+      if (c.verdict != eval::ChangeCheck::Verdict::kOk || !c.engine || c.engine->kind != eval::ReportedKind::kMoved) continue;
+      ASSERT_TRUE(c.truth && c.truth->from && c.truth->to && c.engine->from && c.engine->to);
+      ++ok_moves;
+      EXPECT_NEAR(c.engine->distance, c.truth->distance, 0.1) << "uid " << c.uid;
+      if (c.class_id == 5) {
+        ++ok_chair_moves;
+        EXPECT_LT(std::abs(std::remainder(c.engine->yaw_deg - c.truth->yaw_deg, 360.0)), 10.0) << "uid " << c.uid;
+      }
+      EXPECT_LT(std::hypot(c.engine->from->x - c.truth->from->x, c.engine->from->z - c.truth->from->z), 0.3) << "uid " << c.uid;
+      EXPECT_LT(std::hypot(c.engine->to->x - c.truth->to->x, c.engine->to->z - c.truth->to->z), 0.3) << "uid " << c.uid;
+    }
+    // Every true change of the step is on a line of the list (found, missed or of another kind).
+    const auto truth = eval::loadTruthChanges(*s.ds.scenes.at(0).truth).at(step.metrics.k);
+    for (const std::int32_t id : truth.moved) {
+      const bool listed = std::any_of(step.change_checks.begin(), step.change_checks.end(),
+                                      [&](const eval::ChangeCheck& c) { return c.instance == id && c.truth; });
+      EXPECT_TRUE(listed) << "step " << step.metrics.k << ": instance " << id << " moved and is not in the list";
+    }
+  }
+  EXPECT_GE(ok_moves, 2u) << "the tiny scene of seed 1 has moves the engine finds";
+  EXPECT_GE(ok_chair_moves, 1u);
+  EXPECT_GE(lines, ok_moves);
+}
+
 // The same scene from scans without normals (ScanNet and 3RScan label files have none): the step estimates
 // them and says so, and every metric stays within 0.01 of the run with the scanner's normals.
 TEST(SceneRun, ScansWithoutNormalsScoreAsWithThem) {
@@ -184,8 +228,9 @@ TEST(SceneRun, StepRecordRoundTrips) {
   r.device = "cpu";
   r.seconds = 1.5;
   r.times = {{"propose", 1.0}, {"arrange", 0.5}};
-  r.changes = {{.uid = 3, .class_id = 5, .kind = ChangeKind::kMoved, .distance = 0.8, .yaw_deg = 90.0},
-               {.uid = 4, .class_id = 7, .kind = ChangeKind::kDisappeared}};
+  r.changes = {{.uid = 3, .class_id = 5, .kind = ChangeKind::kMoved, .distance = 0.8, .yaw_deg = 90.0,
+                .from = FloorPlace{1.0, 2.0, 0.0}, .to = FloorPlace{1.8, 2.0, 90.0}},
+               {.uid = 4, .class_id = 7, .kind = ChangeKind::kDisappeared, .from = FloorPlace{-1.0, 0.5, 30.0}}};
   r.points = 10;
   r.spacing = 0.025;
   r.stayed = 4;
@@ -199,9 +244,24 @@ TEST(SceneRun, StepRecordRoundTrips) {
   ASSERT_EQ(back.changes.size(), 2u);
   EXPECT_EQ(back.changes[0].kind, ChangeKind::kMoved);
   EXPECT_DOUBLE_EQ(back.changes[0].distance, 0.8);
+  EXPECT_EQ(back.changes[0].from, r.changes[0].from);
+  EXPECT_EQ(back.changes[0].to, r.changes[0].to);
   EXPECT_EQ(back.changes[1].kind, ChangeKind::kDisappeared);
+  EXPECT_EQ(back.changes[1].from, r.changes[1].from);
+  EXPECT_FALSE(back.changes[1].to.has_value());
   EXPECT_EQ(back.times.size(), 2u);
   EXPECT_EQ(back.options, r.options);
+  // A record of an earlier version (no spacing, stayed, from or to) still reads, so its run resumes.
+  const StepRecord old = parseStepRecord(R"({"format": "rescan-step", "version": 1, "scene": "s", "k": 1, "scan": "s_1.ply",
+    "device": "cpu", "seconds": 2, "points": 10, "static_points": 4, "labelled_points": 9, "kept_points": 3, "objects": 5,
+    "oracle_static_mask": false, "stages": [{"stage": "propose", "seconds": 1}],
+    "changes": [{"uid": 6, "class": 5, "class_name": "chair", "change": "moved", "distance": 0.7, "yaw_deg": 12}]})",
+                                         "old.json");
+  ASSERT_EQ(old.changes.size(), 1u);
+  EXPECT_EQ(old.changes[0].kind, ChangeKind::kMoved);
+  EXPECT_DOUBLE_EQ(old.changes[0].distance, 0.7);
+  EXPECT_FALSE(old.changes[0].from.has_value());
+  EXPECT_FALSE(old.changes[0].to.has_value());
   EXPECT_THROW(parseStepRecord("{\"format\": \"other\"}", "bad.json"), IoError);
   EXPECT_THROW(parseStepRecord("not json", "bad.json"), IoError);
 }
