@@ -157,9 +157,9 @@ std::vector<Rgb> errorColors(std::span<const ErrorKind> kinds) {
 
 std::map<std::int32_t, ChangeKind> changesBetween(const Arrangement* previous, const Arrangement& current,
                                                   const ChangeParams& params) {
-  if (!(params.move_distance >= 0.0) || !(params.move_angle >= 0.0))
-    throw InvalidArgument("changesBetween: thresholds must be >= 0 (move_distance " +
-                          std::to_string(params.move_distance) + ", move_angle " + std::to_string(params.move_angle) + ")");
+  if (!(params.moved.distance >= 0.0) || !(params.moved.yaw >= 0.0))
+    throw InvalidArgument("changesBetween: thresholds must be >= 0 (distance " + std::to_string(params.moved.distance) +
+                          ", yaw " + std::to_string(params.moved.yaw) + ")");
   std::map<std::int32_t, ChangeKind> out;
   for (const Placement& p : current.placements) {
     if (previous == nullptr) {
@@ -168,7 +168,7 @@ std::map<std::int32_t, ChangeKind> changesBetween(const Arrangement* previous, c
     }
     const Placement* q = previous->find(p.uid);
     if (q == nullptr) out[p.uid] = ChangeKind::kNew;
-    else if (p.pose.floorDistanceTo(q->pose) > params.move_distance || p.pose.rotationAngleTo(q->pose) > params.move_angle)
+    else if (params.moved.moved(q->pose, p.pose))
       out[p.uid] = ChangeKind::kMoved;
     else out[p.uid] = ChangeKind::kUnchanged;
   }
@@ -228,10 +228,19 @@ std::vector<LegendEntry> errorLegend() {
   return out;
 }
 
+Rgb movedGhostColor() {
+  const Rgb m = changeColor(ChangeKind::kMoved);
+  Rgb g;
+  for (int c = 0; c < 3; ++c) g[c] = static_cast<std::uint8_t>(std::lround(0.3 * m[c] + 0.7 * 250.0));
+  return g;
+}
+
 std::vector<LegendEntry> changesLegend() {
   std::vector<LegendEntry> out;
-  for (ChangeKind k : {ChangeKind::kUnchanged, ChangeKind::kMoved, ChangeKind::kNew, ChangeKind::kRemoved})
+  for (ChangeKind k : {ChangeKind::kUnchanged, ChangeKind::kMoved, ChangeKind::kNew, ChangeKind::kRemoved}) {
     out.push_back({changeColor(k), std::string(changeKindName(k))});
+    if (k == ChangeKind::kMoved) out.push_back({movedGhostColor(), "moved: old place"});
+  }
   return out;
 }
 

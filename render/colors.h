@@ -11,6 +11,7 @@
 
 #include "engine/core/class_table.h"
 #include "engine/core/model.h"
+#include "engine/core/motion.h"
 #include "engine/core/point_cloud.h"
 
 namespace rescan::render {
@@ -59,14 +60,15 @@ std::vector<Rgb> errorColors(std::span<const ErrorKind> kinds);
 // What happened to each uid between two arrangements of a TemporalModel.
 enum class ChangeKind : std::uint8_t { kUnchanged, kMoved, kNew, kRemoved };
 struct ChangeParams {
-  double move_distance = 0.05;   // metres on the floor plane (x-z) above which a placement moved
-  double move_angle = 0.0873;    // radians (5 degrees) of relative rotation above which it moved
+  // "Moved": the step records' own tolerance (engine/core/motion.h), so the picture shows what they report.
+  MotionTolerance moved;
 };
 // Per uid of `current` or `previous`: kNew (only in current), kRemoved (only in previous), kMoved or
 // kUnchanged. `previous` == nullptr (the first step): every uid of current is kUnchanged.
 std::map<std::int32_t, ChangeKind> changesBetween(const Arrangement* previous, const Arrangement& current,
                                                   const ChangeParams& params = {});
 Rgb changeColor(ChangeKind kind);
+Rgb movedGhostColor();  // a moved object's old place: the moved colour faded towards white
 // Per point: the change of the point's instance uid (kNoLabelColor when the uid is not in `changes`).
 std::vector<Rgb> changeColors(const PointCloud& cloud, const std::map<std::int32_t, ChangeKind>& changes);
 
@@ -80,7 +82,7 @@ struct LegendEntry {
   bool operator==(const LegendEntry&) const = default;
 };
 std::vector<LegendEntry> errorLegend();    // correct, wrong instance, wrong class, missed, no GT
-std::vector<LegendEntry> changesLegend();  // unchanged, moved, new, removed
+std::vector<LegendEntry> changesLegend();  // unchanged, moved, moved: old place, new, removed
 // The classes present in `cloud`, most points first (ties by id), at most `max_entries`.
 std::vector<LegendEntry> semanticLegend(const PointCloud& cloud, const ClassTable& classes, std::size_t max_entries = 12);
 

@@ -47,6 +47,17 @@ void fillRect(Image& image, int x, int y, int w, int h, Rgb color) {
     }
 }
 
+void drawLine(Image& image, double x0, double y0, double x1, double y1, Rgb color, int width) {
+  const double len = std::hypot(x1 - x0, y1 - y0);
+  const int n = std::max(1, static_cast<int>(std::ceil(2 * len)));
+  const int half = width / 2;
+  for (int i = 0; i <= n; ++i) {
+    const double t = static_cast<double>(i) / n;
+    fillRect(image, static_cast<int>(std::lround(x0 + t * (x1 - x0))) - half, static_cast<int>(std::lround(y0 + t * (y1 - y0))) - half,
+             width, width, color);
+  }
+}
+
 void blit(Image& dst, const Image& src, int x, int y) {
   if (src.empty() || dst.empty()) return;
   const int x0 = std::max(0, x), y0 = std::max(0, y);

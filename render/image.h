@@ -26,6 +26,8 @@ Image makeImage(int width, int height, Rgb fill = {255, 255, 255});
 // Sets pixels of [x, x + w) x [y, y + h), clipped to the image.
 void fillRect(Image& image, int x, int y, int w, int h, Rgb color);
 
+// A line about `width` pixels wide from (x0, y0) to (x1, y1) (squares stamped every half pixel), clipped.
+void drawLine(Image& image, double x0, double y0, double x1, double y1, Rgb color, int width = 2);
 // Copies `src` with its top-left corner at (x, y) of `dst`, clipped to `dst`.
 void blit(Image& dst, const Image& src, int x, int y);
 

@@ -11,16 +11,6 @@
 namespace rescan::render {
 namespace {
 
-// A line of width about 2 pixels from (x0, y0) to (x1, y1) (sampled every half pixel).
-void line(Image& im, double x0, double y0, double x1, double y1, Rgb c) {
-  const double len = std::hypot(x1 - x0, y1 - y0);
-  const int n = std::max(1, static_cast<int>(std::ceil(2 * len)));
-  for (int i = 0; i <= n; ++i) {
-    const double t = static_cast<double>(i) / n;
-    fillRect(im, static_cast<int>(std::lround(x0 + t * (x1 - x0))) - 1, static_cast<int>(std::lround(y0 + t * (y1 - y0))) - 1, 2, 2, c);
-  }
-}
-
 std::string label(double v) {
   char b[32];
   if (std::abs(v - std::round(v)) < 1e-9) std::snprintf(b, sizeof b, "%.0f", v);
@@ -74,7 +64,7 @@ Image plotPanels(std::span<const PlotPanel> panels, const PlotParams& p) {
         if (std::isnan(s.values[j])) continue;
         const double ax = px(panel.x[j]), ay = py(s.values[j]);
         fillRect(im, static_cast<int>(std::lround(ax)) - 3, static_cast<int>(std::lround(ay)) - 3, 6, 6, s.color);
-        if (j + 1 < s.values.size() && !std::isnan(s.values[j + 1])) line(im, ax, ay, px(panel.x[j + 1]), py(s.values[j + 1]), s.color);
+        if (j + 1 < s.values.size() && !std::isnan(s.values[j + 1])) drawLine(im, ax, ay, px(panel.x[j + 1]), py(s.values[j + 1]), s.color);
       }
       fillRect(im, legend_x, oy + p.panel_height - 18, 12, 4, s.color);
       legend_x += 16 + drawText(im, legend_x + 16, oy + p.panel_height - 24, s.name, 12.f) + 12;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 
 #include "engine/core/error.h"
 #include "render/png.h"
@@ -75,6 +76,75 @@ const Arrangement* previousOf(const TemporalModel& model, const Arrangement& cur
 
 }  // namespace
 
+namespace {
+
+MoveArrow moveArrow(const ObjectModel& o, const Pose& before, const Pose& after) {
+  const Vec3f mid = boundsOf(o.geometry.positions).center();
+  return {before.apply(mid), after.apply(mid), before.floorDistanceTo(after), yawDelta(before, after) * 180.0 / std::numbers::pi};
+}
+
+// The arrow from the old place to the new one, and "0.74 m, -85°" beside its middle.
+void drawMoveArrow(Image& im, const Camera& cam, const MoveArrow& a) {
+  const Vec3f p = cam.project(a.from), q = cam.project(a.to);
+  if (!p.allFinite() || !q.allFinite()) return;
+  const Rgb dark{120, 60, 0};
+  const int width = std::max(2, im.height / 250);
+  drawLine(im, p.x(), p.y(), q.x(), q.y(), dark, width);
+  const double dx = q.x() - p.x(), dy = q.y() - p.y(), len = std::hypot(dx, dy);
+  if (len > 1.0) {
+    const double head = std::min(0.35 * len, std::max(8.0, im.height / 50.0));
+    for (const double turn : {0.45, -0.45}) {
+      const double c = std::cos(turn), s = std::sin(turn);
+      const double ux = -(dx * c - dy * s) / len, uy = -(dx * s + dy * c) / len;
+      drawLine(im, q.x(), q.y(), q.x() + head * ux, q.y() + head * uy, dark, width);
+    }
+  }
+  char text[64];
+  std::snprintf(text, sizeof text, "%.2f m, %ld\u00b0", a.distance, std::lround(a.yaw_deg));
+  const float fh = std::clamp(static_cast<float>(im.height) / 40.f, 9.f, 32.f);
+  const int tx = static_cast<int>(std::lround(0.5 * (p.x() + q.x()))) + 4, ty = static_cast<int>(std::lround(0.5 * (p.y() + q.y())));
+  const int tw = textWidth(text, fh);
+  if (tw > 0) fillRect(im, tx - 2, ty - 1, tw + 4, static_cast<int>(fh * 1.2f) + 2, {255, 250, 240});
+  drawText(im, tx, ty, text, fh, dark);
+}
+
+}  // namespace
+
+ChangesScene changesScene(const TemporalModel& model, const Arrangement& current, const ChangeParams& params) {
+  const Arrangement* prev = previousOf(model, current);
+  const auto changes = changesBetween(prev, current, params);
+  ChangesScene out;
+  out.cloud = placedModel(model, current);
+  out.colors = changeColors(out.cloud, changes);
+  if (prev == nullptr) return out;
+  Arrangement removed, ghosts;
+  removed.step = ghosts.step = prev->step;
+  for (const Placement& q : prev->placements) {
+    const Placement* now = current.find(q.uid);
+    if (now == nullptr) {
+      removed.placements.push_back(q);
+    } else if (changes.at(q.uid) == ChangeKind::kMoved) {
+      ghosts.placements.push_back(q);
+      if (const ObjectModel* o = model.find(q.uid)) out.arrows.push_back(moveArrow(*o, q.pose, now->pose));
+    }
+  }
+  if (!removed.placements.empty()) {  // concatenate keeps only the attributes both clouds have
+    const PointCloud gone = placedModel(model, removed);
+    const std::vector<Rgb> gone_colors = changeColors(gone, changes);
+    out.cloud = concatenate(out.cloud, gone);
+    out.colors.insert(out.colors.end(), gone_colors.begin(), gone_colors.end());
+  }
+  if (!ghosts.placements.empty()) {
+    out.cloud = concatenate(out.cloud, placedModel(model, ghosts));
+    out.colors.resize(out.cloud.size(), movedGhostColor());
+  }
+  return out;
+}
+
+void drawMoveArrows(Image& image, const Camera& camera, std::span<const MoveArrow> arrows) {
+  for (const MoveArrow& a : arrows) drawMoveArrow(image, camera, a);
+}
+
 StepPictures renderStepPictures(OffscreenRenderer& renderer, const StepInput& in, const StepPicturesParams& params) {
   if (in.prediction == nullptr || in.prediction->empty())
     throw InvalidArgument("renderStepPictures: step " + std::to_string(in.step) + ": no prediction cloud");
@@ -120,18 +190,14 @@ StepPictures renderStepPictures(OffscreenRenderer& renderer, const StepInput& in
   if (arrangement != nullptr) {
     const PointCloud placed = placedModel(*in.model, *arrangement);
     if (!placed.empty()) put(StepPicture::kModel, renderer.renderCloud(placed, instanceColors(placed, dim), cam, rp));
-    const Arrangement* prev = previousOf(*in.model, *arrangement);
-    const auto changes = changesBetween(prev, *arrangement, params.changes);
-    // Removed objects drawn where they were in the previous arrangement.
-    PointCloud shown = placed;
-    if (prev != nullptr) {
-      Arrangement removed;
-      removed.step = prev->step;
-      for (const Placement& q : prev->placements)
-        if (arrangement->find(q.uid) == nullptr) removed.placements.push_back(q);
-      if (!removed.placements.empty()) shown = concatenate(shown, placedModel(*in.model, removed));
+    // Removed objects drawn where they were in the previous arrangement, moved ones there too as faded
+    // ghosts, each with an arrow to its new place.
+    const ChangesScene changes = changesScene(*in.model, *arrangement, params.changes);
+    if (!changes.cloud.empty()) {
+      Image im = renderer.renderCloud(changes.cloud, changes.colors, cam, rp);
+      drawMoveArrows(im, cam, changes.arrows);
+      put(StepPicture::kChanges, std::move(im));
     }
-    if (!shown.empty()) put(StepPicture::kChanges, renderer.renderCloud(shown, changeColors(shown, changes), cam, rp));
   }
   return out;
 }
@@ -178,12 +244,26 @@ std::vector<std::filesystem::path> writeStepPictures(const StepPictures& picture
 void writeSceneContactSheet(std::span<const StepPictures> steps, const std::filesystem::path& path, const std::string& title,
                             ContactSheetParams params) {
   if (steps.empty()) throw InvalidArgument("writeSceneContactSheet: no steps for " + path.string());
+  // Columns no step has a picture for (truth and errors of scans without ground truth) are left out.
+  std::vector<bool> shown(kStepPictureCount, false);
+  for (const StepPictures& s : steps)
+    for (std::size_t k = 0; k < s.images.size() && k < shown.size(); ++k) shown[k] = shown[k] || !s.images[k].empty();
+  if (std::none_of(shown.begin(), shown.end(), [](bool b) { return b; })) shown.assign(kStepPictureCount, true);
   std::vector<SheetRow> rows;
-  for (const StepPictures& s : steps) rows.push_back({"step " + std::to_string(s.step), s.caption, s.images});
+  for (const StepPictures& s : steps) {
+    std::vector<Image> images;
+    for (std::size_t k = 0; k < shown.size(); ++k)
+      if (shown[k]) images.push_back(k < s.images.size() ? s.images[k] : Image{});
+    rows.push_back({"step " + std::to_string(s.step), s.caption, std::move(images)});
+  }
   params.title = title;
   params.column_labels.clear();
-  for (int k = 0; k < kStepPictureCount; ++k) params.column_labels.emplace_back(stepPictureTitle(static_cast<StepPicture>(k)));
-  if (params.legends.empty()) params.legends = {errorLegend(), changesLegend()};
+  for (int k = 0; k < kStepPictureCount; ++k)
+    if (shown[static_cast<std::size_t>(k)]) params.column_labels.emplace_back(stepPictureTitle(static_cast<StepPicture>(k)));
+  if (params.legends.empty()) {
+    if (shown[static_cast<std::size_t>(StepPicture::kErrors)]) params.legends.push_back(errorLegend());
+    params.legends.push_back(changesLegend());
+  }
   // Cells keep the pictures' aspect ratio.
   const Image* first = nullptr;
   for (const StepPictures& s : steps)

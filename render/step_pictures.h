@@ -53,6 +53,24 @@ struct StepPictures {
 // placement are left out. Throws InvalidArgument when a placement names an unknown uid.
 PointCloud placedModel(const TemporalModel& model, const Arrangement& arrangement);
 
+// The changes picture of an arrangement (docs/render.md): the model completion coloured by change since the
+// previous arrangement (changesBetween), removed objects where they were, moved ones also at their old pose
+// as faded ghosts (movedGhostColor), and per moved object an arrow from the middle of its box at the old pose
+// to the new, labelled with the distance and the turn. `cloud` and `colors` are index aligned. Throws
+// InvalidArgument as placedModel.
+struct MoveArrow {
+  Vec3f from, to;                      // world positions
+  double distance = 0.0, yaw_deg = 0.0;  // floor distance (m) and signed turn (degrees) between the poses
+};
+struct ChangesScene {
+  PointCloud cloud;
+  std::vector<Rgb> colors;
+  std::vector<MoveArrow> arrows;
+};
+ChangesScene changesScene(const TemporalModel& model, const Arrangement& current, const ChangeParams& params = {});
+// Draws each arrow (a line with a head) and its "0.74 m, -85°" label on a picture rendered with `camera`.
+void drawMoveArrows(Image& image, const Camera& camera, std::span<const MoveArrow> arrows);
+
 // Renders every picture of one step with one camera (fitted to the prediction's robust bounds, so the
 // pictures line up). Throws InvalidArgument when prediction is null or empty, ground_truth differs in
 // size, or arrangement is out of range; GpuError from Vulkan.
@@ -66,7 +84,8 @@ std::vector<std::filesystem::path> writeStepPictures(const StepPictures& picture
 // Draws `title` at the top-left and the legend at the bottom-left of `image` (on light backing boxes).
 void annotate(Image& image, const std::string& title, std::span<const LegendEntry> legend = {});
 
-// One row per step, the six pictures side by side with column labels, errors and changes legends.
+// One row per step, the six pictures side by side with column labels, errors and changes legends; a column
+// no step has a picture for (truth and errors without ground truth) is left out.
 void writeSceneContactSheet(std::span<const StepPictures> steps, const std::filesystem::path& path,
                             const std::string& title, ContactSheetParams params = {});
 

@@ -56,6 +56,7 @@ void runRender(const RenderOptions& o) {
   PointCloud cloud;
   std::vector<Rgb> colors;
   std::vector<render::LegendEntry> legend;
+  std::vector<render::MoveArrow> arrows;  // --mode changes
   std::string title = std::filesystem::path(o.input).filename().string();
   if (title.empty()) title = o.input;
   const bool is_store = std::filesystem::is_directory(o.input);
@@ -81,18 +82,11 @@ void runRender(const RenderOptions& o) {
         colors = render::semanticColors(cloud, model.classes);
         legend = render::semanticLegend(cloud, model.classes);
         break;
-      case render::ColorMode::kChanges: {
-        const Arrangement* prev = nullptr;
-        for (const Arrangement& a : model.arrangements)
-          if (a.step < arr->step && (prev == nullptr || a.step > prev->step)) prev = &a;
-        const auto changes = render::changesBetween(prev, *arr);
-        if (prev != nullptr) {
-          Arrangement removed;
-          for (const Placement& q : prev->placements)
-            if (arr->find(q.uid) == nullptr) removed.placements.push_back(q);
-          if (!removed.placements.empty()) cloud = concatenate(cloud, render::placedModel(model, removed));
-        }
-        colors = render::changeColors(cloud, changes);
+      case render::ColorMode::kChanges: {  // as the run's changes picture: ghosts and arrows of moves
+        render::ChangesScene scene = render::changesScene(model, *arr);
+        cloud = std::move(scene.cloud);
+        colors = std::move(scene.colors);
+        arrows = std::move(scene.arrows);
         legend = render::changesLegend();
         break;
       }
@@ -148,6 +142,7 @@ void runRender(const RenderOptions& o) {
   if (box.empty()) throw IoError(o.input + ": no finite point to render");
   const render::Camera cam = render::fitCamera(rp.view, box, rp.width, rp.height);
   render::Image image = render::renderCloud(*ctx, cloud, colors, cam, rp);
+  render::drawMoveArrows(image, cam, arrows);
   if (!o.no_text) render::annotate(image, title, legend);
   render::writePng(image, o.out);
   std::printf("picture     %s (%dx%d, %zu points, %s, %s view, %s)\n", o.out.c_str(), rp.width, rp.height, cloud.size(),

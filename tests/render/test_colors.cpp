@@ -103,13 +103,15 @@ TEST(Changes, MovedNewRemovedUnchanged) {
   prev.step = 0;
   cur.step = 1;
   prev.placements = {{1, Pose::floor(0, 0, 0), 1.0}, {2, Pose::floor(1, 1, 0), 1.0}, {3, Pose::floor(2, 2, 0), 1.0},
-                     {4, Pose::floor(3, 3, 0), 1.0}};
-  cur.placements = {{1, Pose::floor(0.01, 0, 0), 1.0},   // jitter below 5 cm: unchanged
+                     {4, Pose::floor(3, 3, 0), 1.0}, {6, Pose::floor(5, 5, 0), 1.0}};
+  cur.placements = {{1, Pose::floor(0.01, 0, 0), 1.0},   // jitter below 3 cm: unchanged
                     {2, Pose::floor(1.5, 1, 0), 1.0},    // moved 0.5 m
                     {3, Pose::floor(2, 2, 0.5), 1.0},    // turned 0.5 rad
-                    {5, Pose::floor(4, 4, 0), 1.0}};     // new; 4 removed
+                    {5, Pose::floor(4, 4, 0), 1.0},      // new; 4 removed
+                    {6, Pose::floor(5.04, 5, 0), 1.0}};  // 4 cm: moved, as the step records say (MotionTolerance)
   const auto ch = changesBetween(&prev, cur);
-  ASSERT_EQ(ch.size(), 5u);
+  ASSERT_EQ(ch.size(), 6u);
+  EXPECT_EQ(ch.at(6), ChangeKind::kMoved);
   EXPECT_EQ(ch.at(1), ChangeKind::kUnchanged);
   EXPECT_EQ(ch.at(2), ChangeKind::kMoved);
   EXPECT_EQ(ch.at(3), ChangeKind::kMoved);
@@ -125,7 +127,7 @@ TEST(Changes, MovedNewRemovedUnchanged) {
   EXPECT_EQ(colors[1], changeColor(ChangeKind::kNew));
   EXPECT_EQ(colors[2], kNoLabelColor);
   ChangeParams bad;
-  bad.move_distance = -1;
+  bad.moved.distance = -1;
   EXPECT_THROW(changesBetween(&prev, cur, bad), InvalidArgument);
 }
 

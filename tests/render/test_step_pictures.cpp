@@ -68,6 +68,39 @@ TEST(StepPictures, PlacedModelMapsGeometryAndLabels) {
   EXPECT_THROW(placedModel(m, bad), InvalidArgument);
 }
 
+// The changes picture's content: the table (uid 5, moved 1 m) at its new place in the moved colour and at
+// its old one faded, the removed chair where it was; one arrow, 1 m long on the floor, drawn on a picture.
+TEST(StepPictures, ChangesShowTheOldPlaceFadedAndAnArrowToTheNew) {
+  const PointCloud room = fixtures::segmentedRoom(0.1f);
+  const TemporalModel m = roomModel(room);
+  const ChangesScene scene = changesScene(m, m.arrangements[1]);
+  ASSERT_EQ(scene.cloud.size(), scene.colors.size());
+  std::size_t table = 0, ghost = 0, chair = 0;
+  for (std::size_t i = 0; i < scene.cloud.size(); ++i) {
+    if (scene.cloud.instance_id[i] == 5 && scene.colors[i] == changeColor(ChangeKind::kMoved)) ++table;
+    if (scene.cloud.instance_id[i] == 5 && scene.colors[i] == movedGhostColor()) ++ghost;
+    if (scene.cloud.instance_id[i] == 7) chair += scene.colors[i] == changeColor(ChangeKind::kRemoved);
+  }
+  EXPECT_GT(table, 0u);
+  EXPECT_EQ(ghost, table) << "the old place shows the whole object";
+  EXPECT_GT(chair, 0u);
+  ASSERT_EQ(scene.arrows.size(), 1u);
+  EXPECT_NEAR(scene.arrows[0].distance, 1.0, 1e-9);
+  EXPECT_NEAR(scene.arrows[0].to.x() - scene.arrows[0].from.x(), 1.0f, 1e-5f);
+  // Changes within the tolerance the step records use (3 cm) are not drawn moved.
+  TemporalModel still = m;
+  for (Placement& p : still.arrangements[1].placements)
+    if (p.uid == 5) p.pose = Pose::floor(0.02, 0.0, 0.0);
+  EXPECT_TRUE(changesScene(still, still.arrangements[1]).arrows.empty());
+
+  const Camera cam = topDownCamera(robustBounds(scene.cloud.positions), 200, 150);
+  Image im = makeImage(200, 150);
+  drawMoveArrows(im, cam, scene.arrows);
+  const Vec3f mid = cam.project(0.5f * (scene.arrows[0].from + scene.arrows[0].to));
+  EXPECT_LT(countColour(im, {255, 255, 255}), static_cast<std::size_t>(200 * 150)) << "nothing drawn";
+  EXPECT_NE(im.at(static_cast<int>(mid.x()), static_cast<int>(mid.y())), (Rgb{255, 255, 255})) << "no line through the middle";
+}
+
 TEST(StepPictures, AllPicturesOfAStepAndTheSheet) {
   const auto ctx = gpu::openContext(gpu::DeviceKind::kAuto);
   RESCAN_SKIP_UNLESS_VULKAN(ctx && ctx->supportsGraphics(), "no Vulkan device with graphics");
@@ -104,6 +137,7 @@ TEST(StepPictures, AllPicturesOfAStepAndTheSheet) {
   EXPECT_EQ(countColour(img(StepPicture::kPredicted), instanceColor(5)), 0u);
   EXPECT_GT(countColour(img(StepPicture::kChanges), changeColor(ChangeKind::kMoved)), 20u);
   EXPECT_GT(countColour(img(StepPicture::kChanges), changeColor(ChangeKind::kRemoved)), 5u);
+  EXPECT_GT(countColour(img(StepPicture::kChanges), movedGhostColor()), 20u) << "the moved table's old place";
   EXPECT_EQ(countColour(img(StepPicture::kChanges), changeColor(ChangeKind::kNew)), 0u);
 
   // Same input, same pictures.
@@ -128,6 +162,10 @@ TEST(StepPictures, AllPicturesOfAStepAndTheSheet) {
   writeSceneContactSheet(steps, dir / "sheet.png", "room");
   const Image sheet = readPng(dir / "sheet.png");
   EXPECT_GT(sheet.width, 6 * 300);
+  // Without ground truth in any row (`rescan track`) the truth and errors columns are left out.
+  const std::vector<StepPictures> bare_steps = {s0};
+  writeSceneContactSheet(bare_steps, dir / "bare.png", "room");
+  EXPECT_LT(readPng(dir / "bare.png").width, sheet.width / 2);
 
   StepInput none;
   EXPECT_THROW(renderStepPictures(renderer, none, params), InvalidArgument);
