@@ -29,6 +29,7 @@ void addProposeCommand(CLI::App& app);     // cmd_propose.cpp: rescan propose
 void addRenderCommand(CLI::App& app);      // cmd_render.cpp: rescan render
 void addStepCommand(CLI::App& app);        // cmd_step.cpp: rescan step
 void addRunCommand(CLI::App& app);         // cmd_run.cpp: rescan run
+void addTrackCommand(CLI::App& app);       // cmd_track.cpp: rescan track (a sequence of own scans)
 void addBatchCommand(CLI::App& app);       // cmd_batch.cpp: rescan batch
 void addReportCommand(CLI::App& app);      // cmd_report.cpp: rescan report (merges shard reports)
 void addDemoCommand(CLI::App& app);        // cmd_demo.cpp: rescan demo

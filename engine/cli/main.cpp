@@ -64,6 +64,7 @@ int main(int argc, char** argv) {
   cli::addBaselineCommand(app);
   cli::addStepCommand(app);
   cli::addRunCommand(app);
+  cli::addTrackCommand(app);
   cli::addBatchCommand(app);
   cli::addReportCommand(app);
   cli::addDemoCommand(app);

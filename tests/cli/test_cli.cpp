@@ -26,7 +26,7 @@ using cli_support::rescanCmd;
 namespace {
 
 // Every subcommand engine/cli/main.cpp registers (and README "Commands" documents), in one list.
-const std::vector<std::string> kCommands = {"info",  "init",   "eval", "export-eval", "baseline", "step",    "run",
+const std::vector<std::string> kCommands = {"info",  "init",   "eval", "export-eval", "baseline", "step",    "run",  "track",
                                             "batch", "report", "demo", "ablate",      "synth",    "propose", "render"};
 
 // The command names in the SUBCOMMANDS section of `rescan --help` (each entry's first word).

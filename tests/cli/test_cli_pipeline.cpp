@@ -36,6 +36,11 @@ nlohmann::json timeless(const stdfs::path& record) {
   return j;
 }
 
+// <out>/<scene>/<what>/<scene>_<k><ext>: a file of a run's output.
+stdfs::path pipelinePath(const stdfs::path& out, const std::string& scene, const std::string& what, std::size_t k, const std::string& ext) {
+  return out / scene / what / (scene + "_" + std::to_string(k) + ext);
+}
+
 }  // namespace
 
 TEST(CliPipeline, KilledBatchRestartsToTheSameOutputs) {
@@ -176,6 +181,57 @@ TEST(CliPipeline, BatchReadsAndWritesInTheScansFrame) {
   const CmdResult plain = rescanCmd(common + (dir / "zmm").string() + " --out " + (dir / "plain").string(), dir);
   EXPECT_EQ(plain.code, 3) << plain.err;
   EXPECT_NE(plain.out.find("--scale"), std::string::npos) << plain.out;
+}
+
+// `rescan track` on a user's own files: the tiny scene's scans rotated to Z-up under names that follow no
+// dataset layout (a space, upper case, no step number) give exactly the labels, records and change report
+// of `rescan run` on the dataset (one pipeline: runScene), written back Z-up; a missing scan is named.
+TEST(CliPipeline, TrackSegmentsOwnScansAsRunDoes) {
+  const auto dir = fixtures::freshDir("track");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const store::Scene& scene = ds.scenes.at(0);
+  const std::vector<std::string> names = {"first scan (labelled).ply", "Later.PLY", "z.again.ply"};
+  ASSERT_EQ(scene.steps.size(), names.size());
+  stdfs::create_directories(dir / "mine");
+  std::string files;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    io::writePly((dir / "mine" / names[k]).string(), io::readPointCloud(scene.steps[k].ply.string()), {.frame = {.z_up = true, .scale = 1.0}});
+    files += "'" + (dir / "mine" / names[k]).string() + "' ";
+  }
+  const std::string common = "-q --device cpu --threads 2 ";
+  const std::string opts = " --no-pictures --iterations 4000";
+  const CmdResult ref = rescanCmd(common + "run " + (dir / "data").string() + " " + scene.name + " --no-eval --out " +
+                                      (dir / "ref").string() + opts, dir);
+  ASSERT_EQ(ref.code, 0) << ref.err;
+  const CmdResult track = rescanCmd(common + "track " + files + "--up z --name room --out " + (dir / "out").string() + opts, dir);
+  ASSERT_EQ(track.code, 0) << track.err;
+  EXPECT_NE(track.out.find("Later.PLY"), std::string::npos) << track.out;
+
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const PointCloud a = io::readPointCloud(pipelinePath(dir / "ref", scene.name, "predictions", k, ".ply").string(), {.require_labels = true});
+    const PointCloud b = io::readPointCloud(pipelinePath(dir / "out", "room", "predictions", k, ".ply").string(), {.require_labels = true});
+    const PointCloud input = io::readPointCloud((dir / "mine" / names[k]).string());
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(a.class_id, b.class_id) << "step " << k;
+    EXPECT_EQ(a.instance_id, b.instance_id) << "step " << k;
+    EXPECT_EQ(b.positions, input.positions) << "step " << k << ": the prediction is not in the input's frame (Z-up)";
+    if (k == 0) continue;
+    nlohmann::json ra = timeless(pipelinePath(dir / "ref", scene.name, "steps", k, ".json"));
+    nlohmann::json rb = timeless(pipelinePath(dir / "out", "room", "steps", k, ".json"));
+    EXPECT_EQ(ra["changes"], rb["changes"]) << "step " << k;
+    EXPECT_EQ(rb["scan"], (dir / "mine" / names[k]).string());
+    for (const auto& c : rb["changes"]) {
+      EXPECT_EQ(c.contains("from"), c["change"] != "appeared") << c.dump();
+      EXPECT_EQ(c.contains("to"), c["change"] != "disappeared") << c.dump();
+    }
+  }
+
+  const CmdResult missing = rescanCmd(common + "track '" + (dir / "mine" / names[0]).string() + "' " + (dir / "nope.ply").string() +
+                                          " --out " + (dir / "out2").string(), dir);
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("nope.ply"), std::string::npos) << missing.err;
+  EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
 }
 
 // The README's Slurm job as processes on one machine: two shards of a batch run at once into one folder,
