@@ -197,7 +197,7 @@ TEST(CliPipeline, TrackSegmentsOwnScansAsRunDoes) {
   std::string files;
   for (std::size_t k = 0; k < names.size(); ++k) {
     io::writePly((dir / "mine" / names[k]).string(), io::readPointCloud(scene.steps[k].ply.string()), {.frame = {.z_up = true, .scale = 1.0}});
-    files += "'" + (dir / "mine" / names[k]).string() + "' ";
+    files.append(1, '\'').append((dir / "mine" / names[k]).string()).append("' ");
   }
   const std::string common = "-q --device cpu --threads 2 ";
   const std::string opts = " --no-pictures --iterations 4000";
@@ -227,8 +227,9 @@ TEST(CliPipeline, TrackSegmentsOwnScansAsRunDoes) {
     }
   }
 
-  const CmdResult missing = rescanCmd(common + "track '" + (dir / "mine" / names[0]).string() + "' " + (dir / "nope.ply").string() +
-                                          " --out " + (dir / "out2").string(), dir);
+  std::string first = "'";
+  first.append((dir / "mine" / names[0]).string()).append("' ");
+  const CmdResult missing = rescanCmd(common + "track " + first + (dir / "nope.ply").string() + " --out " + (dir / "out2").string(), dir);
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("nope.ply"), std::string::npos) << missing.err;
   EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;

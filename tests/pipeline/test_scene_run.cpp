@@ -123,7 +123,9 @@ TEST(SceneRun, MovedObjectsAreListedFromWhereTheTruthHadThemToWhereItMovedThem) 
     for (const ObjectChange& c : rec.changes) {
       EXPECT_EQ(c.from.has_value(), c.kind != ChangeKind::kAppeared) << "uid " << c.uid;
       EXPECT_EQ(c.to.has_value(), c.kind != ChangeKind::kDisappeared) << "uid " << c.uid;
-      if (c.from && c.to) EXPECT_NEAR(std::hypot(c.to->x - c.from->x, c.to->z - c.from->z), c.distance, 1e-9);
+      if (c.from && c.to) {
+        EXPECT_NEAR(std::hypot(c.to->x - c.from->x, c.to->z - c.from->z), c.distance, 1e-9);
+      }
     }
     for (const eval::ChangeCheck& c : step.change_checks) {
       ++lines;
