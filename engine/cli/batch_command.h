@@ -11,7 +11,7 @@
 namespace rescan::cli {
 
 struct BatchOptions {
-  std::string dataset, out, shard = "1/1";
+  std::string dataset, out, shard = "1/1", classes;
   std::vector<std::string> scenes;
   int jobs = 1;
   bool no_resume = false, no_eval = false, no_baseline = false;

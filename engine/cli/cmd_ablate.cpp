@@ -22,7 +22,7 @@ void addAblateCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "ablate", "The paper's Table 2: the full method and each arrangement term left out, as a table");
   struct Options {
-    std::string dataset, out;
+    std::string dataset, out, classes;
     std::vector<std::string> rows, scenes;
     int jobs = 1;
     bool no_resume = false, no_baseline = false;
@@ -40,10 +40,12 @@ void addAblateCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-resume", o->no_resume, "Recompute finished steps instead of skipping them");
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not score the no-motion baseline beside the rows");
+  addClassesOption(cmd, o->classes);
   addPipelineOptions(cmd, o->pipeline);
   addScanOptions(cmd, o->input);
   cmd->callback([o] {
-    const store::Dataset ds = store::openDataset(o->dataset);
+    store::Dataset ds = store::openDataset(o->dataset);
+    ds.classes = classesOption(o->classes, ds.classes);
     pipeline::AblationParams p;
     if (!o->rows.empty()) p.rows = pipeline::ablationRowsByName(o->rows);
     p.batch.scene = sceneRunParams(o->pipeline, o->input, !o->no_resume, nullptr);

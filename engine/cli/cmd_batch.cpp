@@ -74,7 +74,8 @@ void endProgressLine() {
 void runBatchCommand(const BatchOptions& o) {
   store::refuseOutputInInputs(o.out, {.folders = {o.dataset}, .apart = {}});
   // A broken scene (folder, steps, equivalences, truth) fails alone; the others run and are reported.
-  const store::Dataset ds = store::openDataset(o.dataset, store::SceneProblems::kRecord);
+  store::Dataset ds = store::openDataset(o.dataset, store::SceneProblems::kRecord);
+  ds.classes = classesOption(o.classes, ds.classes);
   const std::filesystem::path out = o.out;
   const std::filesystem::path baseline_dir = o.no_baseline ? std::filesystem::path() : out / "baseline";
   pipeline::BatchParams p;
@@ -164,6 +165,7 @@ void addBatchCommand(CLI::App& app) {
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not run the no-motion baseline for comparison");
   addPipelineOptions(cmd, o->pipeline);
   addPictureOptions(cmd, o->pictures);
+  addClassesOption(cmd, o->classes);
   addScanOptions(cmd, o->input);
   cmd->callback([o] {
     o->command = globalOptions().command_line;

@@ -24,7 +24,7 @@ namespace rescan::cli {
 namespace {
 
 struct RunOptions {
-  std::string dataset, scene, out;
+  std::string dataset, scene, out, classes;
   bool no_resume = false, no_eval = false, no_baseline = false;
   PipelineOptions pipeline;
   PictureOptions pictures;
@@ -42,13 +42,14 @@ void runRun(const RunOptions& o) {
   pipeline::SceneRunParams p = sceneRunParams(o.pipeline, o.input, !o.no_resume, &o.pictures);
   if (!globalOptions().quiet)
     p.progress = [](const pipeline::SceneProgress& e) { std::fprintf(stderr, "rescan: %s\n", e.text().c_str()); };
-  const pipeline::SceneRunResult r = pipeline::runScene(*scene, ds.classes, o.out, ctx.get(), p);
+  const ClassTable classes = classesOption(o.classes, ds.classes);
+  const pipeline::SceneRunResult r = pipeline::runScene(*scene, classes, o.out, ctx.get(), p);
 
   std::cout << "rescan run: " << r.scene << ", " << r.steps.size() << " steps on " << deviceLabel(ctx.get());
   if (r.resumed) std::cout << " (" << r.resumed << " finished before, resumed)";
   std::cout << ", " << fmt3(r.seconds) << " s\n";
   for (const auto& s : r.steps) {
-    std::cout << "  step " << s.k << ": " << stepSummary(s) << "\n" << changeTable(s, ds.classes);
+    std::cout << "  step " << s.k << ": " << stepSummary(s) << "\n" << changeTable(s, classes);
   }
   std::cout << "  predictions " << r.predictions.string() << "\n  model       "
             << pipeline::sceneModelPath(o.out, r.scene).string() << "\n";
@@ -85,6 +86,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--no-resume", o->no_resume, "Start again from step 0 even where finished steps are found");
   cmd->add_flag("--no-eval", o->no_eval, "Do not evaluate against the ground truth");
   cmd->add_flag("--no-baseline", o->no_baseline, "Do not run the no-motion baseline for comparison");
+  addClassesOption(cmd, o->classes);
   addPipelineOptions(cmd, o->pipeline);
   addPictureOptions(cmd, o->pictures);
   addScanOptions(cmd, o->input);

@@ -64,7 +64,7 @@ void runTrack(const TrackOptions& o) {
   std::vector<stdfs::path> apart(o.scans.begin(), o.scans.end());
   if (!o.classes.empty()) apart.emplace_back(o.classes);
   store::refuseOutputInInputs(o.out, {.folders = {}, .apart = apart});
-  const ClassTable classes = o.classes.empty() ? ClassTable::nyu40() : ClassTable::load(o.classes);
+  const ClassTable classes = classesOption(o.classes, ClassTable::nyu40());
   const store::Scene scene = sequenceScene(o);
   const store::OutputLock lock(o.out);
   const auto ctx = openDevice();
@@ -96,7 +96,7 @@ void addTrackCommand(CLI::App& app) {
   cmd->add_option("--out", o->out, "Output folder: <out>/<name>/{predictions,steps,model,pictures}")->required();
   cmd->add_option("--name", o->name, "Name of the sequence: its folder under --out and the prefix of its files")
       ->capture_default_str();
-  cmd->add_option("--classes", o->classes, "Class table of the labels (lines `class <name> <id>`); default NYU40");
+  addClassesOption(cmd, o->classes);
   cmd->add_flag("--no-resume", o->no_resume, "Start again from the first scan even where finished steps are found");
   addPipelineOptions(cmd, o->pipeline);
   addPictureOptions(cmd, o->pictures);

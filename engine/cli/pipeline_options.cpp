@@ -68,6 +68,15 @@ void addPictureOptions(CLI::App* cmd, PictureOptions& o) {
       "Pixels per picture, WIDTHxHEIGHT, 16 to 8192 each (default 800x600)");
 }
 
+void addClassesOption(CLI::App* cmd, std::string& path) {
+  cmd->add_option("--classes", path,
+                  "Class table naming the classes (lines `class <name> <id>`); default: the dataset's nyu40_classes.txt, else NYU40");
+}
+
+ClassTable classesOption(const std::string& path, const ClassTable& fallback) {
+  return path.empty() ? fallback : ClassTable::load(path);
+}
+
 pipeline::StepParams stepParams(const PipelineOptions& o) {
   pipeline::StepParams p;
   p.arrange.seed = o.seed;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "engine/cli/scan_input.h"
+#include "engine/core/class_table.h"
 #include "engine/pipeline/scene_run.h"
 #include "engine/pipeline/step.h"
 
@@ -40,6 +41,12 @@ struct PictureOptions {
   int width = 800, height = 600;  // pixels per picture
 };
 void addPictureOptions(CLI::App* cmd, PictureOptions& o);
+// --classes <file>, shared by run, track, batch and ablate: a class table (lines `class <name> <id>`) naming the
+// classes in the model, the step records and the reports instead of the dataset's nyu40_classes.txt (or NYU40).
+// Names only: which classes are static goes by id, so the results do not depend on it.
+void addClassesOption(CLI::App* cmd, std::string& path);
+// The table `path` names, or `fallback` when it is empty. Throws IoError naming the file.
+ClassTable classesOption(const std::string& path, const ClassTable& fallback);
 pipeline::StepParams stepParams(const PipelineOptions& o);
 // Every option as "name=value" words (recorded in step records; a resumed run must match it).
 std::string optionsText(const PipelineOptions& o);

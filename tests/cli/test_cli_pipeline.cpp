@@ -12,6 +12,7 @@
 #include <string>
 #include <thread>
 
+#include "engine/core/fs.h"
 #include "engine/io/ply.h"
 #include "engine/store/dataset.h"
 #include "engine/store/model_store.h"
@@ -204,7 +205,13 @@ TEST(CliPipeline, TrackSegmentsOwnScansAsRunDoes) {
   const CmdResult ref = rescanCmd(common + "run " + (dir / "data").string() + " " + scene.name + " --no-eval --out " +
                                       (dir / "ref").string() + opts, dir);
   ASSERT_EQ(ref.code, 0) << ref.err;
-  const CmdResult track = rescanCmd(common + "track " + files + "--up z --name room --out " + (dir / "out").string() + opts, dir);
+  // --classes names the classes: the dataset's table with chairs called seats.
+  std::string table = slurp(dir / "data" / "nyu40_classes.txt");
+  ASSERT_NE(table.find("class chair 5"), std::string::npos);
+  table.replace(table.find("class chair 5"), 13, "class seat 5");
+  fs::writeFileAtomic(dir / "mine" / "classes.txt", table);
+  const CmdResult track = rescanCmd(common + "track " + files + "--up z --name room --classes " + (dir / "mine" / "classes.txt").string() +
+                                        " --out " + (dir / "out").string() + opts, dir);
   ASSERT_EQ(track.code, 0) << track.err;
   EXPECT_NE(track.out.find("Later.PLY"), std::string::npos) << track.out;
 
@@ -219,7 +226,14 @@ TEST(CliPipeline, TrackSegmentsOwnScansAsRunDoes) {
     if (k == 0) continue;
     nlohmann::json ra = timeless(pipelinePath(dir / "ref", scene.name, "steps", k, ".json"));
     nlohmann::json rb = timeless(pipelinePath(dir / "out", "room", "steps", k, ".json"));
+    std::size_t seats = 0;
+    for (auto* r : {&ra, &rb})
+      for (auto& c : (*r)["changes"]) {
+        if (r == &rb && c["class"] == 5) seats += c["class_name"] == "seat";
+        c.erase("class_name");
+      }
     EXPECT_EQ(ra["changes"], rb["changes"]) << "step " << k;
+    EXPECT_GT(seats, 0u) << "step " << k << ": the tiny room has chairs, named by --classes";
     EXPECT_EQ(rb["scan"], (dir / "mine" / names[k]).string());
     for (const auto& c : rb["changes"]) {
       EXPECT_EQ(c.contains("from"), c["change"] != "appeared") << c.dump();
