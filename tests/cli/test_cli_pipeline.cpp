@@ -15,6 +15,7 @@
 #include <string>
 #include <thread>
 
+#include "engine/core/fs.h"
 #include "engine/io/ply.h"
 #include "engine/store/dataset.h"
 #include "engine/store/model_store.h"
@@ -37,6 +38,11 @@ nlohmann::json timeless(const stdfs::path& record) {
   j.erase("seconds");
   j.erase("device");
   return j;
+}
+
+// <out>/<scene>/<what>/<scene>_<k><ext>: a file of a run's output.
+stdfs::path pipelinePath(const stdfs::path& out, const std::string& scene, const std::string& what, std::size_t k, const std::string& ext) {
+  return out / scene / what / (scene + "_" + std::to_string(k) + ext);
 }
 
 }  // namespace
@@ -232,6 +238,71 @@ TEST(CliPipeline, BatchReadsAndWritesInTheScansFrame) {
   const CmdResult plain = rescanCmd(common + (dir / "zmm").string() + " --out " + (dir / "plain").string(), dir);
   EXPECT_EQ(plain.code, 3) << plain.err;
   EXPECT_NE(plain.out.find("--scale"), std::string::npos) << plain.out;
+}
+
+// `rescan track` on a user's own files: the tiny scene's scans rotated to Z-up under names that follow no
+// dataset layout (a space, upper case, no step number) give exactly the labels, records and change report
+// of `rescan run` on the dataset (one pipeline: runScene), written back Z-up; a missing scan is named.
+TEST(CliPipeline, TrackSegmentsOwnScansAsRunDoes) {
+  const auto dir = fixtures::freshDir("track");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const store::Scene& scene = ds.scenes.at(0);
+  const std::vector<std::string> names = {"first scan (labelled).ply", "Later.PLY", "z.again.ply"};
+  ASSERT_EQ(scene.steps.size(), names.size());
+  stdfs::create_directories(dir / "mine");
+  std::string files;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    io::writePly((dir / "mine" / names[k]).string(), io::readPointCloud(scene.steps[k].ply.string()), {.frame = {.z_up = true, .scale = 1.0}});
+    files.append(1, '\'').append((dir / "mine" / names[k]).string()).append("' ");
+  }
+  const std::string common = "-q --device cpu --threads 2 ";
+  const std::string opts = " --no-pictures --iterations 4000";
+  const CmdResult ref = rescanCmd(common + "run " + (dir / "data").string() + " " + scene.name + " --no-eval --out " +
+                                      (dir / "ref").string() + opts, dir);
+  ASSERT_EQ(ref.code, 0) << ref.err;
+  // --classes names the classes: the dataset's table with chairs called seats.
+  std::string table = slurp(dir / "data" / "nyu40_classes.txt");
+  ASSERT_NE(table.find("class chair 5"), std::string::npos);
+  table.replace(table.find("class chair 5"), 13, "class seat 5");
+  fs::writeFileAtomic(dir / "mine" / "classes.txt", table);
+  const CmdResult track = rescanCmd(common + "track " + files + "--up z --name room --classes " + (dir / "mine" / "classes.txt").string() +
+                                        " --out " + (dir / "out").string() + opts, dir);
+  ASSERT_EQ(track.code, 0) << track.err;
+  EXPECT_NE(track.out.find("Later.PLY"), std::string::npos) << track.out;
+
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    const PointCloud a = io::readPointCloud(pipelinePath(dir / "ref", scene.name, "predictions", k, ".ply").string(), {.require_labels = true});
+    const PointCloud b = io::readPointCloud(pipelinePath(dir / "out", "room", "predictions", k, ".ply").string(), {.require_labels = true});
+    const PointCloud input = io::readPointCloud((dir / "mine" / names[k]).string());
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(a.class_id, b.class_id) << "step " << k;
+    EXPECT_EQ(a.instance_id, b.instance_id) << "step " << k;
+    EXPECT_EQ(b.positions, input.positions) << "step " << k << ": the prediction is not in the input's frame (Z-up)";
+    if (k == 0) continue;
+    nlohmann::json ra = timeless(pipelinePath(dir / "ref", scene.name, "steps", k, ".json"));
+    nlohmann::json rb = timeless(pipelinePath(dir / "out", "room", "steps", k, ".json"));
+    std::size_t seats = 0;
+    for (auto* r : {&ra, &rb})
+      for (auto& c : (*r)["changes"]) {
+        if (r == &rb && c["class"] == 5) seats += c["class_name"] == "seat";
+        c.erase("class_name");
+      }
+    EXPECT_EQ(ra["changes"], rb["changes"]) << "step " << k;
+    EXPECT_GT(seats, 0u) << "step " << k << ": the tiny room has chairs, named by --classes";
+    EXPECT_EQ(rb["scan"], (dir / "mine" / names[k]).string());
+    for (const auto& c : rb["changes"]) {
+      EXPECT_EQ(c.contains("from"), c["change"] != "appeared") << c.dump();
+      EXPECT_EQ(c.contains("to"), c["change"] != "disappeared") << c.dump();
+    }
+  }
+
+  std::string first = "'";
+  first.append((dir / "mine" / names[0]).string()).append("' ");
+  const CmdResult missing = rescanCmd(common + "track " + first + (dir / "nope.ply").string() + " --out " + (dir / "out2").string(), dir);
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_NE(missing.err.find("nope.ply"), std::string::npos) << missing.err;
+  EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
 }
 
 // The README's Slurm job as processes on one machine: two shards of a batch run at once into one folder,
