@@ -128,6 +128,8 @@ void runBatchCommand(const BatchOptions& o) {
   }
   const std::string plot = "report_by_step" + suffix + ".png";
   if (pipeline::writeByStepPlot(report, out / plot)) report.by_step_plot = plot;
+  const std::string stage_plot = "report_stage_times" + suffix + ".png";
+  if (pipeline::writeStageTimesPlot(report, out / stage_plot)) report.stage_plot = stage_plot;
   fs::writeFileAtomic(out / ("report" + suffix + ".json"), pipeline::reportJson(report));
   fs::writeFileAtomic(out / ("report" + suffix + ".md"), pipeline::reportMarkdown(report));
 

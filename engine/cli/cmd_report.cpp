@@ -70,6 +70,7 @@ void addReportCommand(CLI::App& app) {
       }
     }
     if (pipeline::writeByStepPlot(report, out / "report_by_step.png")) report.by_step_plot = "report_by_step.png";
+    if (pipeline::writeStageTimesPlot(report, out / "report_stage_times.png")) report.stage_plot = "report_stage_times.png";
     fs::writeFileAtomic(out / "report.json", pipeline::reportJson(report));
     fs::writeFileAtomic(out / "report.md", pipeline::reportMarkdown(report));
 

@@ -399,7 +399,9 @@ std::string reportMarkdown(const ReportInput& in) {
     }
   }
 
-  os << "\n## Time\n\n| stage | mean seconds per step |\n| --- | --- |\n";
+  os << "\n## Time\n\n";
+  if (!in.stage_plot.empty()) os << "![seconds per stage by step](" << in.stage_plot << ")\n\n";
+  os << "| stage | mean seconds per step |\n| --- | --- |\n";
   double total = 0.0;
   for (const auto& t : meanStageTimes(b)) {
     std::snprintf(buf, sizeof buf, "| %s | %.2f |\n", t.stage.c_str(), t.seconds);
@@ -453,6 +455,67 @@ bool writeByStepPlot(const ReportInput& in, const std::filesystem::path& png) {
   render::PlotParams pp;
   pp.title = "Metrics by step k (all scenes pooled), " + in.dataset;
   pp.columns = 3;
+  render::writePng(render::plotPanels(panels, pp), png);
+  return true;
+}
+
+bool writeStageTimesPlot(const ReportInput& in, const std::filesystem::path& png) {
+  if (!in.batch) return false;
+  const std::vector<StageTime> stages = meanStageTimes(*in.batch);
+  std::vector<int> ks;
+  for (const auto& s : in.batch->scenes)
+    if (s.ok)
+      for (const auto& st : s.result.steps)
+        if (!st.times.empty() && std::find(ks.begin(), ks.end(), st.k) == ks.end()) ks.push_back(st.k);
+  if (stages.empty() || ks.empty()) return false;
+  std::sort(ks.begin(), ks.end());
+  std::vector<double> x(ks.begin(), ks.end());
+  // Seconds of `stage` (empty: the whole step) in one step record; NaN when the step has no such stage.
+  auto secondsOf = [](const StepRecord& st, const std::string* stage) {
+    double sum = 0.0;
+    bool found = stage == nullptr;
+    for (const auto& t : st.times)
+      if (!stage || t.stage == *stage) {
+        sum += t.seconds;
+        found = true;
+      }
+    return found ? sum : eval::kUndefined;
+  };
+  std::vector<render::PlotPanel> panels;
+  auto addPanel = [&](const std::string& title, const std::string* stage) {
+    render::PlotPanel panel;
+    panel.title = title;
+    panel.x = x;
+    render::PlotSeries mean{"mean over scenes", {200, 50, 40}, {}}, slowest{"slowest scene", {60, 90, 170}, {}};
+    double top = 0.0;
+    for (int k : ks) {
+      double sum = 0.0, worst = eval::kUndefined;
+      std::size_t n = 0;
+      for (const auto& s : in.batch->scenes) {
+        if (!s.ok) continue;
+        for (const auto& st : s.result.steps) {
+          if (st.k != k || st.times.empty()) continue;
+          const double v = secondsOf(st, stage);
+          if (std::isnan(v)) continue;
+          sum += v;
+          ++n;
+          if (std::isnan(worst) || v > worst) worst = v;
+        }
+      }
+      mean.values.push_back(n ? sum / static_cast<double>(n) : eval::kUndefined);
+      slowest.values.push_back(worst);
+      if (!std::isnan(worst)) top = std::max(top, worst);
+    }
+    panel.y_max = top > 0.0 ? 1.1 * top : 1.0;
+    panel.series.push_back(std::move(mean));
+    panel.series.push_back(std::move(slowest));
+    panels.push_back(std::move(panel));
+  };
+  addPanel("whole step (s)", nullptr);
+  for (const auto& t : stages) addPanel(t.stage + " (s)", &t.stage);
+  render::PlotParams pp;
+  pp.title = "Seconds per stage by step k, " + in.dataset;
+  pp.columns = 4;
   render::writePng(render::plotPanels(panels, pp), png);
   return true;
 }

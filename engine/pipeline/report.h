@@ -34,6 +34,7 @@ struct ReportInput {
   // Per scene (same order as batch->scenes): picture paths relative to the report's folder (may be empty).
   std::vector<std::vector<std::string>> pictures;
   std::string by_step_plot;  // the writeByStepPlot picture relative to the report's folder (empty: none)
+  std::string stage_plot;    // the writeStageTimesPlot picture relative to the report's folder (empty: none)
   std::optional<ReportShard> shard;  // a shard's report: recorded as "shard" in the JSON
   ClassTable classes = ClassTable::nyu40();  // names of the classes in the change lists
   int merged_shards = 0;             // > 0: the report merges this many shards' (shards.h)
@@ -75,5 +76,10 @@ std::string reportJson(const ReportInput& input);
 // unlabelled and wrong-instance rates, change-report precision and recall. Returns false (and writes
 // nothing) when `input.ours` has no step to plot. Throws IoError naming the path when it cannot be written.
 bool writeByStepPlot(const ReportInput& input, const std::filesystem::path& png);
+
+// Seconds per stage by step k: a panel per stage (pipeline order) and one for the whole step, each with
+// the mean over the batch's finished scenes at that k and the slowest scene's, written as a PNG. False
+// (nothing written) when no finished scene has a timed step. Throws IoError when the PNG cannot be written.
+bool writeStageTimesPlot(const ReportInput& input, const std::filesystem::path& png);
 
 }  // namespace rescan::pipeline

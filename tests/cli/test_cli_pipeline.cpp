@@ -322,7 +322,8 @@ TEST(CliPipeline, ShardsShareAFolderAndReportMergesThem) {
   ASSERT_EQ(second.code, 0) << second.err;
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(dir / "shard1.log");
   EXPECT_NE(second.out.find("report " + (out / "report.shard-2-of-2.md").string()), std::string::npos) << second.out;
-  for (const char* name : {"report.shard-1-of-2.json", "report.shard-2-of-2.json", "report.shard-1-of-2.md"})
+  for (const char* name : {"report.shard-1-of-2.json", "report.shard-2-of-2.json", "report.shard-1-of-2.md",
+                           "report_stage_times.shard-1-of-2.png", "report_stage_times.shard-2-of-2.png"})
     EXPECT_TRUE(stdfs::is_regular_file(out / name)) << name;
   EXPECT_FALSE(stdfs::exists(out / "report.md"));
   EXPECT_FALSE(stdfs::exists(out / ".rescan.lock"));  // the last shard out removed it
@@ -334,6 +335,8 @@ TEST(CliPipeline, ShardsShareAFolderAndReportMergesThem) {
   EXPECT_EQ(report["merged_shards"], 2);
   EXPECT_EQ(report["overall"]["scans"], 2);
   EXPECT_TRUE(stdfs::is_regular_file(out / "report.md"));
+  EXPECT_TRUE(stdfs::is_regular_file(out / "report_stage_times.png"));
+  EXPECT_NE(slurp(out / "report.md").find("![seconds per stage by step](report_stage_times.png)"), std::string::npos);
 
   stdfs::remove(out / "report.shard-1-of-2.json");
   const CmdResult missing = rescanCmd("-q report " + out.string(), dir);

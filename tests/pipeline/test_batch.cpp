@@ -11,6 +11,8 @@
 #include "engine/pipeline/report.h"
 #include "engine/store/dataset.h"
 #include "engine/synth/dataset_writer.h"
+#include "render/plot.h"
+#include "render/png.h"
 #include "tests/support/fixtures.h"
 
 namespace rescan::pipeline {
@@ -95,6 +97,54 @@ TEST(Batch, CorruptScanFailsItsSceneOnly) {
   EXPECT_NE(md.find("**failed**"), std::string::npos) << md;
   const std::string js = reportJson(in);
   EXPECT_NE(js.find("\"failed\": 1"), std::string::npos) << js;
+}
+
+// Seconds per stage by step: a panel for the whole step and one per stage (3 here), the mean over the
+// finished scenes in its colour and the slowest scene in its own; the failed scene is left out; a batch
+// without a timed step writes nothing; the report links the picture it is given.
+TEST(Batch, StageTimesPlotHasAPanelPerStageAndTheReportLinksIt) {
+  BatchResult r;
+  for (int s = 0; s < 3; ++s) {
+    SceneOutcome o;
+    o.scene = "room" + std::to_string(s);
+    o.ok = s < 2;
+    for (int k = 1; k <= 3; ++k) {
+      StepRecord st;
+      st.scene = o.scene;
+      st.k = k;
+      st.times = {{"propose", 1.0 + s + k}, {"update", 0.25}};
+      o.result.steps.push_back(st);
+    }
+    r.scenes.push_back(std::move(o));
+  }
+  const stdfs::path dir = fixtures::freshDir("stage_plot");
+  ReportInput in;
+  in.dataset = "rooms";
+  in.batch = &r;
+  ASSERT_TRUE(writeStageTimesPlot(in, dir / "t.png"));
+  const render::Image im = render::readPng(dir / "t.png");
+  render::PlotParams defaults;
+  EXPECT_EQ(im.width, 3 * defaults.panel_width);  // whole step, propose, update: one row of three
+  EXPECT_EQ(im.height, 34 + defaults.panel_height);
+  std::size_t mean_px = 0, slowest_px = 0;
+  for (int y = 0; y < im.height; ++y)
+    for (int x = 0; x < im.width; ++x) {
+      const Rgb c = im.at(x, y);
+      mean_px += c == Rgb{200, 50, 40};
+      slowest_px += c == Rgb{60, 90, 170};
+    }
+  EXPECT_GT(mean_px, 100u);
+  EXPECT_GT(slowest_px, 100u);
+
+  BatchResult none;
+  none.scenes.push_back(r.scenes[2]);  // failed: nothing timed to plot
+  in.batch = &none;
+  EXPECT_FALSE(writeStageTimesPlot(in, dir / "none.png"));
+  EXPECT_FALSE(stdfs::exists(dir / "none.png"));
+
+  in.batch = &r;
+  in.stage_plot = "t.png";
+  EXPECT_NE(reportMarkdown(in).find("![seconds per stage by step](t.png)"), std::string::npos);
 }
 
 // Scenes whose folder, steps, equivalences or truth are broken fail alone, each with its reason; the good
