@@ -19,10 +19,12 @@
 namespace rescan::transfer {
 namespace {
 
+// Positions, normals and colours (the model keeps the scan's colours, vdb::fitSurface carries them).
 PointCloud orientedCopy(const PointCloud& in) {
   PointCloud c;
   c.positions = in.positions;
   c.normals = in.normals;
+  c.colors = in.colors;
   return c;
 }
 

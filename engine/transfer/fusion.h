@@ -30,7 +30,7 @@ struct FusionParams {
 };
 
 struct FusionResult {
-  PointCloud geometry;          // object frame: positions, unit normals, radius (never empty for a non-empty model or segment)
+  PointCloud geometry;          // object frame: positions, unit normals, radius, and colours when model and segment both have them (never empty for a non-empty model or segment)
   Pose correction;              // object frame: aligned segment = correction * pose^-1 * segment (identity when ICP refused)
   Pose refined_pose;            // object -> scan after ICP: pose * correction^-1
   bool icp_ok = false;          // at least one accepted step and the total correction within limits

@@ -151,6 +151,10 @@ PointCloud orientedSubset(const PointCloud& scan, std::span<const std::uint32_t>
     c.normals.reserve(idx.size());
     for (const auto i : idx) c.normals.push_back(scan.normals[i]);
   }
+  if (scan.hasColors()) {  // the fused model keeps them (fuseObject)
+    c.colors.reserve(idx.size());
+    for (const auto i : idx) c.colors.push_back(scan.colors[i]);
+  }
   return c;
 }
 

@@ -89,6 +89,32 @@ TEST(FuseObject, TwoPartialViewsOfABoxAreMoreCompleteThanEither) {
   EXPECT_GT(r.geometry.size(), 6000u);
 }
 
+TEST(FuseObject, ColoursOfModelAndSegmentAreKeptGeometryUnchanged) {
+  const PointCloud model = view({0, 2, 4, 1}, 0.01f, 0.002f, 1);
+  const Pose truth = Pose::floor(2.0, 1.0, 0.7);
+  const PointCloud segment = transformed(view({0, 2, 4, 5}, 0.01f, 0.002f, 2), truth);
+  PointCloud model_c = model, segment_c = segment;
+  model_c.colors.assign(model.size(), Rgb{200, 10, 10});
+  segment_c.colors.assign(segment.size(), Rgb{10, 10, 200});
+  const FusionResult plain = fuseObject(model, segment, truth);
+  const FusionResult coloured = fuseObject(model_c, segment_c, truth);
+  ASSERT_TRUE(coloured.merged);
+  EXPECT_FALSE(plain.geometry.hasColors());
+  EXPECT_EQ(plain.geometry.positions, coloured.geometry.positions);
+  EXPECT_EQ(plain.geometry.normals, coloured.geometry.normals);
+  ASSERT_EQ(coloured.geometry.colors.size(), coloured.geometry.size());
+  std::size_t red = 0, blue = 0;
+  for (const Rgb& c : coloured.geometry.colors) {
+    red += c == Rgb{200, 10, 10};
+    blue += c == Rgb{10, 10, 200};
+  }
+  EXPECT_EQ(red + blue, coloured.geometry.size());  // every sample one of its sources' colours
+  EXPECT_GT(red, 0u);
+  EXPECT_GT(blue, 0u);
+  // Only one side coloured: no colours (PointCloud concatenate joins an attribute both have).
+  EXPECT_FALSE(fuseObject(model, segment_c, truth).geometry.hasColors());
+}
+
 TEST(FuseObject, RepeatedFusionNeitherDriftsNorGrows) {
   PointCloud model = view({0, 2, 4, 1}, 0.01f, 0.002f, 3);
   const Pose pose = Pose::floor(-1.0, 0.5, -0.4);

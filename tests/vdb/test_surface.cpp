@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "engine/core/error.h"
 #include "engine/core/random.h"
@@ -161,6 +163,54 @@ TEST(FitSurface, PointCapIsHonoured) {
   EXPECT_LE(res.surface.size(), 2000u);
   EXPECT_GT(res.surface.size(), 1000u);
   EXPECT_GT(res.spacing, p.spacing);
+}
+
+// Colour i encodes input point i (24 bits), so an output colour names the point it came from.
+Rgb colourOf(std::size_t i) {
+  return {static_cast<std::uint8_t>(i & 0xff), static_cast<std::uint8_t>((i >> 8) & 0xff), static_cast<std::uint8_t>((i >> 16) & 0xff)};
+}
+std::size_t indexOf(const Rgb& c) { return std::size_t(c[0]) | (std::size_t(c[1]) << 8) | (std::size_t(c[2]) << 16); }
+
+TEST(FitSurface, ColoursFollowTheirSourcePointsAndNeverTheGeometry) {
+  const PointCloud plain = noisySphere(20000, 0.25f, Vec3f(0.1f, 0.4f, 0.f), 0.003f, 7);
+  PointCloud coloured = plain;
+  for (std::size_t i = 0; i < coloured.size(); ++i) coloured.colors.push_back(colourOf(i));
+  const SurfaceResult a = fitSurface(plain), b = fitSurface(coloured);
+  ASSERT_TRUE(a.ok);
+  ASSERT_TRUE(b.ok);
+  EXPECT_FALSE(a.surface.hasColors());
+  // The geometry is bit for bit the same with or without colours.
+  EXPECT_EQ(a.surface.positions, b.surface.positions);
+  EXPECT_EQ(a.surface.normals, b.surface.normals);
+  EXPECT_EQ(a.surface.radius, b.surface.radius);
+  EXPECT_EQ(a.coverage, b.coverage);
+  ASSERT_EQ(b.surface.colors.size(), b.surface.size());
+  // Each sample is its source point moved onto the mean surface: millimetres for 3 mm noise, where a
+  // wrong point of this sphere would be tens of centimetres away on average.
+  double worst = 0.0;
+  std::vector<std::uint8_t> used(plain.size(), 0);
+  for (std::size_t k = 0; k < b.surface.size(); ++k) {
+    const std::size_t src = indexOf(b.surface.colors[k]);
+    ASSERT_LT(src, plain.size());
+    EXPECT_FALSE(used[src]) << "input point " << src << " used twice";
+    used[src] = 1;
+    worst = std::max(worst, double((b.surface.positions[k] - plain.positions[src]).norm()));
+  }
+  EXPECT_LT(worst, 0.015);
+
+  // The fallback keeps its chosen input points' colours exactly.
+  PointCloud grid;
+  for (int i = 0; i < 10; ++i)
+    for (int j = 0; j < 10; ++j) {
+      grid.positions.emplace_back(0.08f * float(i), 0.f, 0.08f * float(j));
+      grid.normals.emplace_back(0.f, 1.f, 0.f);
+      grid.colors.push_back(colourOf(std::size_t(10 * i + j)));
+    }
+  SurfaceParams p;
+  p.max_voxels = 10;
+  const SurfaceResult f = fitSurface(grid, p);
+  ASSERT_FALSE(f.ok);
+  EXPECT_EQ(f.surface.colors, grid.colors);
 }
 
 TEST(FitSurface, BadInputThrows) {

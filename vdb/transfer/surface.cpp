@@ -90,6 +90,9 @@ SurfaceResult fitSurface(const PointCloud& in, const SurfaceParams& p) {
     if (!std::isfinite(len) || !(len > 1e-6f)) throw InvalidArgument("fitSurface: normal " + std::to_string(i) + " is zero or not finite");
     pts.normals[i] = in.normals[i] / len;
   }
+  // Colours ride along: every sample below is an input point (moved, or kept by the resampling), so it
+  // keeps that point's colour. They take no part in the geometry.
+  pts.colors = in.colors;
 
   SurfaceResult res;
   auto fallback = [&](std::string why) {
@@ -171,6 +174,7 @@ SurfaceResult fitSurface(const PointCloud& in, const SurfaceParams& p) {
   PointCloud candidates;
   candidates.positions.resize(pts.size());
   candidates.normals.resize(pts.size());
+  candidates.colors = pts.colors;  // candidate i is input point i
   std::size_t projected = 0;
   {
     std::vector<std::uint8_t> moved(pts.size(), 0);

@@ -3,7 +3,7 @@
 // Oriented points -> an averaged signed distance field on a sparse OpenVDB grid (each voxel near the
 // points holds the Gaussian-weighted mean of n_p . (x - p) over the points p around it whose normals
 // agree, and their mean normal) -> the zero level set sampled by moving every input point onto it along
-// the interpolated mean normal -> Poisson-disk resampling with normals. Samples stay where data is: holes
+// the interpolated mean normal -> Poisson-disk resampling with normals (and the points' colours). Samples stay where data is: holes
 // are not filled, open borders neither grow nor erode when a model is re-fitted step after step. OpenVDB stays in vdb/transfer/surface*.cpp; this header speaks core types only.
 #include <cstdint>
 #include <string>
@@ -25,7 +25,9 @@ struct SurfaceParams {
 };
 
 struct SurfaceResult {
-  // Object frame in, object frame out. Positions, unit normals and radius (= the spacing used) only.
+  // Object frame in, object frame out. Positions, unit normals and radius (= the spacing used), and the
+  // colours of the input when it has them (each sample the colour of the input point it came from);
+  // colours never change the geometry.
   // Never empty for non-empty input: when the fit fails (ok = false) this is the Poisson-disk resampling
   // of the input points themselves, so the result is never worse than the points it came from.
   PointCloud surface;
