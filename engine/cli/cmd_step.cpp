@@ -74,9 +74,13 @@ void runStepCommand(const StepOptions& o) {
 
   const int k = r.arrangement.step;
   const pipeline::OutputFrame frame = outputFrame(o.pipeline);
-  const pipeline::StepRecord rec = pipeline::makeStepRecord(r, "", k, o.scan, in.cloud.size(), frame);
+  pipeline::StepRecord rec = pipeline::makeStepRecord(r, "", k, o.scan, in.cloud.size(), frame);
+  rec.mesh_vertices = in.sampled_from_mesh;
   const stdfs::path out = o.out;
-  io::writePly((out / "segmented.ply").string(), pipeline::segmentedIn(r, in.cloud, frame), {.frame = o.input.frame()});
+  pipeline::PredictionTarget target;
+  if (inputLabelNames(o.pipeline)) target.label_names = io::labelNamesOrDefault(in.label_names);
+  if (in.sampled_from_mesh) target.mesh = &in.mesh;
+  pipeline::writePrediction(out / "segmented.ply", r, in.cloud, frame, target, o.input.frame());
   fs::writeFileAtomic(out / "step.json", pipeline::stepRecordJson(rec, model.classes));
   store::saveModel(r.model, out / "model");
   std::vector<stdfs::path> pictures;

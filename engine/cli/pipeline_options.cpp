@@ -47,6 +47,11 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
                   "into the model's frame by the registration)")
       ->check(CLI::IsMember({"scan", "model"}))
       ->capture_default_str();
+  cmd->add_option("--ply-names", o.ply_names,
+                  "Label property names of the segmented scans written: engine (class_idx, instance_idx) or input "
+                  "(the scan file's own: label / NYU40, objectId / instance, with objectId 0 as no instance)")
+      ->check(CLI::IsMember({"engine", "input"}))
+      ->capture_default_str();
   cmd->add_flag("--oracle-static", o.oracle_static,
                 "ORACLE, for comparison only: take the static-structure mask from the scan's ground-truth labels");
   cmd->add_flag("--no-smooth", o.no_smooth, "Skip the graph-cut smoothing of transferred labels");
@@ -109,6 +114,8 @@ pipeline::OutputFrame outputFrame(const PipelineOptions& o) {
   return o.frame == "model" ? pipeline::OutputFrame::kModel : pipeline::OutputFrame::kScan;
 }
 
+bool inputLabelNames(const PipelineOptions& o) { return o.ply_names == "input"; }
+
 std::string optionsText(const PipelineOptions& o) {
   char absent[32] = "default";
   if (o.absent > -1.5) std::snprintf(absent, sizeof absent, "%.6g", o.absent);
@@ -119,7 +126,8 @@ std::string optionsText(const PipelineOptions& o) {
          " keep-unmoved=" + flag(!o.no_keep) + " coverage=" + flag(!o.no_coverage) + " geometry=" + flag(!o.no_geometry) +
          " intersection=" + flag(!o.no_intersection) + " hysteresis=" + flag(!o.no_hysteresis) +
          // Only where they differ from the defaults, so runs from before these options still resume.
-         (o.no_register ? " register=0" : "") + (o.frame != "scan" ? " frame=" + o.frame : "");
+         (o.no_register ? " register=0" : "") + (o.frame != "scan" ? " frame=" + o.frame : "") +
+         (o.ply_names != "engine" ? " ply-names=" + o.ply_names : "");
 }
 
 pipeline::SceneRunParams sceneRunParams(const PipelineOptions& o, const ScanOptions& input, bool resume,
@@ -128,6 +136,7 @@ pipeline::SceneRunParams sceneRunParams(const PipelineOptions& o, const ScanOpti
   p.step = stepParams(o);
   p.frame = input.frame();
   p.output_frame = outputFrame(o);
+  p.input_label_names = inputLabelNames(o);
   p.resume = resume;
   p.options = optionsText(o) + input.optionsText();
   p.pictures = pictures && !pictures->none;

@@ -30,6 +30,7 @@ struct PipelineOptions {
   bool no_register = false;       // scans already in the model's frame: no registration
   std::string frame = "scan";     // frame of the segmented scans written: scan (as given) | model
   double absent = -2.0;           // hysteresis score of a disappeared object (< -1.5: the pipeline default)
+  std::string ply_names = "engine";  // label property names of the segmented scans: engine | input
 };
 
 void addPipelineOptions(CLI::App* cmd, PipelineOptions& o);
@@ -51,6 +52,7 @@ void addClassesOption(CLI::App* cmd, std::string& path);
 ClassTable classesOption(const std::string& path, const ClassTable& fallback);
 pipeline::StepParams stepParams(const PipelineOptions& o);
 pipeline::OutputFrame outputFrame(const PipelineOptions& o);  // --frame
+bool inputLabelNames(const PipelineOptions& o);               // --ply-names input
 // Every option as "name=value" words (recorded in step records; a resumed run must match it).
 std::string optionsText(const PipelineOptions& o);
 // What `run`, `batch` and `ablate` give runScene: the step parameters, the scans' frame, the options text

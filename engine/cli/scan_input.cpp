@@ -39,6 +39,7 @@ ScanInput loadScan(const std::string& path, const ScanOptions& options, double m
   io::PlyData data = io::readPly(path, {.frame = options.frame()});
   ScanInput in;
   in.header = std::move(data.header);
+  in.label_names = data.label_names;
   if (data.has_faces()) {
     // Units first (the reader scaled the vertices): sampling a mesh in millimetres at a density per m^2 would make a million times the points.
     const points::RoomCheck room = points::checkRoom(data.mesh.vertices, {.check_up = false});
@@ -47,7 +48,8 @@ ScanInput loadScan(const std::string& path, const ScanOptions& options, double m
     sp.density = mesh_density;
     in.cloud = points::sampleMesh(data.mesh, sp);
     in.sampled_from_mesh = true;
-    log::info(path, ": mesh with ", data.mesh.faces.size(), " faces sampled to ", in.cloud.size(), " points");
+    in.mesh = std::move(data.mesh);
+    log::info(path, ": mesh with ", in.mesh.faces.size(), " faces sampled to ", in.cloud.size(), " points");
   } else {
     in.cloud = std::move(data.mesh.vertices);
   }
@@ -60,7 +62,7 @@ ScanInput loadScan(const std::string& path, const ScanOptions& options, double m
 }
 
 PointCloud loadLabelledCloud(const std::string& path, const ScanOptions& options) {
-  return io::readPointCloud(path, {.frame = options.frame(), .require_labels = true});
+  return io::readVertices(path, {.frame = options.frame(), .require_labels = true});
 }
 
 }  // namespace rescan::cli

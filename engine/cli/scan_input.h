@@ -26,6 +26,8 @@ struct ScanInput {
   PointCloud cloud;
   io::PlyHeader header;
   bool sampled_from_mesh = false;
+  TriangleMesh mesh;              // the file's mesh in the engine's frame, when sampled_from_mesh (else empty)
+  io::PlyLabelNames label_names;  // the file's class and instance property names ("" where it has none)
   std::string room_problem;  // what points::checkRoom found (only when loadScan was asked not to throw)
 };
 
@@ -35,7 +37,8 @@ struct ScanInput {
 // the problem is in room_problem).
 ScanInput loadScan(const std::string& path, const ScanOptions& options, double mesh_density = 10000.0,
                    bool check_room = true);
-// Any labelled cloud read with the same options (e.g. a previous segmented scan): rotated and scaled.
+// Any labelled cloud read with the same options (e.g. a previous segmented scan): rotated and scaled; of a
+// labelled mesh (a prediction on a mesh scan's vertices), its vertices.
 PointCloud loadLabelledCloud(const std::string& path, const ScanOptions& options);
 
 }  // namespace rescan::cli

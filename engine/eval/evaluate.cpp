@@ -24,7 +24,7 @@ bool isFile(const stdfs::path& p) {
 PointCloud readLabelled(const stdfs::path& path, const char* what) {
   io::PlyReadParams rp;
   rp.require_labels = true;
-  PointCloud c = io::readPointCloud(path.string(), rp);
+  PointCloud c = io::readVertices(path.string(), rp);  // a labelled mesh (ScanNet's, a mesh scan's prediction): its vertices
   if (!c.hasClasses() || !c.hasInstances())
     throw IoError(path.string() + ": " + what + " has no class_idx / instance_idx labels");
   return c;

@@ -55,6 +55,17 @@ struct ScanFrame {
   bool identity() const { return !z_up && scale == 1.0; }
 };
 
+// The names of the class and instance properties of the vertex element, among the spellings the reader
+// accepts (above). Writing (PlyWriteParams::label_names): the names to write, with the instance convention
+// of the name (instance_idx: 1024 = no instance; objectId, instance: 0 = no instance). Reading
+// (PlyData::label_names): the names the file has, empty where it has none.
+struct PlyLabelNames {
+  std::string class_property = "class_idx";        // class_idx | label (ScanNet) | NYU40 (3RScan)
+  std::string instance_property = "instance_idx";  // instance_idx | objectId (3RScan) | instance
+};
+// The names `found` in a file, the engine's (class_idx, instance_idx) where it has none.
+PlyLabelNames labelNamesOrDefault(const PlyLabelNames& found);
+
 struct PlyReadParams {
   ScanFrame frame;                   // the file's up axis and unit (default: Y-up metres, as read)
   bool require_labels = false;       // throw when class or instance properties are missing
@@ -64,6 +75,7 @@ struct PlyReadParams {
 struct PlyData {
   PlyHeader header;
   TriangleMesh mesh;   // vertices always; faces when the file has a face element
+  PlyLabelNames label_names{"", ""};  // the class and instance properties read ("" where absent)
   bool has_faces() const { return !mesh.faces.empty(); }
 };
 
@@ -75,6 +87,9 @@ PlyData readPly(const std::string& path, const PlyReadParams& params = {});
 // Convenience: the vertices of a point-cloud file. A file with faces is an error here (use readPly and
 // points::sampleMesh to sample it).
 PointCloud readPointCloud(const std::string& path, const PlyReadParams& params = {});
+// The vertex element of any file, faces or not: the labelled points of a point cloud, or the labelled
+// vertices of a mesh (a prediction written on a mesh's own vertices).
+PointCloud readVertices(const std::string& path, const PlyReadParams& params = {});
 
 struct PlyWriteParams {
   PlyFormat format = PlyFormat::kBinaryLittleEndian;
@@ -84,10 +99,15 @@ struct PlyWriteParams {
   // attributes as zeros (class 0, instance 1024, radius 0, grey colour, zero normal). When false, only
   // present attributes.
   bool reference_layout = true;
+  // Names of the class and instance properties (default: class_idx, instance_idx); either name of the
+  // other spellings writes the same values under it, instances in that name's convention (objectId and
+  // instance: no instance as 0). Names the reader does not recognise are refused (InvalidArgument).
+  PlyLabelNames label_names;
 };
 
 // Serialises in memory. Throws InvalidArgument on an inconsistent cloud, non-finite coordinates, normals or
-// radii, or an instance id the reader would not give back (negative other than kNoInstance, or 1024).
+// radii, or an instance id the reader would not give back (negative other than kNoInstance, or the
+// convention's no-instance value: 1024 for instance_idx, 0 for objectId and instance).
 // Ascii floats are written in their shortest exact form, so every format round-trips bit for bit.
 std::string serializePly(const TriangleMesh& mesh, const PlyWriteParams& params = {});
 std::string serializePly(const PointCloud& cloud, const PlyWriteParams& params = {});

@@ -100,6 +100,9 @@ PlyData parsePly(std::string_view bytes, const std::string& path, const PlyReadP
   else
     readBinaryBody(bytes, h, plan, vertex.count, index_prop, out, path);
   detail::finishVertices(out.mesh.vertices, plan, params, path);
+  if (plan.has(detail::kClass)) out.label_names.class_property = std::string(vertex.props[static_cast<std::size_t>(plan.prop[detail::kClass])].name);
+  if (plan.has(detail::kInstance))
+    out.label_names.instance_property = std::string(vertex.props[static_cast<std::size_t>(plan.prop[detail::kInstance])].name);
   return out;
 }
 
@@ -114,6 +117,17 @@ PointCloud readPointCloud(const std::string& path, const PlyReadParams& params) 
     fail(path, "has " + num(static_cast<std::uint64_t>(d.mesh.faces.size())) +
                    " triangles, it is a mesh, not a point cloud (use readPly and points::sampleMesh)");
   return std::move(d.mesh.vertices);
+}
+
+PointCloud readVertices(const std::string& path, const PlyReadParams& params) {
+  return std::move(readPly(path, params).mesh.vertices);
+}
+
+PlyLabelNames labelNamesOrDefault(const PlyLabelNames& found) {
+  PlyLabelNames names;
+  if (!found.class_property.empty()) names.class_property = found.class_property;
+  if (!found.instance_property.empty()) names.instance_property = found.instance_property;
+  return names;
 }
 
 }  // namespace rescan::io

@@ -26,9 +26,25 @@ Layout layoutFor(const PointCloud& c, const PlyWriteParams& p) {
   return {c.hasNormals(), c.hasColors(), c.hasRadius(), c.hasClasses(), c.hasInstances()};
 }
 
-std::int32_t plyInstance(std::int32_t id) { return id == kNoInstance ? kPlyNoInstance : id; }
+// The label properties written and the instance convention of their name (the reader's, ply_vertex.cpp):
+// instance_idx writes no instance as 1024, objectId and instance as 0.
+struct Labels {
+  std::string class_name, instance_name;
+  std::int32_t none = kPlyNoInstance;
+};
 
-void checkCloud(const PointCloud& c) {
+Labels labelsFor(const PlyLabelNames& n) {
+  const std::string& c = n.class_property;
+  const std::string& i = n.instance_property;
+  if (c != "class_idx" && c != "label" && c != "NYU40")
+    throw InvalidArgument("serializePly: class property name '" + c + "' is not one the reader knows (class_idx, label, NYU40)");
+  if (i != "instance_idx" && i != "objectId" && i != "instance")
+    throw InvalidArgument("serializePly: instance property name '" + i +
+                          "' is not one the reader knows (instance_idx, objectId, instance)");
+  return {c, i, i == "instance_idx" ? kPlyNoInstance : 0};
+}
+
+void checkCloud(const PointCloud& c, const Labels& labels) {
   c.validate("serializePly");
   if (const auto i = firstNonFinite(c); i >= 0)
     throw InvalidArgument("serializePly: vertex " + std::to_string(i) + " has a non-finite coordinate");
@@ -38,16 +54,18 @@ void checkCloud(const PointCloud& c) {
   for (std::size_t i = 0; i < c.radius.size(); ++i)
     if (!std::isfinite(c.radius[i]))
       throw InvalidArgument("serializePly: vertex " + std::to_string(i) + " has a non-finite radius");
-  // instance_idx 1024 and negative values read back as kNoInstance, so they cannot be written.
+  // The convention's no-instance value (instance_idx 1024, objectId 0) and negative values read back as
+  // kNoInstance, so they cannot be written.
   for (std::size_t i = 0; i < c.instance_id.size(); ++i) {
     const std::int32_t id = c.instance_id[i];
-    if (id != kNoInstance && (id < 0 || id == kPlyNoInstance))
+    if (id != kNoInstance && (id < 0 || id == labels.none))
       throw InvalidArgument("serializePly: vertex " + std::to_string(i) + " has instance id " + std::to_string(id) +
-                            ", which cannot be written (1024 and negative values mean no instance)");
+                            ", which cannot be written as " + labels.instance_name + " (" + std::to_string(labels.none) +
+                            " and negative values mean no instance)");
   }
 }
 
-std::string header(const PointCloud& c, const Layout& l, std::size_t faces, bool mesh, PlyFormat f) {
+std::string header(const PointCloud& c, const Layout& l, const Labels& labels, std::size_t faces, bool mesh, PlyFormat f) {
   std::string h = "ply\nformat ";
   h += formatName(f);
   h += " 1.0\ncomment rescan engine\nelement vertex " + std::to_string(c.size()) + "\n";
@@ -55,8 +73,8 @@ std::string header(const PointCloud& c, const Layout& l, std::size_t faces, bool
   if (l.normals) h += "property float nx\nproperty float ny\nproperty float nz\n";
   if (l.colors) h += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   if (l.radius) h += "property float radius\n";
-  if (l.classes) h += "property int class_idx\n";
-  if (l.instances) h += "property int instance_idx\n";
+  if (l.classes) h += "property int " + labels.class_name + "\n";
+  if (l.instances) h += "property int " + labels.instance_name + "\n";
   if (mesh) h += "element face " + std::to_string(faces) + "\nproperty list uchar int vertex_indices\n";
   h += "end_header\n";
   return h;
@@ -74,6 +92,7 @@ struct Row {
 struct ToFile {
   const Pose* rotation = nullptr;  // Y-up -> Z-up, when the file is Z-up
   float scale = 1.f;               // metres per file unit
+  std::int32_t no_instance = kPlyNoInstance;  // the instance convention's "none" (Labels::none)
 };
 
 Row rowOf(const PointCloud& c, std::size_t i, const ToFile& to_file) {
@@ -91,7 +110,7 @@ Row rowOf(const PointCloud& c, std::size_t i, const ToFile& to_file) {
   }
   r.rgb = c.hasColors() ? c.colors[i] : kGrey;
   r.cls = c.hasClasses() ? c.class_id[i] : 0;
-  r.inst = c.hasInstances() ? plyInstance(c.instance_id[i]) : kPlyNoInstance;
+  r.inst = !c.hasInstances() || c.instance_id[i] == kNoInstance ? to_file.no_instance : c.instance_id[i];
   return r;
 }
 
@@ -157,7 +176,8 @@ void writeAscii(std::string& out, const PointCloud& c, const Layout& l, const To
 
 std::string serialize(const PointCloud& c, const std::vector<std::array<std::uint32_t, 3>>* faces,
                       const PlyWriteParams& params) {
-  checkCloud(c);
+  const Labels labels = labelsFor(params.label_names);
+  checkCloud(c, labels);
   if (faces)
     for (const auto& f : *faces)
       for (auto v : f)
@@ -167,8 +187,8 @@ std::string serialize(const PointCloud& c, const std::vector<std::array<std::uin
     throw InvalidArgument("serializePly: the scale (metres per file unit) must be finite and positive, got " +
                           std::to_string(params.frame.scale));
   const Pose to_z_up = zUpToYUp().inverse();
-  const ToFile tf{params.frame.z_up ? &to_z_up : nullptr, static_cast<float>(params.frame.scale)};
-  std::string out = header(c, l, faces ? faces->size() : 0, faces != nullptr, params.format);
+  const ToFile tf{params.frame.z_up ? &to_z_up : nullptr, static_cast<float>(params.frame.scale), labels.none};
+  std::string out = header(c, l, labels, faces ? faces->size() : 0, faces != nullptr, params.format);
   switch (params.format) {
     case PlyFormat::kAscii: writeAscii(out, c, l, tf, faces); break;
     case PlyFormat::kBinaryLittleEndian:

@@ -4,8 +4,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <optional>
 #include <system_error>
 
@@ -15,6 +19,7 @@
 #include "engine/eval/changes.h"
 #include "engine/io/ply.h"
 #include "engine/points/distinct.h"
+#include "engine/points/grid_index.h"
 #include "engine/points/room_check.h"
 #include "engine/store/model_store.h"
 #include "engine/pipeline/pictures.h"
@@ -67,6 +72,7 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
                        {"full_score", g.full_score},
                        {"candidates", g.candidates}};
   j["frame"] = r.frame;
+  j["mesh_vertices"] = r.mesh_vertices;
   json stages = json::array();
   for (const auto& t : r.times) stages.push_back({{"stage", t.stage}, {"seconds", t.seconds}});
   j["stages"] = stages;
@@ -130,6 +136,7 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
       rg.candidates = g.at("candidates").get<std::size_t>();
     }
     r.frame = j.value("frame", std::string("scan"));
+    r.mesh_vertices = j.value("mesh_vertices", false);  // records before mesh predictions have none
     if (r.frame != "scan" && r.frame != "model") throw IoError(path + ": frame '" + r.frame + "' is neither scan nor model");
     for (const auto& s : j.at("stages")) r.times.push_back({s.at("stage").get<std::string>(), s.at("seconds").get<double>()});
     for (const auto& c : j.at("changes")) {
@@ -156,6 +163,17 @@ namespace {
 bool isFile(const stdfs::path& p) {
   std::error_code ec;
   return stdfs::is_regular_file(p, ec);
+}
+
+// A scan of the scene (a point cloud, as io::readPointCloud), and the label names its predictions get:
+// the file's own with input_label_names, else the engine's.
+PointCloud readScan(const stdfs::path& path, const SceneRunParams& params, bool require_labels, io::PlyLabelNames& names) {
+  io::PlyData d = io::readPly(path.string(), {.frame = params.frame, .require_labels = require_labels});
+  if (d.has_faces())
+    throw IoError(path.string() + ": has " + std::to_string(d.mesh.faces.size()) +
+                  " triangles, it is a mesh, not a point cloud (rescan step takes a mesh scan)");
+  names = params.input_label_names ? io::labelNamesOrDefault(d.label_names) : io::PlyLabelNames{};
+  return std::move(d.mesh.vertices);
 }
 
 // The last step k such that the model store holds arrangement k and steps 1..k have a prediction and a
@@ -229,6 +247,41 @@ StepResult runStepOnDistinctPoints(const StepInput& input, gpu::Context* ctx, co
   return r;
 }
 
+TriangleMesh predictionOf(const StepResult& r, const PointCloud& scan, OutputFrame frame, const TriangleMesh* mesh) {
+  TriangleMesh out;
+  if (!mesh) {
+    out.vertices = segmentedIn(r, scan, frame);
+    return out;
+  }
+  // Labels looked up in the scan's own frame, where the mesh is; then moved as the segmented scan is.
+  const PointCloud labelled = segmentedIn(r, scan, OutputFrame::kScan);
+  if (labelled.empty()) throw InvalidArgument("pipeline::predictionOf: no segmented points to label the mesh's vertices from");
+  out = *mesh;
+  PointCloud& v = out.vertices;
+  v.class_id.assign(v.size(), 0);
+  v.instance_id.assign(v.size(), kNoInstance);
+  const points::GridIndex index(labelled.positions, 0.02f);  // about two sample spacings at 10000 points per m^2
+  const float inf = std::numeric_limits<float>::infinity();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, v.size(), 4096), [&](const tbb::blocked_range<std::size_t>& b) {
+    points::Neighbor nb;
+    for (std::size_t i = b.begin(); i != b.end(); ++i) {
+      if (!index.nearest(v.positions[i], inf, nb)) continue;
+      if (labelled.hasClasses()) v.class_id[i] = labelled.class_id[nb.index];
+      if (labelled.hasInstances()) v.instance_id[i] = labelled.instance_id[nb.index];
+    }
+  });
+  if (frame == OutputFrame::kModel && r.registration.applied) out.vertices = transformed(out.vertices, r.registration.pose);
+  return out;
+}
+
+void writePrediction(const stdfs::path& path, const StepResult& r, const PointCloud& scan, OutputFrame frame,
+                     const PredictionTarget& target, const io::ScanFrame& file_frame) {
+  const TriangleMesh prediction = predictionOf(r, scan, frame, target.mesh);
+  const io::PlyWriteParams wp{.frame = file_frame, .label_names = target.label_names};
+  if (target.mesh) io::writePly(path.string(), prediction, wp);
+  else io::writePly(path.string(), prediction.vertices, wp);
+}
+
 PointCloud predictionInModelFrame(PointCloud prediction, const StepRecord& record) {
   if (record.frame == "scan" && record.registration.applied) return transformed(prediction, record.registration.pose);
   return prediction;
@@ -300,7 +353,8 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
     say(done, "resumed");
   } else {
     say(0, "init");
-    previous = io::readPointCloud(scene.steps[0].ply.string(), {.frame = params.frame, .require_labels = true});
+    io::PlyLabelNames names;
+    previous = readScan(scene.steps[0].ply, params, /*require_labels=*/true, names);
     if (previous.empty()) throw IoError(scene.steps[0].ply.string() + ": the first scan has no points (an empty vertex element)");
     points::requireRoom(previous, scene.steps[0].ply.string());
     store::InitParams ip = params.init;
@@ -310,13 +364,14 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
       log::warn(scene.steps[0].ply.string(), ": class id ", c, " is not in the class table (kept; shown as '",
                 classes.name(c), "')");
     model = std::move(init.model);
-    io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous, {.frame = params.frame});
+    io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous, {.frame = params.frame, .label_names = names});
     store::saveModel(model, sceneModelPath(out, scene.name));
   }
 
   const int last = params.until_step >= 0 ? std::min(params.until_step, steps - 1) : steps - 1;
   for (int k = done + 1; k <= last; ++k) {
-    const PointCloud scan = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
+    PredictionTarget target;
+    const PointCloud scan = readScan(scene.steps[static_cast<std::size_t>(k)].ply, params, /*require_labels=*/false, target.label_names);
     points::requireRoom(scan, scene.steps[static_cast<std::size_t>(k)].ply.string());  // before any grid
     StepInput in;
     in.model = &model;
@@ -329,8 +384,7 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
     StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size(), params.output_frame);
     rec.options = params.options;
 
-    io::writePly(scenePredictionPath(out, scene.name, k).string(), segmentedIn(r, scan, params.output_frame),
-                 {.frame = params.frame});
+    writePrediction(scenePredictionPath(out, scene.name, k), r, scan, params.output_frame, target, params.frame);
     fs::writeFileAtomic(sceneRecordPath(out, scene.name, k), stepRecordJson(rec, classes));
     store::saveModel(r.model, sceneModelPath(out, scene.name));
     result.steps.push_back(std::move(rec));

@@ -55,7 +55,29 @@ struct StepRecord {
   std::string options;                 // SceneRunParams::options of the run that computed the step
   RegistrationRecord registration;
   std::string frame = "scan";          // the frame the prediction was written in: "scan" or "model"
+  // The scan was a mesh (sampled to points for the step) and the prediction holds the mesh's own vertices
+  // and faces, each vertex labelled as its nearest segmented point (writePrediction).
+  bool mesh_vertices = false;
 };
+
+// What a step's prediction is written on besides its segmented points: the label property names to write
+// (PipelineOptions --ply-names: the engine's, or the scan file's own) and, for a scan sampled from a
+// mesh, that mesh.
+struct PredictionTarget {
+  io::PlyLabelNames label_names;        // class and instance property names written
+  const TriangleMesh* mesh = nullptr;   // the scan's mesh in the engine's frame (the scan's own), or nullptr
+};
+
+// The prediction of a step as written: the segmented scan in `frame` (segmentedIn) as a mesh without
+// faces, or for a mesh target the mesh's vertices (same order and count) and faces, each vertex with the
+// class and instance of its nearest segmented point (ties: the lowest index), moved like the segmented
+// scan when `frame` is the model's.
+TriangleMesh predictionOf(const StepResult& result, const PointCloud& scan, OutputFrame frame, const TriangleMesh* mesh);
+// Writes predictionOf(...) to `path` atomically in the files' frame `file_frame` with the target's label
+// names (faces only for a mesh target). The one writer of the predictions of `step`, `run`, `track` and
+// `batch`. Throws IoError / InvalidArgument naming `path`.
+void writePrediction(const std::filesystem::path& path, const StepResult& result, const PointCloud& scan,
+                     OutputFrame frame, const PredictionTarget& target, const io::ScanFrame& file_frame);
 
 // runStep on the distinct points of the scan and of the previous scan (points::collapseDuplicates: piles
 // of coincident points would make the neighbourhood graphs degenerate), with the segmented scan expanded
@@ -97,6 +119,9 @@ struct SceneRunParams {
   // The frame of the predictions: the scan's own (the default: every point as in its file) or the model's.
   // The model store is in the model's frame either way.
   OutputFrame output_frame = OutputFrame::kScan;
+  // Label property names of the predictions: false, the engine's (class_idx, instance_idx); true, each
+  // scan file's own (io::labelNamesOrDefault: the engine's where the file has none).
+  bool input_label_names = false;
   bool resume = true;   // skip finished steps (see the header comment); false: start again from step 0
   // The caller's text for the pipeline options (the CLI writes its flags), kept in every step record. A
   // resumed run whose finished steps were computed with other options fails with an IoError naming the

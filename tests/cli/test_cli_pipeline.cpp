@@ -135,6 +135,44 @@ TEST(CliPipeline, StepWritesSegmentedScanRecordAndModel) {
   EXPECT_NE(bad.err.find("picture-size"), std::string::npos) << bad.err;
 }
 
+// --ply-names input: a scan naming its labels NYU40 / objectId (3RScan) is segmented under those names,
+// the same labels as under the engine's default names.
+TEST(CliPipeline, StepWritesTheInputsLabelNamesWhenAsked) {
+  const auto dir = fixtures::freshDir("step_names");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const auto& steps = ds.scenes.at(0).steps;
+  // Both scans as 3RScan writes them: objects numbered from 1 (objectId 0 = none).
+  auto asRio = [&](const stdfs::path& from, const std::string& to) {
+    PointCloud c = io::readPointCloud(from.string());
+    for (auto& id : c.instance_id)
+      if (id != kNoInstance) ++id;
+    io::writePly(to, c, {.label_names = {"NYU40", "objectId"}});
+  };
+  const std::string first = (dir / "scan_0.ply").string(), scan = (dir / "scan_1.ply").string();
+  asRio(steps.at(0).ply, first);
+  asRio(steps.at(1).ply, scan);
+  const CmdResult init = rescanCmd("-q init " + first + " --out " + (dir / "m0").string(), dir);
+  ASSERT_EQ(init.code, 0) << init.err;
+  const std::string common = "-q --device cpu step --model " + (dir / "m0").string() + " --scan " + scan + " --previous " +
+                             first + " --no-pictures --iterations 4000 --out ";
+  const CmdResult named = rescanCmd(common + (dir / "named").string() + " --ply-names input", dir);
+  ASSERT_EQ(named.code, 0) << named.err;
+  const CmdResult plain = rescanCmd(common + (dir / "plain").string(), dir);
+  ASSERT_EQ(plain.code, 0) << plain.err;
+  const io::PlyData a = io::readPly((dir / "named" / "segmented.ply").string(), {.require_labels = true});
+  const io::PlyData b = io::readPly((dir / "plain" / "segmented.ply").string(), {.require_labels = true});
+  EXPECT_EQ(a.label_names.class_property, "NYU40");
+  EXPECT_EQ(a.label_names.instance_property, "objectId");
+  EXPECT_EQ(b.label_names.class_property, "class_idx");
+  EXPECT_EQ(b.label_names.instance_property, "instance_idx");
+  EXPECT_EQ(a.mesh.vertices.class_id, b.mesh.vertices.class_id);
+  EXPECT_EQ(a.mesh.vertices.instance_id, b.mesh.vertices.instance_id);
+  const CmdResult bad = rescanCmd(common + (dir / "bad").string() + " --ply-names scannet", dir);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("ply-names"), std::string::npos) << bad.err;
+}
+
 TEST(CliPipeline, StepRegistersATurnedScanUnlessToldNotTo) {
   const auto dir = fixtures::freshDir("register");
   synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 2});

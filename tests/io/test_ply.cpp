@@ -506,6 +506,73 @@ TEST(PlyWrite, RejectsWhatCannotBeReadBack) {
   EXPECT_FALSE(std::filesystem::exists(path));
 }
 
+// ---- label property names (PlyLabelNames) ----------------------------------------------------------------
+
+TEST(PlyLabelNames, ReaderReportsTheNamesItRead) {
+  const std::string scannet = header("ascii", "element vertex 1\n" + kXyzFloat + "property ushort label\n") + "0 0 0 5\n";
+  const PlyData a = parsePly(scannet, "scannet.ply");
+  EXPECT_EQ(a.label_names.class_property, "label");
+  EXPECT_EQ(a.label_names.instance_property, "");  // absent
+  EXPECT_EQ(labelNamesOrDefault(a.label_names).instance_property, "instance_idx");
+  EXPECT_EQ(labelNamesOrDefault(a.label_names).class_property, "label");
+  const std::string rio = header("ascii", "element vertex 1\n" + kXyzFloat + "property int objectId\nproperty int NYU40\n") +
+                          "0 0 0 3 7\n";
+  const PlyData b = parsePly(rio, "3rscan.ply");
+  EXPECT_EQ(b.label_names.class_property, "NYU40");
+  EXPECT_EQ(b.label_names.instance_property, "objectId");
+  const PlyData c = parsePly(serializePly(fixtures::randomCloud(3, 1)), "engine.ply");
+  EXPECT_EQ(c.label_names.class_property, "class_idx");
+  EXPECT_EQ(c.label_names.instance_property, "instance_idx");
+}
+
+TEST(PlyLabelNames, InputNamesRoundTripWithTheirInstanceConvention) {
+  // label / objectId as ScanNet and 3RScan write them: objectId 0 is no instance.
+  const std::string text = header("ascii", "element vertex 4\n" + kXyzFloat + "property ushort label\nproperty ushort objectId\n") +
+                           "0 0 0 5 0\n1 0 0 6 3\n0 1 0 7 1024\n0 0 1 0 17\n";
+  const PlyData in = parsePly(text, "in.ply");
+  ASSERT_EQ(in.mesh.vertices.instance_id, (std::vector<std::int32_t>{kNoInstance, 3, 1024, 17}));
+  for (const PlyFormat f : kFormats) {
+    const std::string bytes = serializePly(in.mesh.vertices, {.format = f, .label_names = in.label_names});
+    const std::string head = bytes.substr(0, bytes.find("end_header"));
+    EXPECT_NE(head.find("property int label\n"), std::string::npos) << head;
+    EXPECT_NE(head.find("property int objectId\n"), std::string::npos) << head;
+    EXPECT_EQ(head.find("class_idx"), std::string::npos) << head;
+    EXPECT_EQ(head.find("instance_idx"), std::string::npos) << head;
+    const PlyData back = parsePly(bytes, "back.ply");
+    EXPECT_EQ(back.label_names.class_property, "label");
+    EXPECT_EQ(back.label_names.instance_property, "objectId");
+    EXPECT_EQ(back.mesh.vertices.positions, in.mesh.vertices.positions);
+    EXPECT_EQ(back.mesh.vertices.class_id, in.mesh.vertices.class_id);
+    EXPECT_EQ(back.mesh.vertices.instance_id, in.mesh.vertices.instance_id);
+  }
+  // No instance is written as 0 under objectId (the reader's convention, inverted), as 1024 under instance_idx.
+  const std::string ascii = serializePly(in.mesh.vertices, {.format = PlyFormat::kAscii, .label_names = in.label_names});
+  EXPECT_NE(ascii.find("\n0 0 0 0 0 0 128 128 128 0 5 0\n"), std::string::npos) << ascii;
+  PointCloud as_engine = in.mesh.vertices;
+  as_engine.instance_id[2] = 9;  // objectId 1024 is an instance; as instance_idx it would mean none (refused)
+  EXPECT_THROW(serializePly(in.mesh.vertices), InvalidArgument);
+  const std::string engine = serializePly(as_engine, {.format = PlyFormat::kAscii});
+  EXPECT_NE(engine.find("\n0 0 0 0 0 0 128 128 128 0 5 1024\n"), std::string::npos) << engine;
+  // The reference layout's absent instances too.
+  PointCloud unlabelled;
+  unlabelled.positions = {Vec3f(0, 0, 0)};
+  const std::string none = serializePly(unlabelled, {.format = PlyFormat::kAscii, .label_names = {"NYU40", "instance"}});
+  EXPECT_NE(none.find("\n0 0 0 0 0 0 128 128 128 0 0 0\n"), std::string::npos) << none;
+}
+
+TEST(PlyLabelNames, WriterRefusesWhatTheReaderWouldNotGiveBack) {
+  PointCloud c = fixtures::randomCloud(4, 2);
+  c.instance_id = {0, 1, 2, kNoInstance};
+  EXPECT_NO_THROW(serializePly(c));  // instance_idx 0 is an instance
+  EXPECT_THROW(serializePly(c, {.label_names = {"label", "objectId"}}), InvalidArgument);  // objectId 0 = none
+  c.instance_id[0] = kPlyNoInstance;
+  EXPECT_NO_THROW(serializePly(c, {.label_names = {"label", "objectId"}}));  // 1024 is an objectId like any other
+  EXPECT_THROW(serializePly(c), InvalidArgument);
+  c.instance_id[0] = 5;
+  EXPECT_THROW(serializePly(c, {.label_names = {"semantic", "instance_idx"}}), InvalidArgument);
+  EXPECT_THROW(serializePly(c, {.label_names = {"class_idx", "object"}}), InvalidArgument);
+}
+
 // ---- malformed input: one test per case -------------------------------------------------------------------
 
 const std::string kOneVertexAscii = header("ascii", "element vertex 1\n" + kXyzFloat) + "1 2 3\n";

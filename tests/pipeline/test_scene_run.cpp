@@ -6,9 +6,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "engine/arrange/placements.h"
 #include "engine/core/fs.h"
+#include "engine/core/random.h"
 #include "engine/eval/baseline.h"
 #include "engine/eval/changes.h"
 #include "engine/eval/evaluate.h"
@@ -262,6 +264,113 @@ TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
       EXPECT_EQ(b.steps[i].changes[c].kind, s.run.steps[i].changes[c].kind);
     }
   }
+}
+
+// A prediction for a mesh scan is the mesh itself: its vertices in order with the labels of their nearest
+// segmented (sampled) point, its faces kept; the step record says so.
+TEST(ScenePrediction, AMeshScanIsLabelledOnItsOwnVertices) {
+  // A 1 m quad grid (11 x 11 vertices) on the floor, and "segmented" samples of it labelled by place.
+  TriangleMesh mesh;
+  for (int i = 0; i <= 10; ++i)
+    for (int j = 0; j <= 10; ++j) mesh.vertices.positions.emplace_back(0.1f * float(i), 0.f, 0.1f * float(j));
+  for (std::uint32_t i = 0; i < 10; ++i)
+    for (std::uint32_t j = 0; j < 10; ++j) {
+      const std::uint32_t a = i * 11 + j;
+      mesh.faces.push_back({a, a + 1, a + 11});
+      mesh.faces.push_back({a + 1, a + 12, a + 11});
+    }
+  StepResult r;
+  Rng rng(3);
+  for (int k = 0; k < 3000; ++k) {
+    const Vec3f p(float(rng.uniform(0.0, 1.0)), 0.f, float(rng.uniform(0.0, 1.0)));
+    r.segmented.positions.push_back(p);
+    r.segmented.class_id.push_back(p.x() < 0.5f ? 3 : 7);
+    r.segmented.instance_id.push_back(p.z() < 0.3f ? kNoInstance : 10 + int(p.x() * 4.f));
+  }
+  const TriangleMesh pred = predictionOf(r, r.segmented, OutputFrame::kScan, &mesh);
+  ASSERT_EQ(pred.vertices.size(), mesh.vertices.size());
+  EXPECT_EQ(pred.vertices.positions, mesh.vertices.positions);
+  EXPECT_EQ(pred.faces, mesh.faces);
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+    std::size_t best = 0;  // brute force nearest, ties to the lowest index
+    float d2 = std::numeric_limits<float>::infinity();
+    for (std::size_t k = 0; k < r.segmented.size(); ++k) {
+      const float e = (r.segmented.positions[k] - mesh.vertices.positions[v]).squaredNorm();
+      if (e < d2) d2 = e, best = k;
+    }
+    EXPECT_EQ(pred.vertices.class_id[v], r.segmented.class_id[best]) << "vertex " << v;
+    EXPECT_EQ(pred.vertices.instance_id[v], r.segmented.instance_id[best]) << "vertex " << v;
+  }
+  // Written with its faces and the names asked for; read back by the engine's reader of predictions.
+  const stdfs::path file = fixtures::freshDir("mesh_prediction") / "p.ply";
+  writePrediction(file, r, r.segmented, OutputFrame::kScan, {.label_names = {"label", "objectId"}, .mesh = &mesh}, {});
+  const io::PlyData back = io::readPly(file.string(), {.require_labels = true});
+  EXPECT_EQ(back.mesh.faces, mesh.faces);
+  EXPECT_EQ(back.label_names.class_property, "label");
+  EXPECT_EQ(back.mesh.vertices.class_id, pred.vertices.class_id);
+  EXPECT_EQ(back.mesh.vertices.instance_id, pred.vertices.instance_id);
+  EXPECT_EQ(io::readVertices(file.string()).size(), mesh.vertices.size());
+  // Without a mesh: the segmented points, no faces.
+  EXPECT_TRUE(predictionOf(r, r.segmented, OutputFrame::kScan, nullptr).faces.empty());
+
+  StepRecord rec;
+  rec.mesh_vertices = true;
+  EXPECT_TRUE(parseStepRecord(stepRecordJson(rec, ClassTable::nyu40()), "mem").mesh_vertices);
+  EXPECT_FALSE(parseStepRecord(stepRecordJson(StepRecord{}, ClassTable::nyu40()), "mem").mesh_vertices);
+}
+
+// --ply-names input: a dataset whose files name their labels label / objectId (ScanNet, 3RScan) gets
+// predictions under those names, with the same labels as under the engine's names.
+TEST(SceneRun, PredictionsKeepTheInputsLabelNames) {
+  const Shared& s = shared();
+  const stdfs::path dir = fixtures::freshDir("scene_run_names");
+  stdfs::copy(s.root, dir / "data", stdfs::copy_options::recursive);
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const io::PlyLabelNames names{"label", "objectId"};
+  for (const auto& st : ds.scenes.at(0).steps) {
+    PointCloud c = io::readPointCloud(st.ply.string());
+    for (auto& id : c.instance_id)  // objectId numbers objects from 1 (0 = none)
+      if (id != kNoInstance) ++id;
+    io::writePly(st.ply.string(), c, {.label_names = names});
+  }
+  SceneRunParams params;
+  params.pictures = false;
+  params.input_label_names = true;
+  const SceneRunResult run = runScene(ds.scenes.at(0), ds.classes, dir / "out", nullptr, params);
+  params.input_label_names = false;
+  const SceneRunResult plain = runScene(ds.scenes.at(0), ds.classes, dir / "plain", nullptr, params);
+  ASSERT_EQ(run.steps.size(), s.run.steps.size());
+  for (std::size_t k = 0; k <= run.steps.size(); ++k) {
+    const std::string name = ds.scenes[0].name + "_" + std::to_string(k) + ".ply";
+    const io::PlyData mine = io::readPly((run.predictions / name).string(), {.require_labels = true});
+    EXPECT_EQ(mine.label_names.class_property, "label") << name;
+    EXPECT_EQ(mine.label_names.instance_property, "objectId") << name;
+    const std::string bytes = fs::readFile(run.predictions / name);
+    EXPECT_EQ(bytes.substr(0, bytes.find("end_header")).find("_idx"), std::string::npos) << name;
+    const io::PlyData ref = io::readPly((plain.predictions / name).string(), {.require_labels = true});
+    EXPECT_EQ(ref.label_names.instance_property, "instance_idx") << name;
+    EXPECT_EQ(mine.mesh.vertices.class_id, ref.mesh.vertices.class_id) << name;
+    EXPECT_EQ(mine.mesh.vertices.instance_id, ref.mesh.vertices.instance_id) << name;
+  }
+}
+
+// The model keeps the scans' colours through init and fusion.
+TEST(SceneRun, TheModelKeepsTheScansColours) {
+  const Shared& s = shared();
+  ASSERT_TRUE(io::readPointCloud(s.ds.scenes.at(0).steps.at(1).ply.string()).hasColors());
+  const TemporalModel model = store::loadModel(sceneModelPath(s.out, s.ds.scenes.at(0).name));
+  std::size_t coloured = 0, fused = 0;
+  for (const auto& o : model.objects) {
+    coloured += o.geometry.hasColors();
+    if (model.isStatic(o) || !o.geometry.hasRadius()) continue;  // radius: written by the fitted surface
+    ++fused;
+    EXPECT_TRUE(o.geometry.hasColors()) << "uid " << o.uid;
+    const bool all_grey = std::all_of(o.geometry.colors.begin(), o.geometry.colors.end(),
+                                      [](const Rgb& c) { return c == Rgb{128, 128, 128}; });
+    EXPECT_FALSE(all_grey) << "uid " << o.uid;
+  }
+  EXPECT_GT(fused, 0u);
+  EXPECT_EQ(coloured, model.objects.size());
 }
 
 TEST(SceneRun, StepRecordRoundTrips) {
