@@ -11,7 +11,7 @@ namespace rescan::cli {
 namespace {
 
 struct SynthOptions {
-  std::string preset = "tiny", out;
+  std::string preset = "tiny", out, layout = "rescan";
   std::uint64_t seed = 1;
   int scenes = 0;
   int steps = 0;
@@ -28,6 +28,7 @@ void runSynth(const SynthOptions& o) {
   p.steps = o.steps;
   p.spacing = o.spacing;
   p.still = o.still;
+  p.layout = synth::parseLayout(o.layout);
   // progress for the larger presets on stderr (results go to stdout)
   if (p.preset != synth::Preset::kTiny && !globalOptions().quiet)
     p.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
@@ -67,6 +68,13 @@ void addSynthCommand(CLI::App& app) {
   cmd->add_flag("--still", o->still,
                "Nothing moves, appears or disappears: the same room scanned again at every step (the scans vary as "
                "always), to show false changes");
+  cmd->add_option("--as", o->layout,
+                  "Files to write: rescan (the Rescan dataset layout with truth.json), or a user's own captures as "
+                  "they come: scannet (scene<ssss>_<kk>/scene<ssss>_<kk>_vh_clean_2.labels.ply, label + objectId) or "
+                  "3rscan (<scene>/scan_<k>/labels.instances.annotated.v2.ply, NYU40 + objectId); these two Z-up, "
+                  "without normals, every later scan turned and shifted as a new capture is")
+      ->check(CLI::IsMember({"rescan", "scannet", "3rscan"}))
+      ->capture_default_str();
   cmd->add_option("--out", o->out, "Dataset folder to write")->required();
   cmd->callback([o] { runSynth(*o); });
 }

@@ -12,6 +12,7 @@
 #include "engine/core/error.h"
 #include "engine/core/fs.h"
 #include "engine/core/log.h"
+#include "engine/core/random.h"
 #include "engine/io/ply.h"
 
 namespace rescan::synth {
@@ -384,6 +385,48 @@ std::string truthJson(const SyntheticScene& scene, const std::string& preset, st
   return j.dump(1) + "\n";
 }
 
+FileLayout parseLayout(const std::string& name) {
+  if (name == "rescan") return FileLayout::kRescan;
+  if (name == "scannet") return FileLayout::kScanNet;
+  if (name == "3rscan") return FileLayout::k3RScan;
+  throw InvalidArgument("unknown layout '" + name + "' (rescan, scannet or 3rscan)");
+}
+
+Pose captureOffset(std::uint64_t dataset_seed, int scene, int k) {
+  if (k <= 0) return Pose::identity();
+  Rng r(hashIndex(hashIndex(dataset_seed, static_cast<std::uint64_t>(scene)), 0xCA97u + static_cast<std::uint64_t>(k)));
+  constexpr double kPi = 3.141592653589793;
+  const double yaw = r.uniform(-kPi, kPi), x = r.uniform(-1.0, 1.0), z = r.uniform(-1.0, 1.0);
+  return Pose::floor(x, z, yaw);
+}
+
+namespace {
+
+// Scan k of scene s as an own-scan layout writes it: its path under `out`, then the file (see FileLayout).
+std::filesystem::path ownScanPath(const DatasetParams& params, const std::string& scene, int s, std::size_t k) {
+  if (params.layout == FileLayout::kScanNet) {
+    char name[32];
+    std::snprintf(name, sizeof name, "scene%04d_%02zu", s, k);
+    return params.out / name / (std::string(name) + "_vh_clean_2.labels.ply");
+  }
+  return params.out / scene / ("scan_" + std::to_string(k)) / "labels.instances.annotated.v2.ply";
+}
+
+void writeOwnScan(const std::filesystem::path& path, const PointCloud& scan, const Pose& capture, FileLayout layout) {
+  PointCloud c = transformed(scan, capture);
+  c.normals.clear();
+  c.radius.clear();
+  for (auto& id : c.instance_id)  // objectId: 0 = none, so every instance one up
+    if (id != kNoInstance) ++id;
+  io::PlyWriteParams w;
+  w.frame.z_up = true;
+  w.reference_layout = false;
+  w.label_names = {layout == FileLayout::kScanNet ? "label" : "NYU40", "objectId"};
+  io::writePly(path.string(), c, w);
+}
+
+}  // namespace
+
 DatasetSummary writeDataset(const DatasetParams& params) {
   if (params.out.empty()) throw InvalidArgument("writeDataset: no output folder");
   if (params.scenes < 0) throw InvalidArgument("writeDataset: scenes must be >= 0");
@@ -413,8 +456,12 @@ DatasetSummary writeDataset(const DatasetParams& params) {
       const auto tk = std::chrono::steady_clock::now();
       const ScanResult r = scanScene(scene, static_cast<int>(k), scan, scene_seed);
       const std::string base = name + "_" + std::to_string(k);
-      io::writePly((dir / "gt_segmentation" / (base + ".ply")).string(), r.cloud);
-      fs::writeFileAtomic(dir / "gt_segmentation" / (base + ".txt"), equivalenceText(scene, static_cast<int>(k)));
+      if (params.layout == FileLayout::kRescan) {
+        io::writePly((dir / "gt_segmentation" / (base + ".ply")).string(), r.cloud);
+        fs::writeFileAtomic(dir / "gt_segmentation" / (base + ".txt"), equivalenceText(scene, static_cast<int>(k)));
+      } else {
+        writeOwnScan(ownScanPath(params, name, s, k), r.cloud, captureOffset(params.seed, s, static_cast<int>(k)), params.layout);
+      }
       ss.points.push_back(r.cloud.size());
       ss.changes += scene.steps[k].changes.size();
       for (const auto& o : scene.steps[k].objects) ids.insert(o.instance);
@@ -426,7 +473,8 @@ DatasetSummary writeDataset(const DatasetParams& params) {
       if (params.progress) params.progress(msg.str());
     }
     ss.objects = ids.size();
-    fs::writeFileAtomic(dir / "truth.json", truthJson(scene, presetName(params.preset), params.seed, ss.points));
+    if (params.layout == FileLayout::kRescan)
+      fs::writeFileAtomic(dir / "truth.json", truthJson(scene, presetName(params.preset), params.seed, ss.points));
     sum.scans += ss.points.size();
     for (std::size_t p : ss.points) sum.points += p;
     sum.objects += ss.objects;
@@ -435,7 +483,7 @@ DatasetSummary writeDataset(const DatasetParams& params) {
     list += name + "\n";
   }
   fs::writeFileAtomic(params.out / "nyu40_classes.txt", classListText());
-  fs::writeFileAtomic(params.out / "scene_list.txt", list);
+  if (params.layout == FileLayout::kRescan) fs::writeFileAtomic(params.out / "scene_list.txt", list);
   sum.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return sum;
 }

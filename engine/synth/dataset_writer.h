@@ -34,6 +34,22 @@ ScanParams presetScanParams(Preset preset);
 // the preset's the fusion voxel shrinks to at most 0.7 x spacing, so the fused cloud stays denser.
 ScanParams scanParamsWithSpacing(Preset preset, float spacing);
 
+// How the scans are laid out on disk. kRescan: the Rescan dataset's layout with truth.json (README
+// "Formats"). The others write the same scans as a user's own captures would come (README "Your own
+// scans"): Z-up, no normals or radii, every later scan turned about the vertical and shifted as a new
+// capture starts wherever the scanner did, labels under the dataset's own property names, no truth.json.
+//   kScanNet: <out>/scene<ssss>_<kk>/scene<ssss>_<kk>_vh_clean_2.labels.ply, class `label` (NYU40 ids, as
+//             ScanNet's labels.ply), instance `objectId` (0 = none; ScanNet keeps instances in its
+//             aggregation files, here they ride on the vertices).
+//   k3RScan:  <out>/<scene>/scan_<k>/labels.instances.annotated.v2.ply, class `NYU40`, instance `objectId`.
+enum class FileLayout { kRescan, kScanNet, k3RScan };
+// "rescan" | "scannet" | "3rscan"; InvalidArgument otherwise
+FileLayout parseLayout(const std::string& name);
+// The capture of scan k >= 1 of scene `scene` (its index) in an own-scan layout: scan frame -> written frame
+// (before the Z-up write), a yaw in [-180, 180) degrees about +Y and a shift of up to 1 m along x and z;
+// the identity for k = 0. From the dataset's seed.
+Pose captureOffset(std::uint64_t dataset_seed, int scene, int k);
+
 struct DatasetParams {
   std::filesystem::path out;   // dataset root (created; existing files of the same names are replaced)
   Preset preset = Preset::kTiny;
@@ -44,6 +60,7 @@ struct DatasetParams {
                                // (tiny 2 cm, paper and large 1 cm, cluttered 2.5 cm)
   bool still = false;          // nothing moves, appears or disappears: every step is the same room scanned
                                // again (the scans' paths and coverage vary as always), to show false changes
+  FileLayout layout = FileLayout::kRescan;  // the files written (above)
   // Called after each written scan with a one-line message (the CLI prints it to stderr). Optional.
   std::function<void(const std::string&)> progress;
 };

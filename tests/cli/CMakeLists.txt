@@ -2,5 +2,5 @@ rescan_test(test_cli SOURCES test_cli.cpp DEPS rescan_store rescan_io nlohmann_j
 target_compile_definitions(test_cli PRIVATE RESCAN_BINARY="$<TARGET_FILE:rescan>")
 add_dependencies(test_cli rescan)
 rescan_test(test_cli_pipeline SOURCES test_cli_pipeline.cpp DEPS rescan_store rescan_io rescan_synth nlohmann_json::nlohmann_json)
-target_compile_definitions(test_cli_pipeline PRIVATE RESCAN_BINARY="$<TARGET_FILE:rescan>")
+target_compile_definitions(test_cli_pipeline PRIVATE RESCAN_BINARY="$<TARGET_FILE:rescan>" RESCAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_cli_pipeline rescan)

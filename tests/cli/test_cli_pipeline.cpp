@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -341,6 +342,70 @@ TEST(CliPipeline, TrackSegmentsOwnScansAsRunDoes) {
   EXPECT_EQ(missing.code, 2);
   EXPECT_NE(missing.err.find("nope.ply"), std::string::npos) << missing.err;
   EXPECT_NE(missing.err.find("no such file"), std::string::npos) << missing.err;
+}
+
+// The README's "Your own scans" block, run as written (the binary's path for build/rescan) in an empty
+// folder: ScanNet- and 3RScan-style sequences, Z-up, without normals, every later scan turned and shifted,
+// tracked from the first scan's labels. The predictions are in each file's own frame, under the input's
+// label names with --ply-names input, and carry the ids the files' own labels give the same objects (the
+// synthetic files keep their truth on every scan) on most points: registration found each capture.
+TEST(CliPipeline, ReadmeOwnScansRunsAsWritten) {
+  const std::string readme = slurp(stdfs::path(RESCAN_SOURCE_DIR) / "README.md");
+  const std::size_t mark = readme.find("<!-- own-scans:");
+  ASSERT_NE(mark, std::string::npos) << "README.md has no own-scans block";
+  const std::size_t begin = readme.find("```sh\n", mark), end = readme.find("```\n", begin + 6);
+  ASSERT_TRUE(begin != std::string::npos && end != std::string::npos);
+  std::string script = readme.substr(begin + 6, end - begin - 6);
+  for (std::size_t at = 0; (at = script.find("build/rescan", at)) != std::string::npos;)
+    script.replace(at, 12, RESCAN_BINARY), at += std::string(RESCAN_BINARY).size();
+  const auto dir = fixtures::freshDir("readme_own");
+  fs::writeFileAtomic(dir / "own.sh", "set -e\n" + script);
+  const std::string cmd = "cd '" + dir.string() + "' && sh own.sh >log.txt 2>&1 </dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "log.txt");
+
+  struct Case {
+    std::string out, input_root;
+    std::vector<std::string> files;
+    std::string class_property;
+  };
+  const std::vector<Case> cases = {
+      {"own/scannet.out", "own/scannet",
+       {"scene0000_00/scene0000_00_vh_clean_2.labels.ply", "scene0000_01/scene0000_01_vh_clean_2.labels.ply",
+        "scene0000_02/scene0000_02_vh_clean_2.labels.ply"},
+       "label"},
+      {"own/3rscan.out", "own/3rscan",
+       {"synth_tiny_000/scan_0/labels.instances.annotated.v2.ply", "synth_tiny_000/scan_1/labels.instances.annotated.v2.ply",
+        "synth_tiny_000/scan_2/labels.instances.annotated.v2.ply"},
+       "class_idx"},
+  };
+  for (const Case& c : cases) {
+    for (std::size_t k = 0; k < c.files.size(); ++k) {
+      const stdfs::path pred_path = pipelinePath(dir / c.out, "track", "predictions", k, ".ply");
+      const std::string header = slurp(pred_path).substr(0, 600);
+      EXPECT_NE(header.find("property int " + c.class_property + "\n"), std::string::npos) << pred_path << "\n" << header;
+      const PointCloud pred = io::readPointCloud(pred_path.string(), {.require_labels = true});
+      const PointCloud input = io::readPointCloud((dir / c.input_root / c.files[k]).string(), {.require_labels = true});
+      ASSERT_EQ(pred.size(), input.size()) << pred_path;
+      EXPECT_FALSE(input.hasNormals()) << "the files are written without normals";
+      float worst = 0.f;  // the file's frame, to float rounding of the registration and back
+      for (std::size_t i = 0; i < input.size(); ++i) worst = std::max(worst, (pred.positions[i] - input.positions[i]).norm());
+      EXPECT_LT(worst, 1e-4f) << pred_path << ": not in the file's frame";
+      std::size_t labelled = 0, same = 0;
+      for (std::size_t i = 0; i < input.size(); ++i) {
+        if (input.instance_id[i] == kNoInstance) continue;
+        ++labelled;
+        same += pred.instance_id[i] == input.instance_id[i];
+      }
+      ASSERT_GT(labelled, 1000u);
+      std::printf("%s step %zu: %.4f of the labelled points carry the file's own id\n", c.out.c_str(), k,
+                  static_cast<double>(same) / static_cast<double>(labelled));
+      EXPECT_GT(static_cast<double>(same) / static_cast<double>(labelled), k == 0 ? 0.999 : 0.85) << pred_path;
+      if (k == 0) continue;
+      const auto rec = nlohmann::json::parse(slurp(pipelinePath(dir / c.out, "track", "steps", k, ".json")));
+      EXPECT_TRUE(rec["registration"]["applied"].get<bool>()) << c.out << " step " << k;
+      EXPECT_TRUE(rec["normals_estimated"].get<bool>()) << c.out << " step " << k;
+    }
+  }
 }
 
 // The README's Slurm job as processes on one machine: two shards of a batch run at once into one folder,

@@ -1,5 +1,5 @@
 // The written benchmark: the Rescan dataset layout exactly, truth.json consistent with the PLY files,
-// equivalence files, determinism to the byte.
+// equivalence files, determinism to the byte; the own-scan layouts (ScanNet, 3RScan) of the same scans.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -70,6 +70,53 @@ TEST(Dataset, HasTheRescanLayout) {
   for (const auto& p : v->properties) names.push_back(p.name + ":" + p.type);
   EXPECT_EQ(names, (std::vector<std::string>{"x:float", "y:float", "z:float", "nx:float", "ny:float", "nz:float", "red:uchar", "green:uchar",
                                               "blue:uchar", "radius:float", "class_idx:int", "instance_idx:int"}));
+}
+
+// The own-scan layouts hold the same scans as the Rescan layout, as a user's captures come: at the named
+// paths, Z-up, without normals or radii, the labels under ScanNet's or 3RScan's names with objectId one up
+// (0 = none), and every later scan moved by its capture offset (a real turn and shift; the first scan not).
+TEST(Dataset, OwnScanLayoutsHoldTheSameScansAsACaptureWould) {
+  const Written& w = tinyDataset();
+  const store::Dataset d = store::openDataset(w.root);
+  for (const auto layout : {FileLayout::kScanNet, FileLayout::k3RScan}) {
+    const stdfs::path root = fixtures::freshDir(layout == FileLayout::kScanNet ? "scannet" : "3rscan");
+    DatasetParams p;
+    p.out = root;
+    p.preset = Preset::kTiny;
+    p.seed = 7;
+    p.layout = layout;
+    writeDataset(p);
+    EXPECT_FALSE(stdfs::exists(root / "scene_list.txt"));  // not a Rescan dataset
+    for (int k = 0; k < 3; ++k) {
+      const std::string kk = "0" + std::to_string(k);
+      const stdfs::path file = layout == FileLayout::kScanNet
+                                   ? root / ("scene0000_" + kk) / ("scene0000_" + kk + "_vh_clean_2.labels.ply")
+                                   : root / "synth_tiny_000" / ("scan_" + std::to_string(k)) / "labels.instances.annotated.v2.ply";
+      ASSERT_TRUE(stdfs::is_regular_file(file)) << file;
+      const io::PlyData own = io::readPly(file.string(), {.frame = {.z_up = true, .scale = 1.0}, .require_labels = true});
+      EXPECT_EQ(own.label_names.class_property, layout == FileLayout::kScanNet ? "label" : "NYU40");
+      EXPECT_EQ(own.label_names.instance_property, "objectId");
+      const PointCloud& c = own.mesh.vertices;
+      EXPECT_FALSE(c.hasNormals());
+      EXPECT_TRUE(c.radius.empty());
+      const PointCloud ref = io::readPointCloud(d.scenes[0].steps[static_cast<std::size_t>(k)].ply.string());
+      ASSERT_EQ(c.size(), ref.size());
+      EXPECT_EQ(c.class_id, ref.class_id);
+      const Pose capture = captureOffset(7, 0, k);
+      EXPECT_EQ(k == 0, capture.t.norm() < 1e-9) << k;
+      if (k > 0) {
+        EXPECT_GT(capture.t.norm(), 0.05) << "a capture moves the scan";
+      }
+      float worst = 0.f;
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        worst = std::max(worst, (capture.apply(ref.positions[i]) - c.positions[i]).norm());
+        ASSERT_EQ(c.instance_id[i], ref.instance_id[i] == kNoInstance ? kNoInstance : ref.instance_id[i] + 1) << i;
+      }
+      EXPECT_LT(worst, 1e-5f) << file;
+    }
+  }
+  EXPECT_EQ(parseLayout("3rscan"), FileLayout::k3RScan);
+  EXPECT_THROW(parseLayout("scannet2"), InvalidArgument);
 }
 
 TEST(Dataset, TruthMatchesTheScans) {
