@@ -9,6 +9,12 @@
 
 namespace rescan::render {
 
+std::size_t countPixels(const Image& im, Rgb c) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + 3 < im.rgba.size(); i += 4) n += im.rgba[i] == c[0] && im.rgba[i + 1] == c[1] && im.rgba[i + 2] == c[2];
+  return n;
+}
+
 Rgb Image::at(int x, int y) const {
   if (x < 0 || y < 0 || x >= width || y >= height)
     throw InvalidArgument("Image::at: pixel (" + std::to_string(x) + ", " + std::to_string(y) +

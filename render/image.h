@@ -28,6 +28,8 @@ void fillRect(Image& image, int x, int y, int w, int h, Rgb color);
 
 // A line about `width` pixels wide from (x0, y0) to (x1, y1) (squares stamped every half pixel), clipped.
 void drawLine(Image& image, double x0, double y0, double x1, double y1, Rgb color, int width = 2);
+// The number of pixels of colour `color` (pictures checked by what they show).
+std::size_t countPixels(const Image& image, Rgb color);
 // Copies `src` with its top-left corner at (x, y) of `dst`, clipped to `dst`.
 void blit(Image& dst, const Image& src, int x, int y);
 

@@ -126,15 +126,8 @@ TEST(Batch, StageTimesPlotHasAPanelPerStageAndTheReportLinksIt) {
   render::PlotParams defaults;
   EXPECT_EQ(im.width, 3 * defaults.panel_width);  // whole step, propose, update: one row of three
   EXPECT_EQ(im.height, 34 + defaults.panel_height);
-  std::size_t mean_px = 0, slowest_px = 0;
-  for (int y = 0; y < im.height; ++y)
-    for (int x = 0; x < im.width; ++x) {
-      const Rgb c = im.at(x, y);
-      mean_px += c == Rgb{200, 50, 40};
-      slowest_px += c == Rgb{60, 90, 170};
-    }
-  EXPECT_GT(mean_px, 100u);
-  EXPECT_GT(slowest_px, 100u);
+  EXPECT_GT(render::countPixels(im, {200, 50, 40}), 100u);   // mean over scenes
+  EXPECT_GT(render::countPixels(im, {60, 90, 170}), 100u);   // slowest scene
 
   BatchResult none;
   none.scenes.push_back(r.scenes[2]);  // failed: nothing timed to plot

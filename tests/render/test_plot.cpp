@@ -21,15 +21,8 @@ TEST(Plot, PanelsInAGridWithTheSeriesColours) {
   const Image im = plotPanels(panels, p);
   EXPECT_EQ(im.width, 200);
   EXPECT_EQ(im.height, 2 * 150);  // no title row
-  std::size_t red = 0, blue = 0;
-  for (int y = 0; y < im.height; ++y)
-    for (int x = 0; x < im.width; ++x) {
-      const Rgb c = im.at(x, y);
-      red += c == Rgb{200, 0, 0};
-      blue += c == Rgb{0, 0, 200};
-    }
-  EXPECT_GT(red, 100u);
-  EXPECT_GT(blue, 100u);
+  EXPECT_GT(countPixels(im, {200, 0, 0}), 100u);
+  EXPECT_GT(countPixels(im, {0, 0, 200}), 100u);
   // the same input gives the same picture
   EXPECT_EQ(plotPanels(panels, p), im);
 }

@@ -43,13 +43,6 @@ TemporalModel roomModel(const PointCloud& room) {
   return m;
 }
 
-std::size_t countColour(const Image& im, Rgb c) {
-  std::size_t n = 0;
-  for (int y = 0; y < im.height; ++y)
-    for (int x = 0; x < im.width; ++x) n += im.at(x, y) == c;
-  return n;
-}
-
 TEST(StepPictures, PlacedModelMapsGeometryAndLabels) {
   const PointCloud room = fixtures::segmentedRoom(0.1f);
   const TemporalModel m = roomModel(room);
@@ -97,7 +90,7 @@ TEST(StepPictures, ChangesShowTheOldPlaceFadedAndAnArrowToTheNew) {
   Image im = makeImage(200, 150);
   drawMoveArrows(im, cam, scene.arrows);
   const Vec3f mid = cam.project(0.5f * (scene.arrows[0].from + scene.arrows[0].to));
-  EXPECT_LT(countColour(im, {255, 255, 255}), static_cast<std::size_t>(200 * 150)) << "nothing drawn";
+  EXPECT_LT(countPixels(im, {255, 255, 255}), static_cast<std::size_t>(200 * 150)) << "nothing drawn";
   EXPECT_NE(im.at(static_cast<int>(mid.x()), static_cast<int>(mid.y())), (Rgb{255, 255, 255})) << "no line through the middle";
 }
 
@@ -132,13 +125,13 @@ TEST(StepPictures, AllPicturesOfAStepAndTheSheet) {
   EXPECT_GT(s.errors.correct, s.errors.wrong_class);
   EXPECT_TRUE(fixtures::contains(s.caption, "point acc"));
   const auto img = [&](StepPicture k) -> const Image& { return s.images[static_cast<std::size_t>(k)]; };
-  EXPECT_GT(countColour(img(StepPicture::kErrors), errorColor(ErrorKind::kWrongClass)), 20u);
-  EXPECT_GT(countColour(img(StepPicture::kGroundTruth), instanceColor(5)), 20u);
-  EXPECT_EQ(countColour(img(StepPicture::kPredicted), instanceColor(5)), 0u);
-  EXPECT_GT(countColour(img(StepPicture::kChanges), changeColor(ChangeKind::kMoved)), 20u);
-  EXPECT_GT(countColour(img(StepPicture::kChanges), changeColor(ChangeKind::kRemoved)), 5u);
-  EXPECT_GT(countColour(img(StepPicture::kChanges), movedGhostColor()), 20u) << "the moved table's old place";
-  EXPECT_EQ(countColour(img(StepPicture::kChanges), changeColor(ChangeKind::kNew)), 0u);
+  EXPECT_GT(countPixels(img(StepPicture::kErrors), errorColor(ErrorKind::kWrongClass)), 20u);
+  EXPECT_GT(countPixels(img(StepPicture::kGroundTruth), instanceColor(5)), 20u);
+  EXPECT_EQ(countPixels(img(StepPicture::kPredicted), instanceColor(5)), 0u);
+  EXPECT_GT(countPixels(img(StepPicture::kChanges), changeColor(ChangeKind::kMoved)), 20u);
+  EXPECT_GT(countPixels(img(StepPicture::kChanges), changeColor(ChangeKind::kRemoved)), 5u);
+  EXPECT_GT(countPixels(img(StepPicture::kChanges), movedGhostColor()), 20u) << "the moved table's old place";
+  EXPECT_EQ(countPixels(img(StepPicture::kChanges), changeColor(ChangeKind::kNew)), 0u);
 
   // Same input, same pictures.
   const StepPictures again = renderStepPictures(renderer, in, params);
