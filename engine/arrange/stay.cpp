@@ -14,6 +14,8 @@ namespace rescan::arrange {
 
 namespace {
 
+double floorDistance(const Vec3f& a, const Vec3f& b) { return std::hypot(static_cast<double>(a.x() - b.x()), static_cast<double>(a.z() - b.z())); }
+
 bool samePose(const Pose& a, const Pose& b) { return a.floorDistanceTo(b) < 1e-6 && std::abs(yawDelta(a, b)) < 1e-6; }
 
 // The score of the from_history candidate at `pose`, or < 0 when the proposals have none.
@@ -31,6 +33,8 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
   const auto unit = [](double v) { return v >= 0.0 && v <= 1.0; };
   if (!unit(params.min_score)) bad("min_score must be in [0, 1]");
   if (!unit(params.tolerance)) bad("tolerance must be in [0, 1]");
+  if (!unit(params.in_place_tolerance) || !unit(params.in_place_min_score)) bad("in_place_tolerance and in_place_min_score must be in [0, 1]");
+  if (!(params.in_place_distance >= 0.0)) bad("in_place_distance must be >= 0");
   if (!unit(params.absent_min_score)) bad("absent_min_score must be in [0, 1]");
   if (!unit(params.max_overlap)) bad("max_overlap must be in [0, 1]");
   if (!(params.contact >= 0.0) || !std::isfinite(params.contact)) bad("contact must be >= 0");
@@ -82,8 +86,11 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
     if (now && samePose(now->pose, before.pose)) continue;
     const double h = historyScore(*op, before.pose);
     const double chosen_score = now ? now->score : 0.0;
-    if (h <= (now ? params.min_score : params.absent_min_score) || h < chosen_score - params.tolerance) continue;
     const Aabb b = boxOf(obj, before.pose);
+    const bool in_place = now && h > params.in_place_min_score &&
+                          floorDistance(b.center(), boxOf(obj, now->pose).center()) <= params.in_place_distance;
+    const double tolerance = in_place ? std::max(params.tolerance, params.in_place_tolerance) : params.tolerance;
+    if (h <= (now ? params.min_score : params.absent_min_score) || h < chosen_score - tolerance) continue;
     std::int32_t occupant = -1;
     for (const auto& ob : boxes)
       if (occupant < 0 && ob.first != before.uid && !atPreviousPose(ob.first) && boxOverlap(b, ob.second) > params.max_overlap)

@@ -21,6 +21,15 @@ struct StayParams {
   bool enabled = true;          // off: the arrangement's placements are used as they are
   double min_score = 0.45;      // score: the previous pose must score above this (the old place still explains the scan)
   double tolerance = 0.05;      // score: ... and at least the chosen pose's score less this
+  // An object the arrangement only turned or nudged in place (its posed bounding box's centre within this
+  // of the old one's on the floor) stays with its previous pose scoring at least the chosen less
+  // `in_place_tolerance`: a near-symmetric bin or table scores nearly as well turned, its points are the
+  // same either way, and a real in-place turn of an asymmetric object (a chair's back to the wall) costs
+  // its old pose far more than that.
+  double in_place_distance = 0.10;   // metres
+  double in_place_tolerance = 0.15;  // score
+  double in_place_min_score = 0.60;  // score: ... when that previous pose scores above this (below, the rescue pass may
+                                     //   find the object elsewhere: RescueParams::poor_score)
   double absent_min_score = 0.60;  // score: an object left out returns only when its previous pose scores above this
   double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side);
                                 //   1: no occupancy check (the intersection idea off, as its ablation row)

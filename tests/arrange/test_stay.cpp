@@ -51,6 +51,23 @@ TEST(Stay, AClearlyBetterNewPlaceIsAMove) {
   EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_nudged));
 }
 
+// Turned or nudged in place, the old pose may score a little more below the chosen one (0.08 here, over
+// `tolerance`) and still be kept (`in_place_tolerance`); the same gap after a move across the room is a move.
+TEST(Stay, InPlaceTheOldPoseMayScoreSomewhatLower) {
+  StayCase c;
+  c.proposals.objects[1].candidates[1].score = 0.78;
+  const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_old));
+  StayParams strict;
+  strict.in_place_tolerance = 0.0;
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, strict).kept.empty());
+  const Pose far = Pose::floor(0.3, -1.2, 12.0 * std::numbers::pi / 180.0);
+  c.chosen.placements[3].pose = far;
+  c.proposals.objects[1].candidates[0].pose = far;
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals).kept.empty());
+}
+
 TEST(Stay, AnEmptyOldPlaceIsNotKept) {
   StayCase c;
   c.chosen.placements[3].score = 0.3;
@@ -110,6 +127,9 @@ TEST(Stay, DisabledOrBadParameters) {
   StayParams bad;
   bad.tolerance = -0.1;
   EXPECT_THROW(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, bad), InvalidArgument);
+  StayParams bad_place;
+  bad_place.in_place_distance = -1.0;
+  EXPECT_THROW(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, bad_place), InvalidArgument);
 }
 
 }  // namespace
