@@ -7,7 +7,7 @@
 #include "engine/core/error.h"
 #include "engine/core/log.h"
 #include "engine/points/room_check.h"
-#include "engine/points/sampling.h"
+#include "engine/pipeline/scene_run.h"
 
 namespace rescan::cli {
 
@@ -41,15 +41,9 @@ ScanInput loadScan(const std::string& path, const ScanOptions& options, double m
   in.header = std::move(data.header);
   in.label_names = data.label_names;
   if (data.has_faces()) {
-    // Units first (the reader scaled the vertices): sampling a mesh in millimetres at a density per m^2 would make a million times the points.
-    const points::RoomCheck room = points::checkRoom(data.mesh.vertices, {.check_up = false});
-    if (!room.ok) throw IoError(path + ": " + room.problem);
-    points::MeshSampleParams sp;
-    sp.density = mesh_density;
-    in.cloud = points::sampleMesh(data.mesh, sp);
+    in.cloud = pipeline::sampleScanMesh(data.mesh, mesh_density, path);
     in.sampled_from_mesh = true;
     in.mesh = std::move(data.mesh);
-    log::info(path, ": mesh with ", in.mesh.faces.size(), " faces sampled to ", in.cloud.size(), " points");
   } else {
     in.cloud = std::move(data.mesh.vertices);
   }

@@ -21,6 +21,7 @@
 #include "engine/points/distinct.h"
 #include "engine/points/grid_index.h"
 #include "engine/points/room_check.h"
+#include "engine/points/sampling.h"
 #include "engine/store/model_store.h"
 #include "engine/pipeline/pictures.h"
 
@@ -36,6 +37,9 @@ stdfs::path sceneRecordPath(const stdfs::path& out, const std::string& scene, in
   return out / scene / "steps" / (scene + "_" + std::to_string(k) + ".json");
 }
 stdfs::path sceneModelPath(const stdfs::path& out, const std::string& scene) { return out / scene / "model"; }
+stdfs::path sceneSamplesPath(const stdfs::path& out, const std::string& scene, int k) {
+  return out / scene / "steps" / (scene + "_" + std::to_string(k) + ".samples.ply");
+}
 
 
 std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
@@ -165,15 +169,18 @@ bool isFile(const stdfs::path& p) {
   return stdfs::is_regular_file(p, ec);
 }
 
-// A scan of the scene (a point cloud, as io::readPointCloud), and the label names its predictions get:
-// the file's own with input_label_names, else the engine's.
-PointCloud readScan(const stdfs::path& path, const SceneRunParams& params, bool require_labels, io::PlyLabelNames& names) {
+// A scan of the scene: a point cloud as read, or a mesh's samples at params.mesh_density (the mesh kept
+// in `mesh`, whose vertices the prediction is written on); and the label names its predictions get: the
+// file's own with input_label_names, else the engine's.
+PointCloud readScan(const stdfs::path& path, const SceneRunParams& params, bool require_labels, io::PlyLabelNames& names,
+                    std::optional<TriangleMesh>& mesh) {
   io::PlyData d = io::readPly(path.string(), {.frame = params.frame, .require_labels = require_labels});
-  if (d.has_faces())
-    throw IoError(path.string() + ": has " + std::to_string(d.mesh.faces.size()) +
-                  " triangles, it is a mesh, not a point cloud (rescan step takes a mesh scan)");
   names = params.input_label_names ? io::labelNamesOrDefault(d.label_names) : io::PlyLabelNames{};
-  return std::move(d.mesh.vertices);
+  mesh.reset();
+  if (!d.has_faces()) return std::move(d.mesh.vertices);
+  PointCloud samples = sampleScanMesh(d.mesh, params.mesh_density, path.string());
+  mesh = std::move(d.mesh);
+  return samples;
 }
 
 // The last step k such that the model store holds arrangement k and steps 1..k have a prediction and a
@@ -205,10 +212,10 @@ std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::p
   std::vector<stdfs::path> written;
   const stdfs::path dir = out / scene.name / "pictures";
   for (int k = 0; k <= last; ++k) {
-    PointCloud pred = io::readPointCloud(scenePredictionPath(out, scene.name, k).string(),
-                                               {.frame = params.frame, .require_labels = true});
+    // a mesh scan's prediction and truth on its vertices
+    PointCloud pred = io::readVertices(scenePredictionPath(out, scene.name, k).string(), {.frame = params.frame, .require_labels = true});
     PointCloud gt;
-    if (params.truth_pictures) gt = io::readPointCloud(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
+    if (params.truth_pictures) gt = io::readVertices(scene.steps[static_cast<std::size_t>(k)].ply.string(), {.frame = params.frame});
     if (k >= 1 && static_cast<std::size_t>(k) <= records.size()) {
       const StepRecord& rec = records[static_cast<std::size_t>(k) - 1];
       pred = predictionInModelFrame(std::move(pred), rec);
@@ -229,6 +236,21 @@ std::vector<stdfs::path> writePictures(const store::Scene& scene, const stdfs::p
 }
 
 }  // namespace
+
+PointCloud sampleScanMesh(const TriangleMesh& mesh, double density, const std::string& path) {
+  // The units first (the reader scaled the vertices): a mesh in millimetres sampled per square metre
+  // would make a million times the points.
+  const points::RoomCheck room = points::checkRoom(mesh.vertices, {.check_up = false});
+  if (!room.ok) throw IoError(path + ": " + room.problem);
+  PointCloud samples;
+  try {
+    samples = points::sampleMesh(mesh, {.density = density});
+  } catch (const InvalidArgument& e) {
+    throw IoError(path + ": " + e.what());
+  }
+  log::info(path, ": mesh with ", mesh.faces.size(), " faces sampled to ", samples.size(), " points");
+  return samples;
+}
 
 StepResult runStepOnDistinctPoints(const StepInput& input, gpu::Context* ctx, const StepParams& params) {
   if (!input.scan) return runStep(input, ctx, params);  // runStep's own error
@@ -347,14 +369,19 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
       result.steps.push_back(std::move(rec));
     }
     result.resumed = static_cast<std::size_t>(done);
-    previous = io::readPointCloud(scenePredictionPath(out, scene.name, done).string(),
-                                  {.frame = params.frame, .require_labels = true});
-    previous = predictionInModelFrame(std::move(previous), result.steps.back());
+    if (result.steps.back().mesh_vertices) {  // the segmented samples, not the mesh's vertices
+      previous = io::readPointCloud(sceneSamplesPath(out, scene.name, done).string(), {.require_labels = true});
+    } else {
+      previous = io::readPointCloud(scenePredictionPath(out, scene.name, done).string(),
+                                    {.frame = params.frame, .require_labels = true});
+      previous = predictionInModelFrame(std::move(previous), result.steps.back());
+    }
     say(done, "resumed");
   } else {
     say(0, "init");
     io::PlyLabelNames names;
-    previous = readScan(scene.steps[0].ply, params, /*require_labels=*/true, names);
+    std::optional<TriangleMesh> mesh0;
+    previous = readScan(scene.steps[0].ply, params, /*require_labels=*/true, names, mesh0);
     if (previous.empty()) throw IoError(scene.steps[0].ply.string() + ": the first scan has no points (an empty vertex element)");
     points::requireRoom(previous, scene.steps[0].ply.string());
     store::InitParams ip = params.init;
@@ -364,14 +391,18 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
       log::warn(scene.steps[0].ply.string(), ": class id ", c, " is not in the class table (kept; shown as '",
                 classes.name(c), "')");
     model = std::move(init.model);
-    io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous, {.frame = params.frame, .label_names = names});
+    const io::PlyWriteParams wp{.frame = params.frame, .label_names = names};
+    if (mesh0) io::writePly(scenePredictionPath(out, scene.name, 0).string(), *mesh0, wp);  // the given labels on its vertices
+    else io::writePly(scenePredictionPath(out, scene.name, 0).string(), previous, wp);
     store::saveModel(model, sceneModelPath(out, scene.name));
   }
 
   const int last = params.until_step >= 0 ? std::min(params.until_step, steps - 1) : steps - 1;
   for (int k = done + 1; k <= last; ++k) {
     PredictionTarget target;
-    const PointCloud scan = readScan(scene.steps[static_cast<std::size_t>(k)].ply, params, /*require_labels=*/false, target.label_names);
+    std::optional<TriangleMesh> mesh;
+    const PointCloud scan = readScan(scene.steps[static_cast<std::size_t>(k)].ply, params, /*require_labels=*/false, target.label_names, mesh);
+    if (mesh) target.mesh = &*mesh;
     points::requireRoom(scan, scene.steps[static_cast<std::size_t>(k)].ply.string());  // before any grid
     StepInput in;
     in.model = &model;
@@ -383,8 +414,10 @@ SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, co
 
     StepRecord rec = makeStepRecord(r, scene.name, k, in.scan_name, scan.size(), params.output_frame);
     rec.options = params.options;
+    rec.mesh_vertices = mesh.has_value();
 
     writePrediction(scenePredictionPath(out, scene.name, k), r, scan, params.output_frame, target, params.frame);
+    if (mesh) io::writePly(sceneSamplesPath(out, scene.name, k).string(), r.segmented);  // before the record: a resume needs both
     fs::writeFileAtomic(sceneRecordPath(out, scene.name, k), stepRecordJson(rec, classes));
     store::saveModel(r.model, sceneModelPath(out, scene.name));
     result.steps.push_back(std::move(rec));

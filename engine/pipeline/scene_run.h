@@ -122,6 +122,11 @@ struct SceneRunParams {
   // Label property names of the predictions: false, the engine's (class_idx, instance_idx); true, each
   // scan file's own (io::labelNamesOrDefault: the engine's where the file has none).
   bool input_label_names = false;
+  // A scan file with faces (a mesh, as ScanNet's and 3RScan's) is sampled at this many points per square
+  // metre for the pipeline (labels from the nearest vertex) and its prediction written on the mesh's own
+  // vertices and faces; the step's segmented samples go beside its record (sceneSamplesPath), where a
+  // resumed run reads them back.
+  double mesh_density = 10000.0;
   bool resume = true;   // skip finished steps (see the header comment); false: start again from step 0
   // The caller's text for the pipeline options (the CLI writes its flags), kept in every step record. A
   // resumed run whose finished steps were computed with other options fails with an IoError naming the
@@ -153,9 +158,16 @@ struct SceneRunResult {
 SceneRunResult runScene(const store::Scene& scene, const ClassTable& classes, const std::filesystem::path& out,
                         gpu::Context* ctx, const SceneRunParams& params = {});
 
+// A mesh scan as the pipeline takes it: area-weighted samples at `density` points per square metre,
+// labels, colour and normal from the nearest vertex (points::sampleMesh). Throws IoError naming `path`
+// for a mesh whose size or units are implausible for a room (points::checkRoom) or too many samples.
+PointCloud sampleScanMesh(const TriangleMesh& mesh, double density, const std::string& path);
+
 // <out>/<scene>/predictions/<scene>_<k>.ply etc.
 std::filesystem::path scenePredictionPath(const std::filesystem::path& out, const std::string& scene, int k);
 std::filesystem::path sceneRecordPath(const std::filesystem::path& out, const std::string& scene, int k);
 std::filesystem::path sceneModelPath(const std::filesystem::path& out, const std::string& scene);
+// <out>/<scene>/steps/<scene>_<k>.samples.ply: a mesh scan's segmented samples (engine and model frame).
+std::filesystem::path sceneSamplesPath(const std::filesystem::path& out, const std::string& scene, int k);
 
 }  // namespace rescan::pipeline

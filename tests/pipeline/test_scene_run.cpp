@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 
@@ -19,6 +20,7 @@
 #include "engine/store/dataset.h"
 #include "engine/store/model_store.h"
 #include "engine/synth/dataset_writer.h"
+#include "engine/synth/scene.h"
 #include "tests/support/fixtures.h"
 
 namespace rescan::pipeline {
@@ -264,6 +266,69 @@ TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
       EXPECT_EQ(b.steps[i].changes[c].kind, s.run.steps[i].changes[c].kind);
     }
   }
+}
+
+// A scene of mesh scans (each step's labelled room mesh, as ScanNet and 3RScan give theirs): every
+// prediction is the step's mesh, same vertices and faces, labelled mostly as the mesh's own labels say;
+// the records say mesh_vertices; the samples go beside each record; and a run stopped after step 1 and
+// resumed (from those samples, not the vertices) writes the same files as the uninterrupted one.
+TEST(SceneRun, MeshScansAreLabelledOnTheirVerticesAndResumeExactly) {
+  const stdfs::path root = fixtures::freshDir("mesh_scene");
+  const synth::SyntheticScene scene0 = synth::generateScene(synth::presetSceneParams(synth::Preset::kTiny, 0), 3, "rooms");
+  std::vector<TriangleMesh> meshes;
+  for (int k = 0; k < static_cast<int>(scene0.steps.size()); ++k) {
+    meshes.push_back(synth::stepMesh(scene0, k));
+    io::writePly((root / "data" / "rooms" / "gt_segmentation" / ("rooms_" + std::to_string(k) + ".ply")).string(), meshes.back());
+  }
+  fs::writeFileAtomic(root / "data" / "scene_list.txt", std::string("rooms\n"));
+  const store::Dataset ds = store::openDataset(root / "data");
+  const store::Scene& scene = ds.scenes.at(0);
+  SceneRunParams p;
+  p.pictures = false;
+  p.mesh_density = 2500.0;  // 2 cm, as the tiny preset's scans
+  const stdfs::path whole = root / "whole", resumed = root / "resumed";
+  const SceneRunResult r = runScene(scene, ds.classes, whole, nullptr, p);
+  ASSERT_EQ(r.steps.size(), meshes.size() - 1);
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const io::PlyData pred = io::readPly(scenePredictionPath(whole, "rooms", static_cast<int>(k)).string(), {.require_labels = true});
+    ASSERT_EQ(pred.mesh.vertices.size(), meshes[k].vertices.size()) << k;
+    EXPECT_EQ(pred.mesh.faces, meshes[k].faces) << k;
+    EXPECT_EQ(pred.mesh.vertices.positions, meshes[k].vertices.positions) << k;
+    std::size_t labelled = 0, same = 0;
+    for (std::size_t i = 0; i < meshes[k].vertices.size(); ++i) {
+      if (meshes[k].vertices.instance_id[i] == kNoInstance) continue;
+      ++labelled;
+      same += pred.mesh.vertices.instance_id[i] == meshes[k].vertices.instance_id[i];
+    }
+    const double share = static_cast<double>(same) / static_cast<double>(std::max<std::size_t>(1, labelled));
+    std::printf("mesh step %zu: %.4f of %zu labelled vertices keep the mesh's own id\n", k, share, labelled);
+    if (k == 0) {
+      EXPECT_GT(share, 0.999);  // the given labels, as given
+      continue;
+    }
+    EXPECT_TRUE(r.steps[k - 1].mesh_vertices);
+    // The pipeline's own points: the segmented samples against the mesh's labels at the same samples.
+    const PointCloud truth = sampleScanMesh(meshes[k], p.mesh_density, "mesh");
+    const PointCloud seg = io::readPointCloud(sceneSamplesPath(whole, "rooms", static_cast<int>(k)).string(), {.require_labels = true});
+    ASSERT_EQ(seg.size(), truth.size()) << k;
+    std::size_t agree = 0, with_id = 0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      if (truth.instance_id[i] == kNoInstance) continue;
+      ++with_id;
+      agree += seg.instance_id[i] == truth.instance_id[i];
+    }
+    const double sample_share = static_cast<double>(agree) / static_cast<double>(std::max<std::size_t>(1, with_id));
+    std::printf("mesh step %zu: %.4f of %zu labelled samples keep the mesh's own id\n", k, sample_share, with_id);
+    EXPECT_GT(sample_share, 0.8) << k;
+  }
+  SceneRunParams first = p;
+  first.until_step = 1;
+  runScene(scene, ds.classes, resumed, nullptr, first);
+  const SceneRunResult b = runScene(scene, ds.classes, resumed, nullptr, p);
+  EXPECT_EQ(b.resumed, 1u);
+  for (int k = 0; k < static_cast<int>(meshes.size()); ++k)
+    EXPECT_EQ(fs::readFile(scenePredictionPath(resumed, "rooms", k)), fs::readFile(scenePredictionPath(whole, "rooms", k))) << k;
+  EXPECT_EQ(fs::readFile(sceneModelPath(resumed, "rooms") / "model.json"), fs::readFile(sceneModelPath(whole, "rooms") / "model.json"));
 }
 
 // A prediction for a mesh scan is the mesh itself: its vertices in order with the labels of their nearest
