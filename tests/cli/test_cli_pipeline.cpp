@@ -360,7 +360,10 @@ TEST(CliPipeline, ReadmeOwnScansRunsAsWritten) {
     script.replace(at, 12, RESCAN_BINARY), at += std::string(RESCAN_BINARY).size();
   const auto dir = fixtures::freshDir("readme_own");
   fs::writeFileAtomic(dir / "own.sh", "set -e\n" + script);
-  const std::string cmd = "cd '" + dir.string() + "' && sh own.sh >log.txt 2>&1 </dev/null";
+  // The block draws pictures (Vulkan's graphics path): under the sanitizer build LeakSanitizer is off for
+  // these processes only, as for the NO_LEAK_CHECK tests (cmake/RescanWarnings.cmake: lavapipe leaks 112
+  // bytes a graphics pipeline); ASan and UBSan stay on. Later ASAN_OPTIONS entries override earlier ones.
+  const std::string cmd = "cd '" + dir.string() + "' && ASAN_OPTIONS=\"${ASAN_OPTIONS:-}:detect_leaks=0\" sh own.sh >log.txt 2>&1 </dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir / "log.txt");
 
   struct Case {
