@@ -55,6 +55,11 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
     const Placement* is = res.arrangement.find(uid);
     return was && is && samePose(was->pose, is->pose);
   };
+  const auto boxFor = [&](std::int32_t uid) -> const Aabb* {
+    for (const auto& ob : boxes)
+      if (ob.first == uid) return &ob.second;
+    return nullptr;
+  };
   const auto setBox = [&](std::int32_t uid, const Aabb& b) {
     for (auto& ob : boxes)
       if (ob.first == uid) {
@@ -87,8 +92,9 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
     const double h = historyScore(*op, before.pose);
     const double chosen_score = now ? now->score : 0.0;
     const Aabb b = boxOf(obj, before.pose);
-    const bool in_place = now && h > params.in_place_min_score &&
-                          floorDistance(b.center(), boxOf(obj, now->pose).center()) <= params.in_place_distance;
+    const Aabb* now_box = now ? boxFor(before.uid) : nullptr;  // the chosen pose's, kept in `boxes`
+    const bool in_place = now_box && h > params.in_place_min_score &&
+                          floorDistance(b.center(), now_box->center()) <= params.in_place_distance;
     const double tolerance = in_place ? std::max(params.tolerance, params.in_place_tolerance) : params.tolerance;
     if (h <= (now ? params.min_score : params.absent_min_score) || h < chosen_score - tolerance) continue;
     std::int32_t occupant = -1;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <numbers>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -395,8 +396,7 @@ FileLayout parseLayout(const std::string& name) {
 Pose captureOffset(std::uint64_t dataset_seed, int scene, int k) {
   if (k <= 0) return Pose::identity();
   Rng r(hashIndex(hashIndex(dataset_seed, static_cast<std::uint64_t>(scene)), 0xCA97u + static_cast<std::uint64_t>(k)));
-  constexpr double kPi = 3.141592653589793;
-  const double yaw = r.uniform(-kPi, kPi), x = r.uniform(-1.0, 1.0), z = r.uniform(-1.0, 1.0);
+  const double yaw = r.uniform(-std::numbers::pi, std::numbers::pi), x = r.uniform(-1.0, 1.0), z = r.uniform(-1.0, 1.0);
   return Pose::floor(x, z, yaw);
 }
 
