@@ -3,12 +3,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 
 #include "engine/arrange/placements.h"
 #include "engine/core/error.h"
 #include "engine/core/log.h"
+#include "engine/points/grid_index.h"
 
 namespace rescan::arrange {
 
@@ -25,20 +27,54 @@ double historyScore(const ObjectProposals& op, const Pose& pose) {
   return -1.0;
 }
 
+// The share of `o`'s model points at pose `b` within `distance` of its model at pose `a` (at most 2000 points
+// looked at, evenly strided): 1 when the two poses put the object's surface in the same place.
+double coincidence(const ObjectModel& o, const Pose& a, const Pose& b, double distance) {
+  const PointCloud at_a = transformed(o.geometry, a);
+  const points::GridIndex index(at_a.positions, static_cast<float>(distance));
+  const std::size_t n = o.geometry.size(), stride = std::max<std::size_t>(1, n / 2000);
+  std::size_t hit = 0, looked = 0;
+  points::Neighbor nb;
+  for (std::size_t i = 0; i < n; i += stride, ++looked)
+    hit += index.nearest(b.apply(o.geometry.positions[i]), static_cast<float>(distance), nb);
+  return looked ? static_cast<double>(hit) / static_cast<double>(looked) : 0.0;
+}
+
+// Cells of a `cell`-metre grid over the box's floor footprint holding a point of `cloud` inside the box.
+std::size_t cellsSeen(const PointCloud& cloud, const Aabb& box, double cell) {
+  const auto n = [&](float lo, float hi) { return static_cast<std::size_t>(std::max(1.0, std::ceil((hi - lo) / cell))); };
+  const std::size_t nx = n(box.min.x(), box.max.x()), nz = n(box.min.z(), box.max.z());
+  if (nx * nz > (std::size_t{1} << 24)) return 0;  // not a footprint of furniture
+  std::vector<std::uint8_t> seen(nx * nz, 0);
+  for (const Vec3f& p : cloud.positions) {
+    if (!box.contains(p)) continue;
+    const auto ix = std::min(nx - 1, static_cast<std::size_t>((p.x() - box.min.x()) / cell));
+    const auto iz = std::min(nz - 1, static_cast<std::size_t>((p.z() - box.min.z()) / cell));
+    seen[ix * nz + iz] = 1;
+  }
+  return static_cast<std::size_t>(std::count(seen.begin(), seen.end(), std::uint8_t{1}));
+}
+
 }  // namespace
 
 StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
-                       const ProposalSet& proposals, const StayParams& params) {
+                       const ProposalSet& proposals, const StayParams& params, const PointCloud* scan,
+                       const PointCloud* previous_scan) {
   const auto bad = [](const std::string& what) { throw InvalidArgument("keepStayers: " + what); };
   const auto unit = [](double v) { return v >= 0.0 && v <= 1.0; };
   if (!unit(params.min_score)) bad("min_score must be in [0, 1]");
   if (!unit(params.tolerance)) bad("tolerance must be in [0, 1]");
   if (!unit(params.in_place_tolerance) || !unit(params.in_place_min_score)) bad("in_place_tolerance and in_place_min_score must be in [0, 1]");
   if (!(params.in_place_distance >= 0.0)) bad("in_place_distance must be >= 0");
+  if (!(params.coincide_distance > 0.0) || !std::isfinite(params.coincide_distance) || !(params.coincide_fraction >= 0.0))
+    bad("coincide_distance must be finite and > 0, coincide_fraction >= 0");
   if (!unit(params.absent_min_score)) bad("absent_min_score must be in [0, 1]");
   if (!unit(params.max_overlap)) bad("max_overlap must be in [0, 1]");
   if (!(params.contact >= 0.0) || !std::isfinite(params.contact)) bad("contact must be >= 0");
   if (!(params.unmoved_distance >= 0.0) || !(params.unmoved_yaw >= 0.0)) bad("unmoved_distance and unmoved_yaw must be >= 0");
+  if (!(params.unseen_margin >= 0.0) || !std::isfinite(params.unseen_margin) || !unit(params.unseen_fraction) ||
+      !(params.unseen_cell >= 0.01) || !std::isfinite(params.unseen_cell))
+    bad("unseen_margin must be finite and >= 0, unseen_fraction in [0, 1], unseen_cell finite and >= 0.01");
   StayResult res;
   res.arrangement = chosen;
   if (!params.enabled) return res;
@@ -68,12 +104,29 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       }
     boxes.push_back({uid, b});
   };
-  // Round 1, pose noise: a placement within the unmoved tolerance is its previous pose.
+  // Another placed dynamic object that moved into box `b` (overlap above max_overlap), or -1.
+  const auto occupantOf = [&](std::int32_t uid, const Aabb& b) {
+    for (const auto& ob : boxes)
+      if (ob.first != uid && !atPreviousPose(ob.first) && boxOverlap(b, ob.second) > params.max_overlap) return ob.first;
+    return std::int32_t{-1};
+  };
+  // Round 1, pose noise: a placement within the unmoved tolerance, or one putting the object's surface where
+  // the previous pose put it, is its previous pose.
   for (const Placement& before : previous.placements) {  // sorted by uid
     const ObjectModel& obj = objectOf(model, before.uid, "keepStayers");
     const Placement* now = res.arrangement.find(before.uid);
     if (model.isStatic(obj) || obj.geometry.empty() || !now || samePose(now->pose, before.pose)) continue;
-    if (!withinMotion(before.pose, now->pose, params.unmoved_distance, params.unmoved_yaw)) continue;
+    if (!withinMotion(before.pose, now->pose, params.unmoved_distance, params.unmoved_yaw)) {
+      // Turned in place onto itself (a round lamp by any angle, a square table by 90 degrees): the scan cannot
+      // tell the two poses apart, so nothing moved.
+      const Aabb* now_box = boxFor(before.uid);
+      const Aabb was_box = boxOf(obj, before.pose);
+      if (!(params.coincide_fraction <= 1.0) || !now_box ||
+          floorDistance(was_box.center(), now_box->center()) > params.in_place_distance ||
+          coincidence(obj, before.pose, now->pose, params.coincide_distance) < params.coincide_fraction)
+        continue;
+      log::debug("keepStayers: uid ", before.uid, " turned onto itself: stays");
+    }
     const ObjectProposals* op = proposals.find(before.uid);
     const double h = op ? historyScore(*op, before.pose) : -1.0;
     const double score = h >= 0.0 ? h : now->score;
@@ -97,10 +150,7 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
                           floorDistance(b.center(), now_box->center()) <= params.in_place_distance;
     const double tolerance = in_place ? std::max(params.tolerance, params.in_place_tolerance) : params.tolerance;
     if (h <= (now ? params.min_score : params.absent_min_score) || h < chosen_score - tolerance) continue;
-    std::int32_t occupant = -1;
-    for (const auto& ob : boxes)
-      if (occupant < 0 && ob.first != before.uid && !atPreviousPose(ob.first) && boxOverlap(b, ob.second) > params.max_overlap)
-        occupant = ob.first;
+    const std::int32_t occupant = occupantOf(before.uid, b);
     if (occupant >= 0) {
       log::debug("keepStayers: uid ", before.uid, " does not stay: uid ", occupant, " moved to its previous place");
       continue;
@@ -110,6 +160,32 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
     log::debug("keepStayers: uid ", before.uid, " stays (previous pose ", h, ", chosen ", chosen_score, ")");
     place(res.arrangement, before.uid, before.pose, h);
   }
+  // Round 3, objects still left out, or kept at their previous pose on a poorer score, whose previous place
+  // the scan did not see: their previous score stands (no later pass takes them elsewhere for want of points).
+  if (params.keep_unseen && scan && previous_scan)
+    for (const Placement& before : previous.placements) {
+      const ObjectModel& obj = objectOf(model, before.uid, "keepStayers");
+      if (model.isStatic(obj) || obj.geometry.empty()) continue;
+      const Placement* now_pl = res.arrangement.find(before.uid);
+      if (now_pl && (!samePose(now_pl->pose, before.pose) || now_pl->score >= before.score)) continue;
+      // Its column: what stood there, and what it stood on and hid, down to the floor (the model of an
+      // object holds only what scans saw of it: a chair's seat and back, not its legs).
+      Aabb grown = posedBox(obj, before.pose, -params.unseen_margin);
+      grown.min.y() = std::numeric_limits<float>::lowest();
+      const std::size_t now = cellsSeen(*scan, grown, params.unseen_cell), was = cellsSeen(*previous_scan, grown, params.unseen_cell);
+      if (static_cast<double>(now) > params.unseen_fraction * static_cast<double>(was)) continue;
+      const Aabb b = boxOf(obj, before.pose);
+      if (const std::int32_t occupant = occupantOf(before.uid, b); !now_pl && occupant >= 0) {
+        log::debug("keepStayers: uid ", before.uid, " unseen, but uid ", occupant, " moved to its previous place");
+        continue;
+      }
+      setBox(before.uid, b);
+      res.kept.push_back({.uid = before.uid, .chosen = now_pl ? now_pl->pose : Pose::identity(), .chosen_score = now_pl ? now_pl->score : 0.0,
+                          .history_score = before.score, .was_placed = now_pl != nullptr, .unseen = true, .cells_now = now,
+                          .cells_before = was});
+      log::debug("keepStayers: uid ", before.uid, " unseen (", now, " footprint cells seen, ", was, " before): stays");
+      place(res.arrangement, before.uid, before.pose, before.score);
+    }
   std::sort(res.kept.begin(), res.kept.end(), [](const StayDecision& a, const StayDecision& b) { return a.uid < b.uid; });
   return res;
 }

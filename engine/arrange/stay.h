@@ -6,13 +6,19 @@
 // overlapping by more than `max_overlap`; neighbours at their own previous poses stood there before and do
 // not count). An object the arrangement left out returns to its previous
 // pose on the same terms, scored against nothing. A placement within the unmoved tolerance of its previous
-// pose takes the previous pose exactly. A move is reported only where the evidence for the old
+// pose, or one turned in place onto itself (the same surface, see coincide_fraction), takes the previous
+// pose exactly. An object the arrangement left out (or kept at its previous pose on a
+// poorer score) whose previous place the scan did not see keeps its previous pose and score. Its place is its
+// column: the posed box grown by `unseen_margin`, down to the floor. Where next to none of the column's
+// footprint cells that held a point before hold one now, the rescan missed that region; a removed object's
+// column shows what it hid (the floor, the desk top under it) over the whole footprint. Absence of evidence is not a removal. A move is reported only where the evidence for the old
 // place is gone or clearly worse: pose noise (a bin turned about its own axis, an ICP nudge) is not a move,
 // and the neighbours of what moved keep their ids and points.
 #include <cstdint>
 #include <vector>
 
 #include "engine/core/model.h"
+#include "engine/core/point_cloud.h"
 #include "engine/core/proposal.h"
 
 namespace rescan::arrange {
@@ -30,6 +36,12 @@ struct StayParams {
   double in_place_tolerance = 0.15;  // score
   double in_place_min_score = 0.60;  // score: ... when that previous pose scores above this (below, the rescue pass may
                                      //   find the object elsewhere: RescueParams::poor_score)
+  // A placement in place (box centre within in_place_distance) that puts at least `coincide_fraction` of the
+  // object's model points within `coincide_distance` of where its previous pose put them is that pose: the
+  // scan cannot tell the two apart (a round lamp turned by any angle, a square table by 90 degrees). Above 1:
+  // off.
+  double coincide_distance = 0.03;   // metres
+  double coincide_fraction = 0.9;
   double absent_min_score = 0.60;  // score: an object left out returns only when its previous pose scores above this
   double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side);
                                 //   1: no occupancy check (the intersection idea off, as its ablation row)
@@ -38,6 +50,11 @@ struct StayParams {
   // both from StepParams::unmoved_distance / unmoved_yaw, the one tolerance for "unmoved" everywhere).
   double unmoved_distance = 0.03;  // metres on the floor
   double unmoved_yaw = 0.0873;     // radians (5 degrees)
+  // Unseen places (needs the scan and the previous segmented scan; off without them).
+  bool keep_unseen = true;
+  double unseen_margin = 0.05;        // metres: the posed box grown by this on every side, then down to the floor
+  double unseen_cell = 0.05;          // metres: footprint cells (counted, not points: any density reads the same)
+  double unseen_fraction = 0.1;       // unseen: at most this fraction of the cells the previous scan saw are seen
 };
 
 struct StayDecision {
@@ -46,6 +63,8 @@ struct StayDecision {
   double chosen_score = 0.0;    // its score (0 when left out)
   double history_score = 0.0;   // the previous pose's score, now the placement's
   bool was_placed = false;
+  bool unseen = false;          // left out, its place not seen by the scan: kept at the previous pose and score
+  std::size_t cells_now = 0, cells_before = 0;  // unseen ones: footprint cells the scan / previous scan saw
 };
 
 struct StayResult {
@@ -55,8 +74,11 @@ struct StayResult {
 
 // `previous`: A_{i-1}; `chosen`: the arrangement's A_i; `proposals`: the step's proposal set, whose
 // from_history candidates carry the previous poses' scores. Objects are looked at in uid order, each against
-// the placements as they are by then. Throws InvalidArgument for uids the model lacks or bad parameters.
+// the placements as they are by then. `scan` (the new scan, model frame) and `previous_scan` (the previous
+// segmented scan) are for the unseen rule, which is off when either is null. Throws InvalidArgument for uids
+// the model lacks or bad parameters.
 StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
-                       const ProposalSet& proposals, const StayParams& params = {});
+                       const ProposalSet& proposals, const StayParams& params = {}, const PointCloud* scan = nullptr,
+                       const PointCloud* previous_scan = nullptr);
 
 }  // namespace rescan::arrange

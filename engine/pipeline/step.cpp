@@ -226,7 +226,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     stay.enabled = false;
   }
   if (stay.enabled) {
-    arrange::StayResult stayed = arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay);
+    arrange::StayResult stayed = arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay, &scan, input.previous_scan);
     arranged.arrangement = std::move(stayed.arrangement);
     out.stayed = std::move(stayed.kept);
   }

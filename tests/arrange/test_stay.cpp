@@ -2,6 +2,7 @@
 // pose the arrangement chose keeps its previous pose exactly, unless another object now stands there.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <numbers>
 
 #include "engine/arrange/stay.h"
@@ -117,6 +118,52 @@ TEST(Stay, NeighboursThatStoodThereBeforeDoNotOccupyThePlace) {
   const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals);
   ASSERT_EQ(r.kept.size(), 1u);
   EXPECT_EQ(r.kept[0].uid, kChair);
+}
+
+// Scans for the unseen rule: the previous scan saw the floor, the table and the chair; the new one sees the
+// table moved and either misses a disc of the room around the chair's place (nothing there, not even
+// floor) or shows the floor where the chair stood (it was taken away).
+PointCloud withoutDisc(const PointCloud& c, float x, float z, float radius) {
+  std::vector<std::uint32_t> keep;
+  for (std::uint32_t i = 0; i < c.size(); ++i)
+    if (std::hypot(c.positions[i].x() - x, c.positions[i].z() - z) > radius) keep.push_back(i);
+  return subset(c, keep);
+}
+
+TEST(Stay, AnObjectWhosePlaceTheScanMissedStays) {
+  StayCase c;
+  c.proposals.objects[1].candidates = {{c.chair_old, 0.0, true}};  // no scan point explains its old pose
+  c.chosen.placements.erase(c.chosen.placements.begin() + 3);      // and the arrangement left it out
+  const PointCloud before = concatenate(
+      concatenate(floorCloud(), posed(c.f.model.find(kChair)->geometry, c.chair_old)),
+      posed(c.f.model.find(kTable)->geometry, c.f.previous.find(kTable)->pose));
+  const PointCloud missed = withoutDisc(newScan(c.f, false), -1.0f, 0.4f, 0.6f);
+  const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, {}, &missed, &before);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_EQ(r.kept[0].uid, kChair);
+  EXPECT_TRUE(r.kept[0].unseen);
+  EXPECT_EQ(r.kept[0].cells_now, 0u);
+  EXPECT_GT(r.kept[0].cells_before, 120u);  // about 0.6 m x 0.6 m in 5 cm cells
+  ASSERT_NE(r.arrangement.find(kChair), nullptr);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(c.chair_old));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(kChair)->score, 0.9);  // its previous score: no pass takes it elsewhere
+  // Kept at its old pose on a poor score, the same: the previous score stands.
+  Arrangement poor = c.chosen;
+  place(poor, kChair, c.chair_old, 0.05);
+  const StayResult rp = keepStayers(c.f.model, c.f.previous, poor, c.proposals, {}, &missed, &before);
+  ASSERT_EQ(rp.kept.size(), 1u);
+  EXPECT_TRUE(rp.kept[0].was_placed);
+  EXPECT_DOUBLE_EQ(rp.arrangement.find(kChair)->score, 0.9);
+
+  // Taken away: the scan shows the floor it hid, so it is not kept.
+  PointCloud gone = floorCloud();
+  gone = concatenate(gone, posed(c.f.model.find(kTable)->geometry, c.f.table_new));
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, {}, &gone, &before).kept.empty());
+  // Without the scans, or with the rule off, nothing is decided on it.
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals).kept.empty());
+  StayParams off;
+  off.keep_unseen = false;
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, off, &missed, &before).kept.empty());
 }
 
 TEST(Stay, DisabledOrBadParameters) {
