@@ -38,10 +38,23 @@ Vec3d horizontal(const Vec3d& n) {
   return l > 1e-9 ? Vec3d(h / l) : Vec3d::UnitX();
 }
 
-// `cloud` with normals (estimated on a copy when missing).
-PointCloud withNormals(const PointCloud& cloud) {
-  PointCloud c = cloud;
+// `c` with normals (estimated when missing; the model's placed geometry carries its objects' normals).
+PointCloud withNormals(PointCloud c) {
   if (!c.hasNormals() && !c.empty()) points::estimateNormals(c);
+  return c;
+}
+
+// Positions and normals of the points where mask is 1.
+PointCloud masked(const PointCloud& cloud, const std::vector<std::uint8_t>& mask) {
+  PointCloud c;
+  const auto n = static_cast<std::size_t>(std::count(mask.begin(), mask.end(), std::uint8_t{1}));
+  c.positions.reserve(n);
+  c.normals.reserve(n);
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    if (mask[i]) {
+      c.positions.push_back(cloud.positions[i]);
+      c.normals.push_back(cloud.normals[i]);
+    }
   return c;
 }
 
@@ -96,16 +109,28 @@ arrange::StaticStructure findStructure(const PointCloud& cloud, const arrange::S
 }  // namespace
 
 PointCloud placedGeometry(const TemporalModel& model, bool all) {
+  // The objects in placement order, as concatenate() would join them (normals only when every object has
+  // them), appended in place instead of copying the growing cloud once per object.
   PointCloud out;
   if (model.arrangements.empty()) return out;
+  std::vector<const PointCloud*> geometry;
+  std::vector<const Pose*> pose;
+  std::size_t n = 0;
+  bool normals = true;
   for (const Placement& pl : model.arrangements.back().placements) {
     const ObjectModel* o = model.find(pl.uid);
     if (!o || o->geometry.empty() || (!all && !model.isStatic(*o))) continue;
-    PointCloud g = transformed(o->geometry, pl.pose);
-    PointCloud slim;
-    slim.positions = std::move(g.positions);
-    slim.normals = std::move(g.normals);
-    out = concatenate(out, slim);
+    geometry.push_back(&o->geometry);
+    pose.push_back(&pl.pose);
+    n += o->geometry.size();
+    normals = normals && o->geometry.hasNormals();
+  }
+  out.positions.reserve(n);
+  if (normals) out.normals.reserve(n);
+  for (std::size_t k = 0; k < geometry.size(); ++k) {
+    PointCloud g = transformed(*geometry[k], *pose[k]);
+    out.positions.insert(out.positions.end(), g.positions.begin(), g.positions.end());
+    if (normals) out.normals.insert(out.normals.end(), g.normals.begin(), g.normals.end());
   }
   return out;
 }
@@ -123,6 +148,13 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
                    " (a scan already in the model's frame can skip registration: --no-register)");
   };
   Registration out;
+  auto phase_start = t0;
+  auto phase = [&phase_start] {  // seconds since the previous phase ended
+    const auto now = Clock::now();
+    const double s = std::chrono::duration<double>(now - phase_start).count();
+    phase_start = now;
+    return s;
+  };
   arrange::StaticParams statics = statics_in;
   statics.oracle_from_labels = false;
 
@@ -134,12 +166,14 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   const arrange::StaticStructure ms = findStructure(scoredSample(model_static, nullptr, params.sample_radius, statics.seed), statics);
   if (!ms.has_floor) throw refuse("no floor found in the model's static structure");
   out.model_walls = ms.walls.size();
+  out.times.model_structure = phase();
 
   // Gravity: the scan's floor normal to +Y, its height to the model's.
   const PointCloud scan = scoredSample(withNormals(scan_in), nullptr, params.sample_radius, statics.seed);
   const arrange::StaticStructure ss = findStructure(scan, statics);
   if (!ss.has_floor) throw refuse("no floor found in the scan");
   out.scan_walls = ss.walls.size();
+  out.times.scan_structure = phase();
   if (ss.walls.empty() || ms.walls.empty())
     throw refuse("nothing fixes the yaw: " + std::to_string(ss.walls.size()) + " walls found in the scan, " +
                  std::to_string(ms.walls.size()) + " in the model");
@@ -203,7 +237,10 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   // Score every candidate on a coarse sample of the scan's structure, refine the best on a finer one.
   const NearestField static_field = vdb::buildNearestField(model_static, params.field);
   const kernels::DeviceField sfield(ctx, static_field);
-  const PointCloud fine = scoredSample(scan, &ss.is_static, params.sample_radius, statics.seed);
+  out.times.static_field = phase();
+  // The scan's static points: `scan` is a Poisson-disk subset at sample_radius or wider already, so thinning
+  // its static points at sample_radius again would keep every one of them.
+  const PointCloud fine = masked(scan, ss.is_static);
   const PointCloud coarse = scoredSample(fine, nullptr, 2.0f * params.sample_radius, statics.seed);
   if (fine.empty()) throw refuse("no static structure found in the scan");
   const std::vector<double> coarse_scores = kernels::scorePoses(sfield, coarse, poses, params.score);
@@ -211,10 +248,12 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return coarse_scores[a] > coarse_scores[b]; });
   order.resize(std::min(order.size(), params.refine));
+  out.times.score = phase();
   std::vector<Pose> best;
   for (const std::size_t i : order) best.push_back(poses[i]);
   const kernels::IcpRefineResult refined = kernels::refinePoses(sfield, fine, best, params.icp);
   const std::vector<double> fine_scores = kernels::scorePoses(sfield, fine, refined.poses, params.score);
+  out.times.refine = phase();
 
   std::size_t pick = 0;
   for (std::size_t i = 1; i < fine_scores.size(); ++i)
@@ -225,15 +264,23 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
                  std::to_string(poses.size()) + " candidates, at least " + std::to_string(params.min_score) +
                  " needed; " + std::to_string(ss.walls.size()) + " walls in the scan, " +
                  std::to_string(ms.walls.size()) + " in the model)");
-  // Near ties (a symmetric room): every scan point against the whole model.
+  // Near ties (a symmetric room): every scan point against the whole model. Refined candidates often
+  // converge on one pose (an aligned scan: the identity and its neighbours, 0.1 mm apart); when every tied
+  // pose lies within the registration's noise of the best (apply_translation, apply_rotation_deg) there is
+  // nothing to tell apart, and the whole model's field (the costliest part, bench/bench_register.cpp) is
+  // not built.
   std::vector<Pose> tied;
   std::vector<std::size_t> tied_index;
+  bool distinct = false;
+  const Pose& q = refined.poses[pick];
   for (std::size_t i = 0; i < fine_scores.size(); ++i)
     if (fine_scores[i] >= top - params.tie_margin) {
       tied.push_back(refined.poses[i]);
       tied_index.push_back(i);
+      distinct = distinct || refined.poses[i].distanceTo(q) >= params.apply_translation ||
+                 refined.poses[i].rotationAngleTo(q) >= params.apply_rotation_deg * kDeg;
     }
-  if (tied.size() > 1) {
+  if (distinct) {
     const PointCloud model_all = withNormals(placedGeometry(model, true));
     const NearestField all_field = vdb::buildNearestField(model_all, params.field);
     const kernels::DeviceField afield(ctx, all_field);
@@ -243,6 +290,7 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
       if (full[i] > full[b]) b = i;
     pick = tied_index[b];
     out.full_score = full[b];
+    out.times.tie_break = phase();
   }
   out.static_score = fine_scores[pick];
   out.found = refined.poses[pick];
@@ -255,7 +303,9 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   log::debug(scan_name, ": registration: yaw ", out.yaw_deg, " deg, tilt ", out.tilt_deg, " deg, translation (",
              out.translation.x(), ", ", out.translation.y(), ", ", out.translation.z(), ") m, static score ",
              out.static_score, ", ", out.candidates, " candidates, ", out.applied ? "applied" : "within noise, not applied",
-             " (", out.seconds, " s)");
+             " (", out.seconds, " s: model structure ", out.times.model_structure, ", scan structure ",
+             out.times.scan_structure, ", static field ", out.times.static_field, ", score ", out.times.score,
+             ", refine ", out.times.refine, ", tie-break ", out.times.tie_break, ")");
   return out;
 }
 

@@ -11,12 +11,14 @@
 //      put parallel walls onto each other (pairs of non-parallel wall constraints, single constraints, none),
 //      plus the identity;
 //   3. scoring: the scan's static points (a Poisson-disk subset) against a NearestField of the model's
-//      static structure, with the pose-scoring kernel of the proposals (kernels/propose/score_poses.h):
+//      static structure (4 cm voxels, RegisterParams::field), with the pose-scoring kernel of the proposals (kernels/propose/score_poses.h):
 //      moved furniture is never part of it, and a scan point the model never saw only scores 0;
 //   4. refinement: the best candidates refined by the gravity-constrained ICP (kernels/propose/icp_step.h)
 //      with the vertical offset free, scored again; static scores within `tie_margin` of the best (a
 //      symmetric room) are told apart by every scan point against the whole model (objects at their latest
-//      placements), so the furniture that did not move fixes the yaw.
+//      placements), so the furniture that did not move fixes the yaw. Only when one of them is another pose
+//      than the best (apart by apply_translation or apply_rotation_deg): refined candidates that converged
+//      on one pose need no telling apart.
 // A correction within the registration's own noise (both below `apply_translation` and `apply_rotation_deg`)
 // is not applied: a scan already in the model's frame is left exactly as it is.
 //
@@ -63,7 +65,22 @@ struct RegisterParams {
     p.solve.rotation_scale = 0.0;      // the sample's x-z radius (the room's)
     return p;
   }();
-  vdb::NearestFieldParams field;       // the model's lookup: 2 cm voxels, 10 cm band
+  // The model's lookup: 4 cm voxels, 10 cm band. Coarser than the proposals' 2 cm: the scored points are
+  // 5 and 10 cm apart and the score's sigma is 10 cm, and the ICP's point-to-plane residuals do not depend
+  // on which point of a wall a voxel holds; turned and shifted cluttered-preset scans are found to 1 mm and
+  // 0.02 degree as at 2 cm, for a quarter of the build (the field was 2.4 of the 2.7 s of an aligned
+  // cluttered scan at 2 cm; bench/bench_register.cpp).
+  vdb::NearestFieldParams field = {.voxel = 0.04f, .band = 0.10f};
+};
+
+// Seconds of registerScan's phases (bench/bench_register.cpp prints them; the debug log names them).
+struct RegistrationTimes {
+  double model_structure = 0.0;  // the model's placed static geometry, its subset, floor and walls
+  double scan_structure = 0.0;   // the scan's subset, floor and walls
+  double static_field = 0.0;     // the NearestField of the model's static structure
+  double score = 0.0;            // scoring the candidates on the coarse subset
+  double refine = 0.0;           // ICP of the best candidates and their fine scores
+  double tie_break = 0.0;        // the whole model's field and every scan point on the tied poses
 };
 
 struct Registration {
@@ -78,6 +95,7 @@ struct Registration {
   std::size_t candidates = 0;  // poses scored
   std::size_t scan_walls = 0, model_walls = 0;
   double seconds = 0.0;
+  RegistrationTimes times;
 };
 
 // Registers `scan` (positions; normals used when present, estimated otherwise) to the static structure
