@@ -228,6 +228,36 @@ TEST(SceneRun, AStillRoomScannedAgainReportsNoChangeAndDoesNotDrift) {
   }
 }
 
+// A still cluttered room (seed 5): its rescans miss a region each (a wedge or a disc of the floor plan,
+// nothing there, not even floor). An object there is not seen for a step; it is never reported gone at one
+// step and back at the next, and the room keeps all its objects, each with its id.
+TEST(SceneRun, ObjectsInARegionARescanMissedAreNotReportedGoneAndBack) {
+  const stdfs::path dir = fixtures::freshDir("scene_run_missed_region");
+  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kCluttered, .seed = 5, .scenes = 1, .still = true});
+  const store::Dataset ds = store::openDataset(dir / "data");
+  const store::Scene& scene = ds.scenes.at(0);
+  ASSERT_EQ(scene.steps.size(), 4u);
+  SceneRunParams params;
+  params.pictures = false;
+  const SceneRunResult run = runScene(scene, ds.classes, dir / "out", nullptr, params);
+  ASSERT_EQ(run.steps.size(), 3u);
+  std::size_t unseen = 0;
+  for (std::size_t i = 0; i + 1 < run.steps.size(); ++i)
+    for (const ObjectChange& gone : run.steps[i].changes) {
+      if (gone.kind != ChangeKind::kDisappeared) continue;
+      for (const ObjectChange& back : run.steps[i + 1].changes)
+        EXPECT_FALSE(back.uid == gone.uid && back.kind == ChangeKind::kAppeared)
+            << "uid " << gone.uid << " reported gone at step " << run.steps[i].k << " and back at the next";
+    }
+  const TemporalModel model = store::loadModel(sceneModelPath(dir / "out", scene.name));
+  std::size_t dynamic_first = 0, dynamic_last = 0;
+  for (const Placement& p : model.arrangements.front().placements) dynamic_first += !model.isStatic(*model.find(p.uid));
+  for (const Placement& p : model.arrangements.back().placements) dynamic_last += !model.isStatic(*model.find(p.uid));
+  for (const StepRecord& rec : run.steps) unseen += rec.stayed_unseen;
+  EXPECT_GE(unseen, 1u) << "the rescans of this room miss objects (seed 5: a television and a night stand at step 2)";
+  EXPECT_GE(dynamic_last + 2, dynamic_first) << "the still room lost objects";
+}
+
 TEST(SceneRun, InterruptedAndResumedGivesTheSameFiles) {
   const Shared& s = shared();
   const store::Scene& scene = s.ds.scenes.at(0);
