@@ -44,31 +44,23 @@ PointCloud withNormals(PointCloud c) {
   return c;
 }
 
-// Positions and normals of the points where mask is 1.
-PointCloud masked(const PointCloud& cloud, const std::vector<std::uint8_t>& mask) {
+// Positions and normals of the points where mask is 1 (all points without a mask).
+PointCloud masked(const PointCloud& cloud, const std::vector<std::uint8_t>* mask) {
   PointCloud c;
-  const auto n = static_cast<std::size_t>(std::count(mask.begin(), mask.end(), std::uint8_t{1}));
+  const auto n = mask ? static_cast<std::size_t>(std::count(mask->begin(), mask->end(), std::uint8_t{1})) : cloud.size();
   c.positions.reserve(n);
   c.normals.reserve(n);
   for (std::size_t i = 0; i < cloud.size(); ++i)
-    if (mask[i]) {
+    if (!mask || (*mask)[i]) {
       c.positions.push_back(cloud.positions[i]);
       c.normals.push_back(cloud.normals[i]);
     }
   return c;
 }
 
-// Positions and normals of the points where mask is 1 (all points without a mask), Poisson-disk thinned to
-// at most kMaxScorePoints: the scored object.
-PointCloud scoredSample(const PointCloud& cloud, const std::vector<std::uint8_t>* mask, float radius, std::uint64_t seed) {
-  PointCloud c;
-  c.positions.reserve(cloud.size());
-  c.normals.reserve(cloud.size());
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (mask && !(*mask)[i]) continue;
-    c.positions.push_back(cloud.positions[i]);
-    c.normals.push_back(cloud.normals[i]);
-  }
+// Positions and normals of `cloud`, Poisson-disk thinned to at most kMaxScorePoints: the scored object.
+PointCloud scoredSample(const PointCloud& cloud, float radius, std::uint64_t seed) {
+  const PointCloud c = masked(cloud, nullptr);
   if (c.empty()) return c;
   for (float r = radius;; r *= 1.5f) {
     PointCloud s = points::poissonDisk(c, {.radius = r, .seed = seed});
@@ -163,13 +155,13 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   // to thousands of points either way, and only the scored subset of the scan needs a static mask.
   const PointCloud model_static = withNormals(placedGeometry(model, false));
   if (model_static.empty()) throw refuse("the model has no static structure (floor, walls)");
-  const arrange::StaticStructure ms = findStructure(scoredSample(model_static, nullptr, params.sample_radius, statics.seed), statics);
+  const arrange::StaticStructure ms = findStructure(scoredSample(model_static, params.sample_radius, statics.seed), statics);
   if (!ms.has_floor) throw refuse("no floor found in the model's static structure");
   out.model_walls = ms.walls.size();
   out.times.model_structure = phase();
 
   // Gravity: the scan's floor normal to +Y, its height to the model's.
-  const PointCloud scan = scoredSample(withNormals(scan_in), nullptr, params.sample_radius, statics.seed);
+  const PointCloud scan = scoredSample(withNormals(scan_in), params.sample_radius, statics.seed);
   const arrange::StaticStructure ss = findStructure(scan, statics);
   if (!ss.has_floor) throw refuse("no floor found in the scan");
   out.scan_walls = ss.walls.size();
@@ -240,8 +232,8 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   out.times.static_field = phase();
   // The scan's static points: `scan` is a Poisson-disk subset at sample_radius or wider already, so thinning
   // its static points at sample_radius again would keep every one of them.
-  const PointCloud fine = masked(scan, ss.is_static);
-  const PointCloud coarse = scoredSample(fine, nullptr, 2.0f * params.sample_radius, statics.seed);
+  const PointCloud fine = masked(scan, &ss.is_static);
+  const PointCloud coarse = scoredSample(fine, 2.0f * params.sample_radius, statics.seed);
   if (fine.empty()) throw refuse("no static structure found in the scan");
   const std::vector<double> coarse_scores = kernels::scorePoses(sfield, coarse, poses, params.score);
   std::vector<std::size_t> order(poses.size());

@@ -187,13 +187,27 @@ TEST(SceneRun, ScansWithoutNormalsScoreAsWithThem) {
   EXPECT_NEAR(without.variants.at(0).semantic_instance.ap50, with.variants.at(0).semantic_instance.ap50, 0.01);
 }
 
+// A room synthesised with `params` (out and still set here) in a fresh test folder, nothing moving.
+struct StillRoom {
+  stdfs::path dir;
+  store::Dataset ds;
+};
+StillRoom stillRoom(const std::string& name, synth::DatasetParams params) {
+  StillRoom r{.dir = fixtures::freshDir(name), .ds = {}};
+  params.out = r.dir / "data";
+  params.still = true;
+  synth::writeDataset(params);
+  r.ds = store::openDataset(r.dir / "data");
+  return r;
+}
+
 // The tiny room scanned four times while nothing moves (`synth --still`: only the scans' paths and coverage
 // differ): no object is reported moved, appeared or gone, no object is added, every step scores at least
 // the no-motion baseline, and no pose drifts from step 0 over the three steps.
 TEST(SceneRun, AStillRoomScannedAgainReportsNoChangeAndDoesNotDrift) {
-  const stdfs::path dir = fixtures::freshDir("scene_run_still");
-  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kTiny, .seed = 1, .steps = 4, .still = true});
-  const store::Dataset ds = store::openDataset(dir / "data");
+  const StillRoom room = stillRoom("scene_run_still", {.preset = synth::Preset::kTiny, .seed = 1, .steps = 4});
+  const stdfs::path& dir = room.dir;
+  const store::Dataset& ds = room.ds;
   const store::Scene& scene = ds.scenes.at(0);
   ASSERT_EQ(scene.steps.size(), 4u);
   ASSERT_TRUE(scene.truth.has_value());
@@ -232,9 +246,9 @@ TEST(SceneRun, AStillRoomScannedAgainReportsNoChangeAndDoesNotDrift) {
 // nothing there, not even floor). An object there is not seen for a step; it is never reported gone at one
 // step and back at the next, and the room keeps all its objects, each with its id.
 TEST(SceneRun, ObjectsInARegionARescanMissedAreNotReportedGoneAndBack) {
-  const stdfs::path dir = fixtures::freshDir("scene_run_missed_region");
-  synth::writeDataset({.out = dir / "data", .preset = synth::Preset::kCluttered, .seed = 5, .scenes = 1, .still = true});
-  const store::Dataset ds = store::openDataset(dir / "data");
+  const StillRoom room = stillRoom("scene_run_missed_region", {.preset = synth::Preset::kCluttered, .seed = 5, .scenes = 1});
+  const stdfs::path& dir = room.dir;
+  const store::Dataset& ds = room.ds;
   const store::Scene& scene = ds.scenes.at(0);
   ASSERT_EQ(scene.steps.size(), 4u);
   SceneRunParams params;
