@@ -28,8 +28,9 @@ double motionOf(const Placement& before, const Pose& to, const LookalikeParams& 
 void checkLookalike(const LookalikeParams& p) {
   const auto bad = [](const std::string& what) { throw InvalidArgument("assignLookalikes: " + what); };
   const auto unit = [](double x) { return x >= 0.0 && x <= 1.0; };
-  if (!unit(p.slot_score) || !unit(p.proposal_score) || !unit(p.score_tolerance) || !unit(p.max_overlap))
-    bad("slot_score, proposal_score, score_tolerance and max_overlap must be in [0, 1]");
+  if (!unit(p.slot_score) || !unit(p.proposal_score) || !unit(p.score_tolerance) || !unit(p.max_overlap) ||
+      !unit(p.pin_score))
+    bad("slot_score, proposal_score, score_tolerance, max_overlap and pin_score must be in [0, 1]");
   for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact, p.colour_weight, p.colour_noise,
                          p.unmoved_distance, p.unmoved_yaw})
     if (!(m >= 0.0) || !std::isfinite(m))
@@ -67,14 +68,22 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       double score = 0.0;
       std::int32_t occupant = 0;  // 0: an unoccupied proposal
     };
+    // A member's placement is a slot when it explains scan points: it scores at least slot_score, or it is
+    // at the member's previous pose scoring at least pin_score (a place seen only in part still holds it).
+    const auto holdsPlace = [&](const Placement& c) {
+      if (c.score >= params.slot_score) return true;
+      if (!params.pin_unmoved || c.score < params.pin_score) return false;
+      const Placement* before = previous.find(c.uid);
+      return before && withinMotion(before->pose, c.pose, params.unmoved_distance, params.unmoved_yaw);
+    };
     std::vector<Slot> slots;
     for (const std::int32_t uid : members)
-      if (const Placement* c = res.arrangement.find(uid); c && c->score >= params.slot_score) slots.push_back({c->pose, c->score, uid});
+      if (const Placement* c = res.arrangement.find(uid); c && holdsPlace(*c)) slots.push_back({c->pose, c->score, uid});
     // What is occupied: every placed dynamic object but the members' poorly explained placements.
     std::vector<Aabb> occupied;
     for (const Placement& p : res.arrangement.placements) {
       const ObjectModel& o = objectOf(model, p.uid, "assignLookalikes");
-      if (model.isStatic(o) || o.geometry.empty() || (isMember(p.uid) && p.score < params.slot_score)) continue;
+      if (model.isStatic(o) || o.geometry.empty() || (isMember(p.uid) && !holdsPlace(p))) continue;
       occupied.push_back(posedBox(o, p.pose, params.contact));
     }
     for (const std::int32_t uid : members) {
@@ -170,7 +179,7 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       const bool has_slot = col_of[m] < ns && fill[m * ns + col_of[m]].ok;
       if (has_slot ? slots[col_of[m]].occupant != members[m] : [&] {
             const Placement* c = res.arrangement.find(members[m]);
-            return c && c->score >= params.slot_score;  // its slot went to another member
+            return c && holdsPlace(*c);  // its slot went to another member
           }())
         changes = true;
     }
@@ -192,7 +201,7 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       const std::size_t m = indexOf(p.uid);
       if (std::any_of(assigned.begin(), assigned.end(), [&](const auto& a) { return a.first == m; })) continue;
       const Aabb b = posedBox(objectOf(model, p.uid, "assignLookalikes"), p.pose, params.contact);
-      if (p.score < params.slot_score &&
+      if (!holdsPlace(p) &&
           std::none_of(taken.begin(), taken.end(), [&](const Aabb& t) { return boxOverlap(b, t) > params.max_overlap; }))
         continue;
       lost.push_back(p.uid);

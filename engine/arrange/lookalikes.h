@@ -44,6 +44,8 @@ struct LookalikeParams {
   // place still explains the scan, so no other member takes it and it fills no other slot, whatever the
   // matching does with its neighbours (without this, filling one more slot elsewhere could move it away).
   bool pin_unmoved = true;
+  double pin_score = 0.25;          // score: a member at its previous pose scoring at least this (below
+                                    //   slot_score: a place the scan sees only in part) still holds it
   double unmoved_distance = 0.03;   // metres on the floor
   double unmoved_yaw = 0.0873;      // radians (5 degrees)
 };

@@ -141,6 +141,27 @@ TEST(Lookalikes, AChairStillExplainingItsOldPlaceKeepsItWhateverItsNeighboursDo)
   EXPECT_TRUE(u.arrangement.find(kC11)->pose.isApprox(c.A));
 }
 
+TEST(Lookalikes, AChairWhosePlaceIsSeenOnlyInPartStillHoldsIt) {
+  // Nothing moved. The scan shows chair 10's place only in part: at its previous pose it scores 0.35, below
+  // slot_score, while chair 11's model (whose own place went unseen) fits that part at 0.88, and chair 10's
+  // proposals find another place D (clutter). At its previous pose above pin_score, chair 10 holds A.
+  LookalikeCase c;
+  c.proposals.objects = {{.uid = kC10, .class_id = 5, .candidates = {{c.D, 0.8, false}, {c.A, 0.35, true}}},
+                         {.uid = kC11, .class_id = 5, .candidates = {{c.A, 0.88, false}}},
+                         {.uid = kC12, .class_id = 5, .candidates = {{c.C, 0.9, true}}}};
+  const Arrangement chosen = c.chosen({{kC10, c.A, 0.35}, {kC11, c.B, 0.05}, {kC12, c.C, 0.9}});
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, chosen, c.proposals);
+  EXPECT_TRUE(r.changed.empty());
+  expectSamePlacements(r.arrangement, chosen);
+  LookalikeParams strict;
+  strict.pin_score = 0.5;  // only slot_score's placements hold their places
+  const LookalikeResult u = assignLookalikes(c.model, c.previous, chosen, c.proposals, strict);
+  ASSERT_NE(u.arrangement.find(kC10), nullptr);
+  EXPECT_TRUE(u.arrangement.find(kC10)->pose.isApprox(c.D)) << "its place is a free slot then";
+  ASSERT_NE(u.arrangement.find(kC11), nullptr);
+  EXPECT_TRUE(u.arrangement.find(kC11)->pose.isApprox(c.A));
+}
+
 TEST(Lookalikes, UnmovedObjectsKeepTheirPlaces) {
   LookalikeCase c;
   // Nothing moved; every chair's proposals hold all three places equally well.
@@ -189,6 +210,9 @@ TEST(Lookalikes, BadInputThrows) {
   EXPECT_THROW(assignLookalikes(c.model, c.previous, chosen, c.proposals, bad), InvalidArgument);
   bad = {};
   bad.slot_score = 1.5;
+  EXPECT_THROW(assignLookalikes(c.model, c.previous, chosen, c.proposals, bad), InvalidArgument);
+  bad = {};
+  bad.pin_score = -0.1;
   EXPECT_THROW(assignLookalikes(c.model, c.previous, chosen, c.proposals, bad), InvalidArgument);
   Arrangement unknown = chosen;
   unknown.placements.push_back({99, c.A, 0.9});
