@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -33,6 +34,7 @@ void checkParams(const ProposeParams& p) {
   if (!(p.nms_distance >= 0.0) || !(p.nms_overlap >= 0.0)) bad("NMS distance and overlap must be >= 0");
   if (p.max_candidates == 0) bad("max_candidates must be >= 1");
   if (p.everywhere_iterations < 0) bad("everywhere_iterations must be >= 0");
+  if (!std::isfinite(p.keep_floor)) bad("keep_floor must be finite");
 }
 
 Vec3d centroidOf(const PointCloud& c) {
@@ -72,10 +74,20 @@ constexpr std::size_t kMaxScorePoints = 65535;  // kernels/propose/score_poses.h
 bool byScore(const PoseCandidate& a, const PoseCandidate& b) { return a.score > b.score; }
 
 // Keeps the indices i with score[i] > threshold, in order.
-void rejectBelow(std::vector<Pose>& poses, std::vector<double>& scores, double threshold) {
+// Keeps the poses scoring above `threshold`, and also the best `keep_best` scoring above `floor` (ties at
+// the last place kept too, so the result does not depend on the order).
+void rejectBelow(std::vector<Pose>& poses, std::vector<double>& scores, double threshold, std::size_t keep_best,
+                 double floor) {
+  double kth = threshold;
+  if (keep_best > 0 && !scores.empty()) {
+    std::vector<double> s = scores;
+    const std::size_t k = std::min(keep_best, s.size()) - 1;
+    std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(k), s.end(), std::greater<>());
+    kth = s[k];
+  }
   std::size_t w = 0;
   for (std::size_t i = 0; i < poses.size(); ++i)
-    if (scores[i] > threshold) {
+    if (scores[i] > threshold || (scores[i] >= kth && scores[i] > floor)) {
       poses[w] = poses[i];
       scores[w] = scores[i];
       ++w;
@@ -193,7 +205,7 @@ std::vector<double> scoreCoarseToFine(const kernels::DeviceField& dfield, const 
     scores = kernels::scorePoses(dfield, *L.cloud, poses, params.score);
     res.poses_scored += poses.size();
     res.point_pose_evaluations += poses.size() * L.cloud->size();
-    rejectBelow(poses, scores, L.keep);
+    rejectBelow(poses, scores, L.keep, params.keep_best, params.keep_floor);
     ost.stages.push_back({L.name, in, poses.size(), L.cloud->size(), since(t)});
   }
   return scores;

@@ -31,6 +31,11 @@ struct ProposeParams {
   float keep_8cm = 0.25f;
   float keep_4cm = 0.35f;
   float keep_2cm = 0.40f;
+  // ... except the best keep_best poses of each level scoring above keep_floor: an object the scan shows
+  // only in part (a sofa seen from one side: a fifth of its model) scores under the thresholds even where it
+  // stands, and would otherwise get no candidate there at all.
+  std::size_t keep_best = 64;
+  float keep_floor = 0.10f;
   double nms_distance = 0.20;     // metres: a pose whose posed centroid is this close to a better one is dropped
   double nms_overlap = 0.50;      // fraction: ... or whose voxel overlap with a better one exceeds this
   float nms_voxel = 0.05f;        // metres: voxel side for the overlap (occupied voxels of the 8 cm level)
