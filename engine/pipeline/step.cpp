@@ -319,6 +319,8 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     }
     transfer::UpdateResult updated = transfer::updateModel(model, out.normals_estimated ? with_normals : out.segmented,
                                                            arranged.arrangement, params.update, uc);
+    for (const std::int32_t uid : updated.reidentified_uids)
+      log::debug(input.scan_name, ": re-identified: uid ", uid, " in a component no placed object explains");
     out.model = std::move(updated.model);
     if (updated.instance_id.size() == out.segmented.size()) {  // new objects carved out of the scan
       out.segmented.instance_id = std::move(updated.instance_id);

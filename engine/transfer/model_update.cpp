@@ -13,6 +13,7 @@
 
 #include "engine/core/error.h"
 #include "engine/points/grid_index.h"
+#include "engine/transfer/reidentify.h"
 #include "engine/transfer/transfer.h"
 
 namespace rescan::transfer {
@@ -23,40 +24,7 @@ void setLabels(PointCloud& g, const ObjectModel& o) {
   g.instance_id.assign(g.size(), o.uid);
 }
 
-// Yaw-invariant extents: the footprint's sides along its principal axes (long, short) and the height,
-// metres. A rectangle's principal axes are its sides, so a turned copy of an object measures the same.
-Vec3f extentsOf(std::span<const Vec3f> pts) {
-  if (pts.empty()) return Vec3f::Zero();
-  double cx = 0, cz = 0;
-  for (const auto& q : pts) {
-    cx += q.x();
-    cz += q.z();
-  }
-  cx /= double(pts.size());
-  cz /= double(pts.size());
-  double sxx = 0, szz = 0, sxz = 0;
-  for (const auto& q : pts) {
-    const double dx = q.x() - cx, dz = q.z() - cz;
-    sxx += dx * dx;
-    szz += dz * dz;
-    sxz += dx * dz;
-  }
-  const double angle = 0.5 * std::atan2(2.0 * sxz, sxx - szz);
-  const double c = std::cos(angle), s = std::sin(angle);
-  double lo_u = 1e300, hi_u = -1e300, lo_v = 1e300, hi_v = -1e300, lo_y = 1e300, hi_y = -1e300;
-  for (const auto& q : pts) {
-    const double dx = q.x() - cx, dz = q.z() - cz;
-    const double u = c * dx + s * dz, v = -s * dx + c * dz;
-    lo_u = std::min(lo_u, u);
-    hi_u = std::max(hi_u, u);
-    lo_v = std::min(lo_v, v);
-    hi_v = std::max(hi_v, v);
-    lo_y = std::min(lo_y, double(q.y()));
-    hi_y = std::max(hi_y, double(q.y()));
-  }
-  const float a = float(hi_u - lo_u), b = float(hi_v - lo_v);
-  return Vec3f(std::max(a, b), std::min(a, b), float(hi_y - lo_y));
-}
+Vec3f extentsOf(std::span<const Vec3f> pts) { return yawInvariantExtents(pts); }
 
 std::uint32_t findRoot(std::vector<std::uint32_t>& parent, std::uint32_t i) {
   while (parent[i] != i) {
@@ -237,8 +205,10 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
       return double(hit) >= p.persistent_fraction * double(comp.size());
     };
     std::vector<std::vector<std::uint32_t>> found;
+    const std::size_t min_points =
+        p.reidentify.enabled ? std::min(p.min_new_points, p.reidentify_min_points) : p.min_new_points;
     for (auto& comp : stacked(components(pts, p.component_radius), pts, p)) {
-      if (comp.size() < p.min_new_points) continue;
+      if (comp.size() < min_points) continue;
       for (auto& k : comp) k = unl[k];  // scan indices
       std::vector<Vec3f> cp(comp.size());
       for (std::size_t k = 0; k < comp.size(); ++k) cp[k] = scan.positions[comp[k]];
@@ -260,10 +230,47 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     for (const auto& o : previous.objects)
       if (!previous.isStatic(o) && !o.geometry.empty()) refs.emplace_back(extentsOf(o.geometry.positions), o.class_id);
 
+    // Lost objects: the dynamic objects with geometry that the step does not place.
+    std::vector<std::int32_t> lost;
+    if (p.reidentify.enabled)
+      for (const auto& o : previous.objects)
+        if (!previous.isStatic(o) && !o.geometry.empty() &&
+            std::none_of(placements.begin(), placements.end(), [&](const Placement& pl) { return pl.uid == o.uid; }))
+          lost.push_back(o.uid);
+
     for (const auto& comp : found) {
       ObjectFusionStats st;
       const auto t0 = std::chrono::steady_clock::now();
       const PointCloud seg = orientedSubset(scan, comp);
+      if (const auto again = reidentifyPiece(previous, lost, seg, p.reidentify)) {
+        ObjectModel& o = *std::find_if(res.model.objects.begin(), res.model.objects.end(), [&](const ObjectModel& m) { return m.uid == again->uid; });
+        st.uid = o.uid;
+        st.points_before = o.geometry.size();
+        Pose pose = again->pose;
+        if (p.fuse) {
+          const FusionResult fr = fuseObject(o.geometry, seg, pose, p.fusion);
+          o.geometry = fr.geometry;
+          setLabels(o.geometry, o);
+          if (p.refine_poses && fr.icp_ok) pose = fr.refined_pose;
+          st.icp_ok = fr.icp_ok;
+          st.merged = fr.merged;
+          st.surface_ok = fr.surface_ok;
+          st.note = fr.icp_reason.empty() ? fr.surface_reason : fr.icp_reason;
+        }
+        placements.push_back(Placement{o.uid, pose, p.new_object_score});
+        res.reidentified_uids.push_back(o.uid);
+        std::erase(lost, o.uid);
+        for (const auto i : comp) {
+          res.class_id[i] = o.class_id;
+          res.instance_id[i] = o.uid;
+        }
+        st.points_segment = seg.size();
+        st.points_after = o.geometry.size();
+        st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        res.objects.push_back(st);
+        continue;
+      }
+      if (comp.size() < p.min_new_points) continue;
       double cx = 0, cz = 0;
       for (const auto& q : seg.positions) {
         cx += q.x();

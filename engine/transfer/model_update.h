@@ -9,6 +9,7 @@
 
 #include "engine/core/model.h"
 #include "engine/transfer/fusion.h"
+#include "engine/transfer/reidentify.h"
 
 namespace rescan::transfer {
 
@@ -42,6 +43,12 @@ struct UpdateParams {
   float class_match_tolerance = 0.2f;  // metres
   std::int32_t fallback_class = 39;    // NYU40 otherfurniture
   double new_object_score = 0.4;       // placement score of a new object (the paper's novel-object hysteresis)
+  // Before a component becomes a new object, the dynamic objects the arrangement does not place are
+  // tried on it (engine/transfer/reidentify.h); one that explains it takes it back (placement score
+  // new_object_score: no proposal scored it there).
+  // Components from reidentify_min_points up are tried (min_new_points still bounds new objects).
+  ReidentifyParams reidentify{};
+  std::size_t reidentify_min_points = 100;
 };
 
 struct ObjectFusionStats {
@@ -61,6 +68,7 @@ struct UpdateResult {
   TemporalModel model;                     // previous + appended arrangement + fused / new objects
   std::vector<ObjectFusionStats> objects;  // one per fused or created object, in uid order
   std::vector<std::int32_t> new_uids;      // uids created this step, ascending
+  std::vector<std::int32_t> reidentified_uids;  // lost objects found again in unexplained components
   std::size_t persistent_components = 0;   // candidate components left unlabelled as lasting clutter
   // The scan's labels with the new objects' points labelled (class and uid); otherwise the input labels.
   std::vector<std::int32_t> class_id;

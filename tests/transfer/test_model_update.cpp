@@ -185,7 +185,10 @@ TEST(UpdateModel, StackedPartsOfANewObjectAreOneObject) {
   add(transformed(boxNoBottom(kChairMin, kChairMax, ss), f.chair1), 5, 1);
   const Arrangement a{1, "s1", {{1, f.chair1, 0.8}}};
 
-  const UpdateResult r = updateModel(f.model, scan, a);
+  // The fixture's own table is not placed here, and would take the pieces back (test_reidentify.cpp).
+  UpdateParams no_reid;
+  no_reid.reidentify.enabled = false;
+  const UpdateResult r = updateModel(f.model, scan, a, no_reid);
   ASSERT_EQ(r.new_uids.size(), 1u);
   const ObjectModel* table = r.model.find(r.new_uids[0]);
   ASSERT_NE(table, nullptr);
@@ -195,7 +198,7 @@ TEST(UpdateModel, StackedPartsOfANewObjectAreOneObject) {
   EXPECT_EQ(unlabelled, 0u) << "every part of the table joins it";
   EXPECT_NEAR(r.model.arrangements.back().find(table->uid)->pose.t.x(), 3.5, 0.1);
 
-  UpdateParams no_stack;
+  UpdateParams no_stack = no_reid;
   no_stack.stack_overlap = 0.f;
   EXPECT_TRUE(updateModel(f.model, scan, a, no_stack).new_uids.empty());
 }

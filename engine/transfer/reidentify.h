@@ -1,0 +1,47 @@
+#pragma once
+// Re-identification of lost objects (docs/transfer.md, "New objects"): a connected piece of the scan that no
+// placed object explains is matched against the model's dynamic objects that the step does not place (moved
+// out of sight of the proposals, left out, or found vanished) before it may become a new object. The pose
+// search runs the other way round from the proposals: it asks how much of the piece the object's model
+// explains, not how much of the model the scan shows, so a sofa seen from one side (a fifth of its model)
+// is found as well as a fully seen one.
+#include <cstdint>
+#include <optional>
+#include <span>
+
+#include "engine/core/model.h"
+#include "engine/core/point_cloud.h"
+
+namespace rescan::transfer {
+
+struct ReidentifyParams {
+  bool enabled = true;
+  float match_distance = 0.03f;       // metres: a piece point this close to the posed model is explained
+  double min_explained = 0.70;        // fraction of the piece's points the model must explain
+  float extent_slack = 0.10f;         // metres: the piece's long side may exceed the model's footprint
+                                      //   diagonal, and its height the model's, by this (a view is a part
+                                      //   of the object)
+  double max_colour_difference = 0.10;  // mean RGB in [0, 1], Euclidean (no test without colours on both)
+  int yaw_steps = 24;                 // coarse yaws over 360 degrees
+  float grid_step = 0.10f;            // metres: coarse translations over the model's footprint
+  std::size_t search_points = 100;    // piece points (strided) scored in the coarse search
+  std::size_t refine_poses = 4;       // best coarse poses refined locally
+};
+
+struct Reidentified {
+  std::int32_t uid = 0;
+  Pose pose;                // the object's pose in the scan (object frame -> scan)
+  double explained = 0.0;   // fraction of the piece's points within match_distance of the posed model
+};
+
+// Yaw-invariant extents of points: the footprint's sides along its principal axes (long, short) and the
+// height, metres. A rectangle's principal axes are its sides, so a turned copy measures the same.
+Vec3f yawInvariantExtents(std::span<const Vec3f> pts);
+
+// The candidate (uids of `model`'s dynamic objects with geometry) whose model best explains `piece` (scan
+// points, scan frame), when one explains at least min_explained of it; ties by the lower uid. The object's
+// height is that of its latest placement. Deterministic. Throws InvalidArgument for an unknown uid.
+std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::span<const std::int32_t> candidates,
+                                            const PointCloud& piece, const ReidentifyParams& params = {});
+
+}  // namespace rescan::transfer
