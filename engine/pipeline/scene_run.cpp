@@ -59,6 +59,7 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   j["spacing"] = r.spacing;
   j["stayed"] = r.stayed;
   j["stayed_unseen"] = r.stayed_unseen;
+  j["found_again"] = r.found_again;
   j["normals_estimated"] = r.normals_estimated;
   j["oracle_static_mask"] = r.oracle_static_mask;
   j["options"] = r.options;
@@ -115,6 +116,7 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
     r.spacing = j.value("spacing", 0.0);  // records before these fields have neither
     r.stayed = j.value("stayed", std::size_t{0});
     r.stayed_unseen = j.value("stayed_unseen", std::size_t{0});
+    r.found_again = j.value("found_again", std::size_t{0});
     r.normals_estimated = j.value("normals_estimated", false);
     r.oracle_static_mask = j.at("oracle_static_mask").get<bool>();
     r.options = j.value("options", std::string());
@@ -329,6 +331,7 @@ StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, 
   rec.spacing = r.spacing;
   rec.stayed = r.stayed.size();
   rec.stayed_unseen = static_cast<std::size_t>(std::count_if(r.stayed.begin(), r.stayed.end(), [](const arrange::StayDecision& d) { return d.unseen; }));
+  rec.found_again = r.reidentified.size();
   rec.normals_estimated = r.normals_estimated;
   rec.oracle_static_mask = r.oracle_static_mask;
   const registration::Registration& g = r.registration;

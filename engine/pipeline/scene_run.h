@@ -51,6 +51,7 @@ struct StepRecord {
   double spacing = 0.0;                // the scan's median point spacing, metres
   std::size_t stayed = 0;              // objects the stay pass returned to their previous pose (stay.h)
   std::size_t stayed_unseen = 0;       // ... of them, those kept because the scan did not see their place
+  std::size_t found_again = 0;         // lost objects found again in unexplained components (reidentify.h)
   bool normals_estimated = false;      // the scan had no normals; the step estimated them
   bool oracle_static_mask = false;
   std::string options;                 // SceneRunParams::options of the run that computed the step

@@ -320,7 +320,8 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     transfer::UpdateResult updated = transfer::updateModel(model, out.normals_estimated ? with_normals : out.segmented,
                                                            arranged.arrangement, params.update, uc);
     for (const std::int32_t uid : updated.reidentified_uids)
-      log::debug(input.scan_name, ": re-identified: uid ", uid, " in a component no placed object explains");
+      log::debug(input.scan_name, ": found again: uid ", uid, " in a component no placed object explains");
+    out.reidentified = updated.reidentified_uids;
     out.model = std::move(updated.model);
     if (updated.instance_id.size() == out.segmented.size()) {  // new objects carved out of the scan
       out.segmented.instance_id = std::move(updated.instance_id);
@@ -338,7 +339,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   out.seconds = since(t_all);
   const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const arrange::CarryDecision& d) { return d.applied; });
   log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.stayed.size(), " kept at their previous pose, ",
-            out.rescued.size(), " re-identified, ", out.vanished.size(), " vanished, ",
+            out.rescued.size(), " re-identified, ", out.reidentified.size(), " found again, ", out.vanished.size(), " vanished, ",
             out.reassigned.size(), " matched among lookalikes, ", carried_n,
             " carried on a moved support), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",
             out.seconds, " s");

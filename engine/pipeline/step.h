@@ -142,6 +142,8 @@ struct StepResult {
   std::vector<arrange::StayDecision> stayed;           // placements returned to the previous pose (stay.h)
   std::vector<arrange::RescueDecision> rescued;        // placements replaced by a proposal (rescue.h)
   std::vector<transfer::VanishedObject> vanished;      // placements left out after label fill (vanished.h)
+  std::vector<std::int32_t> reidentified;              // lost objects found again in unexplained components
+                                                       //   by the model update (reidentify.h), by uid
   std::vector<arrange::LookalikeDecision> reassigned;  // lookalikes given another place or left out
   std::vector<arrange::CarryDecision> carried;         // objects on a moved support (carry.h), applied or not
   bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)

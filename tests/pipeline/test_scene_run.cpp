@@ -496,12 +496,14 @@ TEST(SceneRun, StepRecordRoundTrips) {
   r.points = 10;
   r.spacing = 0.025;
   r.stayed = 4;
+  r.found_again = 2;
   r.normals_estimated = true;
   r.options = "seed=1 weights=pipeline";
   const StepRecord back = parseStepRecord(stepRecordJson(r, ClassTable::nyu40()), "mem");
   EXPECT_EQ(back.k, 2);
   EXPECT_DOUBLE_EQ(back.spacing, 0.025);
   EXPECT_EQ(back.stayed, 4u);
+  EXPECT_EQ(back.found_again, 2u);
   EXPECT_TRUE(back.normals_estimated);
   ASSERT_EQ(back.changes.size(), 2u);
   EXPECT_EQ(back.changes[0].kind, ChangeKind::kMoved);
