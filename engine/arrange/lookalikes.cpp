@@ -112,6 +112,35 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     const auto indexOf = [&](std::int32_t uid) {
       return static_cast<std::size_t>(std::lower_bound(members.begin(), members.end(), uid) - members.begin());
     };
+    // Colour evidence for a fill: how far the colour the scan shows where `uid` would stand at `pose` is
+    // from its previous colour (nothing without colours).
+    const auto colourOff = [&](std::int32_t uid, const Pose& pose) -> std::optional<double> {
+      if (!appearance || params.colour_weight <= 0.0) return std::nullopt;
+      const std::optional<Vec3f> ref = appearance->reference(uid);
+      if (!ref) return std::nullopt;
+      const std::optional<Vec3f> shown = appearance->at(objectOf(model, uid, "assignLookalikes"), pose);
+      if (!shown) return std::nullopt;
+      return double((*shown - *ref).norm());
+    };
+    const auto colourMatches = [&](std::int32_t uid, const Pose& pose) {
+      const std::optional<double> d = colourOff(uid, pose);
+      return d && *d <= params.colour_noise;
+    };
+    // A slot whose occupant clearly shows another colour there than it had, beyond twice colour_noise: a
+    // lookalike of another paint stands there now. Evidence for a member whose own placement explains scan
+    // points, or where the occupant stands at its previous pose (a swap); not for a member left out (or
+    // placed where the scan shows nothing) taking the place the passes moved an occupant to, where a small
+    // object's colour mixes in its new surroundings.
+    std::vector<int> occupant_off(ns, -1), occupant_stayed(ns, -1);
+    const auto occupantOff = [&](std::size_t s, bool member_placed) {
+      if (occupant_off[s] < 0) {
+        const Placement* before = slots[s].occupant ? previous.find(slots[s].occupant) : nullptr;
+        occupant_stayed[s] = before && withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw);
+        const std::optional<double> d = slots[s].occupant ? colourOff(slots[s].occupant, slots[s].pose) : std::nullopt;
+        occupant_off[s] = d && *d > 2.0 * params.colour_noise ? 1 : 0;
+      }
+      return occupant_off[s] == 1 && (occupant_stayed[s] == 1 || member_placed);
+    };
     std::vector<Fill> fill(nm * ns);
     for (std::size_t m = 0; m < nm; ++m)
       for (std::size_t s = 0; s < ns; ++s) {
@@ -120,10 +149,18 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
           f = {true, slots[s].pose, slots[s].score};
           continue;
         }
-        for (const PoseCandidate& pc : proposals.find(members[m])->candidates)
-          if (pc.pose.floorDistanceTo(slots[s].pose) < params.match_radius &&
-              pc.score >= slots[s].score - params.score_tolerance && (!f.ok || pc.score > f.score))
+        const Placement* here = res.arrangement.find(members[m]);
+        const bool placed_now = here && holdsPlace(*here);  // it explains scan points elsewhere
+        for (const PoseCandidate& pc : proposals.find(members[m])->candidates) {
+          if (pc.pose.floorDistanceTo(slots[s].pose) >= params.match_radius || (f.ok && pc.score <= f.score)) continue;
+          // Within score_tolerance of the slot's score; or, when the colours say the occupant is not the
+          // object standing there and this member is, explaining scan points there at all (slot_score):
+          // lookalikes of different shape and paint that swapped places fit each other's places by up to
+          // 0.25 less than the occupant's model does, whose model a partial view completed differently.
+          if (pc.score >= slots[s].score - params.score_tolerance ||
+              (pc.score >= params.slot_score && occupantOff(s, placed_now) && colourMatches(members[m], pc.pose)))
             f = {true, pc.pose, pc.score};
+        }
       }
     // Rows: members, then one dummy per slot (a slot left empty); columns: slots, then one dummy per member
     // (a member left without a slot).
@@ -139,13 +176,11 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       if (params.least_motion && !previous.find(members[m]))
         for (std::size_t s = 0; s < ns; ++s) motion[m * ns + s] = params.unseen_motion + longest;
     std::vector<double> colour(nm * ns, 0.0);
-    for (std::size_t m = 0; m < nm; ++m) {
-      const std::optional<Vec3f> ref = appearance && params.colour_weight > 0.0 ? appearance->reference(members[m]) : std::nullopt;
+    for (std::size_t m = 0; m < nm; ++m)
       for (std::size_t s = 0; s < ns; ++s)
-        if (fill[m * ns + s].ok && ref)
-          if (const std::optional<Vec3f> shown = appearance->at(objectOf(model, members[m], "assignLookalikes"), fill[m * ns + s].pose))
-            colour[m * ns + s] = params.colour_weight * std::max(0.0, double((*shown - *ref).norm()) - params.colour_noise);
-    }
+        if (fill[m * ns + s].ok)
+          if (const std::optional<double> d = colourOff(members[m], fill[m * ns + s].pose))
+            colour[m * ns + s] = params.colour_weight * std::max(0.0, *d - params.colour_noise);
     // Pinned: a member at its previous pose that explains scan points there (its own slot) and shows its
     // colour there keeps that slot.
     std::vector<std::size_t> pinned_slot(nm, ns);

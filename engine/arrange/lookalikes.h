@@ -38,6 +38,10 @@ struct LookalikeParams {
   // two paints of one kind by 0.1-0.5), so ids follow colour where shape and place cannot tell.
   double colour_weight = 20.0;      // metres per unit of colour difference
   double colour_noise = 0.08;       // colour difference charged nothing
+  // A member showing its colour (within colour_noise) at a slot whose occupant shows another colour there
+  // (beyond twice colour_noise) fills it with any proposal scoring at least slot_score (score_tolerance does
+  // not apply): the colours tell who stands there. Only where the occupant stands at its previous pose (a
+  // swap) or the member's own placement explains scan points (slot_score, or pin_score at its previous pose).
   // A member the arrangement placed at its previous pose (within these; the step sets them from
   // StepParams::unmoved_distance / unmoved_yaw) scoring at least slot_score, whose colour there (with an
   // Appearance) differs from its previous colour by no more than colour_noise, keeps that slot: its old

@@ -281,6 +281,33 @@ TEST(Lookalikes, IdsFollowTheColourOfSwappedLookalikes) {
   EXPECT_TRUE(assignLookalikes(c.model, c.previous, c.chosen, c.proposals, no_colour, &appearance).changed.empty());
 }
 
+TEST(Lookalikes, SwappedLookalikesOfDifferentShapeFollowTheirColourToo) {
+  // As above, but each model fits the other's place far less well than the model already there (0.55
+  // against 0.9: a partial view completed it differently), beyond score_tolerance. The colours say who
+  // stands where, so a proposal explaining scan points there at all (slot_score) fills the place.
+  SwapCase c;
+  for (auto& op : c.proposals.objects)
+    op.candidates = op.uid == 20 ? std::vector<PoseCandidate>{{c.P, 0.9, true}, {c.Q, 0.55, false}}
+                                 : std::vector<PoseCandidate>{{c.Q, 0.9, true}, {c.P, 0.55, false}};
+  const Appearance appearance(c.now, &c.before);
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance);
+  ASSERT_EQ(r.changed.size(), 2u);
+  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(20)->score, 0.55);
+  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+  // Below slot_score the place is not explained by that model at all: nothing moves.
+  SwapCase poor = c;
+  for (auto& op : poor.proposals.objects) op.candidates.back().score = 0.35;
+  EXPECT_TRUE(assignLookalikes(poor.model, poor.previous, poor.chosen, poor.proposals, {}, &appearance).changed.empty());
+  // Not swapped (each shows its own colour): the poorer fits elsewhere are no reason to move.
+  SwapCase same = c;
+  same.now = same.before;
+  same.now.class_id.clear();
+  same.now.instance_id.clear();
+  const Appearance own(same.now, &same.before);
+  EXPECT_TRUE(assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own).changed.empty());
+}
+
 TEST(Lookalikes, ARescanWhiteBalanceShiftIsNoEvidence) {
   SwapCase c;
   // Not swapped, every colour 5 % darker in the new scan.
