@@ -142,15 +142,15 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       return occupant_off[s] == 1 && (occupant_stayed[s] == 1 || member_placed);
     };
     std::vector<Fill> fill(nm * ns);
-    for (std::size_t m = 0; m < nm; ++m)
+    for (std::size_t m = 0; m < nm; ++m) {
+      const Placement* here = res.arrangement.find(members[m]);
+      const bool placed_now = here && holdsPlace(*here);  // it explains scan points elsewhere
       for (std::size_t s = 0; s < ns; ++s) {
         Fill& f = fill[m * ns + s];
         if (slots[s].occupant == members[m]) {
           f = {true, slots[s].pose, slots[s].score};
           continue;
         }
-        const Placement* here = res.arrangement.find(members[m]);
-        const bool placed_now = here && holdsPlace(*here);  // it explains scan points elsewhere
         for (const PoseCandidate& pc : proposals.find(members[m])->candidates) {
           if (pc.pose.floorDistanceTo(slots[s].pose) >= params.match_radius || (f.ok && pc.score <= f.score)) continue;
           // Within score_tolerance of the slot's score; or, when the colours say the occupant is not the
@@ -162,6 +162,7 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
             f = {true, pc.pose, pc.score};
         }
       }
+    }
     // Rows: members, then one dummy per slot (a slot left empty); columns: slots, then one dummy per member
     // (a member left without a slot).
     // A member the previous arrangement does not place (found gone, or never seen) is charged more than any

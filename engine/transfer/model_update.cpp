@@ -24,8 +24,6 @@ void setLabels(PointCloud& g, const ObjectModel& o) {
   g.instance_id.assign(g.size(), o.uid);
 }
 
-Vec3f extentsOf(std::span<const Vec3f> pts) { return yawInvariantExtents(pts); }
-
 std::uint32_t findRoot(std::vector<std::uint32_t>& parent, std::uint32_t i) {
   while (parent[i] != i) {
     parent[i] = parent[parent[i]];
@@ -212,7 +210,7 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
       for (auto& k : comp) k = unl[k];  // scan indices
       std::vector<Vec3f> cp(comp.size());
       for (std::size_t k = 0; k < comp.size(); ++k) cp[k] = scan.positions[comp[k]];
-      const Vec3f ext = extentsOf(cp);
+      const Vec3f ext = yawInvariantExtents(cp);
       if (ext.x() < p.min_new_size || ext.x() > p.max_new_size || ext.z() < p.min_new_height) continue;
       if (persistent(comp)) {
         ++res.persistent_components;
@@ -228,7 +226,7 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     // Reference extents of the existing dynamic objects, for the class of a new one.
     std::vector<std::pair<Vec3f, std::int32_t>> refs;
     for (const auto& o : previous.objects)
-      if (!previous.isStatic(o) && !o.geometry.empty()) refs.emplace_back(extentsOf(o.geometry.positions), o.class_id);
+      if (!previous.isStatic(o) && !o.geometry.empty()) refs.emplace_back(yawInvariantExtents(o.geometry.positions), o.class_id);
 
     // Lost objects: the dynamic objects with geometry that the step does not place.
     std::vector<std::int32_t> lost;
@@ -283,7 +281,7 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
 
       ObjectModel o;
       o.uid = res.model.nextUid();
-      const Vec3f ext = extentsOf(seg.positions);
+      const Vec3f ext = yawInvariantExtents(seg.positions);
       o.class_id = p.fallback_class;
       float best = p.class_match_tolerance;
       for (const auto& [e, cls] : refs) {

@@ -42,6 +42,34 @@ double explainedAt(const points::GridIndex& index, std::span<const Vec3f> pts, c
   return n;
 }
 
+// The piece's points explained at `pose` (`index` over the model's positions, `colours` the model's), with
+// the mean colour of those points and of the model points nearest them ([0, 1]; zero without colours).
+struct Explained {
+  std::size_t n = 0;
+  Eigen::Vector3d piece_colour = Eigen::Vector3d::Zero(), model_colour = Eigen::Vector3d::Zero();
+};
+Explained explainedWithColour(const points::GridIndex& index, const PointCloud& piece, std::span<const Rgb> colours,
+                              const Pose& pose, float dist) {
+  const Eigen::Matrix3d Rt = pose.R.transpose();
+  const bool coloured = piece.hasColors() && !colours.empty();
+  Explained e;
+  points::Neighbor nb;
+  for (std::size_t i = 0; i < piece.size(); ++i) {
+    const Vec3d g = Rt * (piece.positions[i].cast<double>() - pose.t);
+    if (!index.nearest(g.cast<float>(), dist, nb)) continue;
+    ++e.n;
+    if (!coloured) continue;
+    const Rgb &a = piece.colors[i], &b = colours[nb.index];
+    e.piece_colour += Eigen::Vector3d(a[0], a[1], a[2]);
+    e.model_colour += Eigen::Vector3d(b[0], b[1], b[2]);
+  }
+  if (e.n > 0) {
+    e.piece_colour /= 255.0 * double(e.n);
+    e.model_colour /= 255.0 * double(e.n);
+  }
+  return e;
+}
+
 struct Scored {
   Pose pose;
   double hits = 0.0;
@@ -85,9 +113,10 @@ Vec3f yawInvariantExtents(std::span<const Vec3f> pts) {
 std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::span<const std::int32_t> candidates,
                                             const PointCloud& piece, const ReidentifyParams& p) {
   if (!(p.match_distance > 0.f) || !(p.grid_step > 0.f) || p.yaw_steps < 1 || p.search_points == 0 ||
-      !(p.min_explained >= 0.0 && p.min_explained <= 1.0) || !(p.extent_slack >= 0.f) || !(p.max_colour_difference >= 0.0))
+      !(p.min_explained >= 0.0 && p.min_explained <= 1.0) || !(p.extent_slack >= 0.f) || !(p.max_colour_difference >= 0.0) ||
+      !(p.prefilter_colour_difference >= 0.0))
     throw InvalidArgument("reidentifyPiece: match_distance and grid_step must be > 0, yaw_steps and search_points >= 1, "
-                          "min_explained in [0, 1], extent_slack and max_colour_difference >= 0");
+                          "min_explained in [0, 1], extent_slack and the colour differences >= 0");
   if (!p.enabled || piece.empty()) return std::nullopt;
   const Vec3f piece_ext = yawInvariantExtents(piece.positions);
   const std::optional<Eigen::Vector3d> piece_colour = meanColour(piece);
@@ -106,8 +135,9 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
     const Vec3f ext = yawInvariantExtents(o->geometry.positions);
     // A view is a part of the object: no wider than the model's footprint diagonal, no taller than it.
     if (piece_ext.x() > std::hypot(ext.x(), ext.y()) + p.extent_slack || piece_ext.z() > ext.z() + p.extent_slack) continue;
-    if (const auto oc = meanColour(o->geometry); oc && piece_colour && (*oc - *piece_colour).norm() > p.max_colour_difference)
-      continue;
+    const std::optional<Eigen::Vector3d> model_colour = meanColour(o->geometry);
+    const bool coloured = model_colour && piece_colour;
+    if (coloured && (*model_colour - *piece_colour).norm() > p.prefilter_colour_difference) continue;
     const Aabb box = bounds(o->geometry);
     const double y = latestHeight(model, uid);
     // Coarse: the piece's centre at every grid point of the model's footprint, at every yaw.
@@ -151,7 +181,9 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
             }
         at = round_best;
       }
-      const double explained = explainedAt(fine, piece.positions, at, p.match_distance) / double(piece.size());
+      const Explained e = explainedWithColour(fine, piece, o->geometry.colors, at, p.match_distance);
+      const double explained = double(e.n) / double(piece.size());
+      if (coloured && (e.piece_colour - e.model_colour).norm() > p.max_colour_difference) continue;
       if (explained >= p.min_explained && (!best || explained > best->explained)) best = Reidentified{uid, at, explained};
     }
   }

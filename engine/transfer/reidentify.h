@@ -21,7 +21,13 @@ struct ReidentifyParams {
   float extent_slack = 0.10f;         // metres: the piece's long side may exceed the model's footprint
                                       //   diagonal, and its height the model's, by this (a view is a part
                                       //   of the object)
-  double max_colour_difference = 0.10;  // mean RGB in [0, 1], Euclidean (no test without colours on both)
+  // Colour (RGB in [0, 1], Euclidean; no test without colours on both): the mean colour of the piece's
+  // explained points against that of the model points nearest them, at the found pose. A mean over the
+  // explained part only, because a piece holds what the scan shows next to the object too (the top of the
+  // desk under a monitor), and a model's mean over all its points is that of the sides it was seen from.
+  double max_colour_difference = 0.10;
+  // Cheap reject before the search: the whole piece's mean colour against the whole model's.
+  double prefilter_colour_difference = 0.25;
   int yaw_steps = 24;                 // coarse yaws over 360 degrees
   float grid_step = 0.10f;            // metres: coarse translations over the model's footprint
   std::size_t search_points = 100;    // piece points (strided) scored in the coarse search

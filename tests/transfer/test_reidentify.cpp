@@ -76,11 +76,50 @@ TEST(Reidentify, APieceOfAnotherShapeOrColourIsNoOnes) {
   paint(blue, {40, 40, 200});
   EXPECT_FALSE(reidentifyPiece(m, chair_only, blue).has_value());
   ReidentifyParams no_colour;
-  no_colour.max_colour_difference = 10.0;
+  no_colour.max_colour_difference = no_colour.prefilter_colour_difference = 10.0;
   EXPECT_TRUE(reidentifyPiece(m, chair_only, blue, no_colour).has_value());
   ReidentifyParams off;
   off.enabled = false;
   EXPECT_FALSE(reidentifyPiece(m, chair_only, sideView(Pose::floor(2.0, -1.0, 1.0)), off).has_value());
+}
+
+// Mean colour of the points, [0, 1].
+Eigen::Vector3d meanOf(const PointCloud& c) {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (const Rgb& q : c.colors) s += Eigen::Vector3d(q[0], q[1], q[2]);
+  return s / (255.0 * double(c.size()));
+}
+
+TEST(Reidentify, WhatLiesBesideTheObjectInThePieceDoesNotHideItsColour) {
+  const TemporalModel m = lostChairModel();
+  const Pose at = Pose::floor(2.0, -1.0, 1.0);
+  PointCloud piece = sideView(at);
+  const std::size_t n = piece.size();
+  // Beside the seat, a patch of another paint (as a desk's top under a monitor) with a third as many points as
+  // the chair's view, 5 to 16 cm from the chair.
+  PointCloud patch;
+  for (float x = 0.27f; x < 0.38f; x += 0.005f)
+    for (float z = -0.22f; z <= 0.221f; z += 0.005f) patch.positions.push_back({x, 0.3f, z});
+  ASSERT_GT(patch.size(), n / 3);
+  for (std::size_t k = 0; k < n / 3; ++k) piece.positions.push_back(at.apply(patch.positions[k * patch.size() / (n / 3)]));
+  piece.colors.resize(piece.size(), Rgb{20, 20, 120});
+  const double explainable = double(n) / double(piece.size());
+  ASSERT_GT(explainable, 0.72);
+  ASSERT_LT(explainable, 0.8);
+  // The whole piece's mean colour is far from the chair's; that of the part the chair explains is not.
+  ASSERT_GT((meanOf(piece) - meanOf(m.find(kChair)->geometry)).norm(), ReidentifyParams{}.max_colour_difference + 0.02);
+  const std::vector<std::int32_t> chair = {kChair};
+  const auto r = reidentifyPiece(m, chair, piece);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->uid, kChair);
+  EXPECT_NEAR(r->explained, explainable, 0.02);
+  EXPECT_LT(r->pose.floorDistanceTo(at), 0.02);
+  // The chair's own points in a paint 0.15 off its model's: close enough for the cheap test on the whole
+  // piece, but the explained part shows the other colour.
+  PointCloud other = sideView(at);
+  paint(other, {205, 83, 38});
+  ASSERT_LT((meanOf(other) - meanOf(m.find(kChair)->geometry)).norm(), ReidentifyParams{}.prefilter_colour_difference);
+  EXPECT_FALSE(reidentifyPiece(m, chair, other).has_value());
 }
 
 TEST(Reidentify, BadInputThrows) {
@@ -91,6 +130,9 @@ TEST(Reidentify, BadInputThrows) {
   const std::vector<std::int32_t> chair = {kChair};
   ReidentifyParams bad;
   bad.match_distance = 0.f;
+  EXPECT_THROW(reidentifyPiece(m, chair, piece, bad), InvalidArgument);
+  bad = {};
+  bad.prefilter_colour_difference = -1.0;
   EXPECT_THROW(reidentifyPiece(m, chair, piece, bad), InvalidArgument);
   bad = {};
   bad.min_explained = 1.5;
