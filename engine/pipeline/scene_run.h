@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,7 @@ struct StepRecord {
   std::size_t stayed_unseen = 0;       // ... of them, those kept because the scan did not see their place
   std::size_t found_again = 0;         // lost objects found again in unexplained components (reidentify.h)
   bool normals_estimated = false;      // the scan had no normals; the step estimated them
+  std::optional<Vec3f> colour_gain;    // the scan's per-channel colour gain (colour_gain.h), when estimated
   bool oracle_static_mask = false;
   std::string options;                 // SceneRunParams::options of the run that computed the step
   RegistrationRecord registration;

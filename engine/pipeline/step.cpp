@@ -7,12 +7,14 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <unordered_map>
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
 #include "engine/arrange/placements.h"
 #include "engine/gpu/context.h"
+#include "engine/points/colour_gain.h"
 #include "engine/points/normals.h"
 #include "engine/points/spacing.h"
 
@@ -58,6 +60,21 @@ struct TransferSource {
   Arrangement arrangement;
   std::vector<std::uint8_t> kept;  // per placement of `arrangement`: 1 = from the previous scan
 };
+
+// The model's static structure (walls, floor) at its placements in `arrangement`, with its colours: never
+// fused, so in the first scan's colour balance; what colour balance measures against.
+PointCloud staticSurfaces(const TemporalModel& model, const Arrangement& arrangement) {
+  PointCloud out;
+  for (const Placement& pl : arrangement.placements) {
+    const ObjectModel* o = model.find(pl.uid);
+    if (!o || !model.isStatic(*o) || !o->geometry.hasColors()) continue;
+    for (std::size_t i = 0; i < o->geometry.size(); ++i) {
+      out.positions.push_back(pl.pose.apply(o->geometry.positions[i]));
+      out.colors.push_back(o->geometry.colors[i]);
+    }
+  }
+  return out;
+}
 
 TransferSource transferSource(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
                               const PointCloud* previous_scan, const StepParams& params) {
@@ -182,6 +199,22 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     if (out.registration.applied) scan = transformed(scan, out.registration.pose);
     out.times.push_back({"register", since(t_reg)});
   }
+  // Into the first scan's colour balance (engine/points/colour_gain.h), the previous segmented scan too:
+  // the stages compare colours across scans.
+  std::optional<PointCloud> previous_balanced;
+  if (given.colour_balance && scan.hasColors()) {
+    const PointCloud reference = staticSurfaces(model, model.arrangements.back());
+    out.colour_gain = points::estimateColourGain(scan, reference, given.colour_gain);
+    points::removeColourGain(scan, out.colour_gain);
+    if (input.previous_scan && input.previous_scan->hasColors()) {
+      const points::ColourGain before = points::estimateColourGain(*input.previous_scan, reference, given.colour_gain);
+      if (before.estimated) {
+        previous_balanced = *input.previous_scan;
+        points::removeColourGain(*previous_balanced, before);
+      }
+    }
+  }
+  const PointCloud* previous_scan = previous_balanced ? &*previous_balanced : input.previous_scan;
   out.spacing = points::medianSpacing(scan.positions, points::spacingStride(scan.size()));
   const StepParams params = atSpacing(given, out.spacing);
   const Arrangement& previous = model.arrangements.back();
@@ -226,7 +259,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     stay.enabled = false;
   }
   if (stay.enabled) {
-    arrange::StayResult stayed = arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay, &scan, input.previous_scan);
+    arrange::StayResult stayed = arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay, &scan, previous_scan);
     arranged.arrangement = std::move(stayed.arrangement);
     out.stayed = std::move(stayed.kept);
   }
@@ -236,7 +269,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     out.rescued = std::move(rescued.rescued);
   }
   if (params.lookalike.enabled) {
-    const arrange::Appearance appearance(scan, input.previous_scan);
+    const arrange::Appearance appearance(scan, previous_scan);
     arrange::LookalikeResult matched =
         arrange::assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike, &appearance);
     arranged.arrangement = std::move(matched.arrangement);
@@ -259,7 +292,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   out.times.push_back({"arrange", since(t0)});
 
   t0 = stage("transfer");
-  const TransferSource src = transferSource(model, previous, arranged.arrangement, input.previous_scan, params);
+  const TransferSource src = transferSource(model, previous, arranged.arrangement, previous_scan, params);
   transfer::TransferParams tp = params.transfer;
   tp.carry_static = false;  // static placements are in the arrangement already (carried by arrange)
   const transfer::TransferResult transferred = transfer::transferLabels(scan, src.model, src.arrangement, tp);
@@ -287,8 +320,8 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
       if (kept_point[i]) instance[i] = transferred.instance_id[i];
   }
   out.fill = transfer::fillLabels(scan, statics.is_static, model, arranged.arrangement, instance, params.fill);
-  if (params.vanish.enabled && input.previous_scan && input.previous_scan->hasInstances()) {
-    out.vanished = transfer::findVanished(model, arranged.arrangement, scan, instance, *input.previous_scan, params.vanish).vanished;
+  if (params.vanish.enabled && previous_scan && previous_scan->hasInstances()) {
+    out.vanished = transfer::findVanished(model, arranged.arrangement, scan, instance, *previous_scan, params.vanish).vanished;
     for (const transfer::VanishedObject& v : out.vanished) {
       log::debug(input.scan_name, ": vanished: uid ", v.uid, " keeps ", v.now, " of its ", v.before, " points; ",
                  v.around_now, " points around its place (", v.around_before, " before)");
@@ -305,20 +338,22 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
 
   t0 = stage("update");
   if (params.update_enabled) {
-    transfer::UpdateContext uc{.previous_segmented = input.previous_scan, .unmoved_uids = {}};
+    transfer::UpdateContext uc{.previous_segmented = previous_scan, .unmoved_uids = {}};
     for (std::size_t i = 0; i < src.arrangement.placements.size(); ++i) {
       const std::int32_t uid = src.arrangement.placements[i].uid;
       if (src.kept[i] && arranged.arrangement.find(uid)) uc.unmoved_uids.push_back(uid);  // not the vanished
     }
-    // Fusion takes the scan's normals; estimated ones (above, in the room's context) rather than each
-    // object's own estimate. The segmented scan written out keeps the input's attributes.
-    PointCloud with_normals;
-    if (out.normals_estimated) {
-      with_normals = out.segmented;
-      with_normals.normals = scan.normals;
+    // Fusion takes the scan's normals, estimated ones (above, in the room's context) rather than each
+    // object's own estimate, and its balanced colours. The segmented scan written out keeps the input's
+    // attributes.
+    const bool own = out.normals_estimated || out.colour_gain.estimated;
+    PointCloud fusion_input;
+    if (own) {
+      fusion_input = out.segmented;
+      if (out.normals_estimated) fusion_input.normals = scan.normals;
+      if (out.colour_gain.estimated) fusion_input.colors = scan.colors;
     }
-    transfer::UpdateResult updated = transfer::updateModel(model, out.normals_estimated ? with_normals : out.segmented,
-                                                           arranged.arrangement, params.update, uc);
+    transfer::UpdateResult updated = transfer::updateModel(model, own ? fusion_input : out.segmented, arranged.arrangement, params.update, uc);
     for (const std::int32_t uid : updated.reidentified_uids)
       log::debug(input.scan_name, ": found again: uid ", uid, " in a component no placed object explains");
     out.reidentified = updated.reidentified_uids;

@@ -28,6 +28,7 @@
 #include "engine/core/motion.h"
 #include "engine/core/point_cloud.h"
 #include "engine/propose/propose.h"
+#include "engine/points/colour_gain.h"
 #include "engine/register/registration.h"
 #include "engine/transfer/label_fill.h"
 #include "engine/transfer/model_update.h"
@@ -45,6 +46,11 @@ struct StepParams {
   // The scan into the model's frame first (engine/register/registration.h); registration.enabled = false
   // for scans already in it. Its floor and walls are found with `statics` below.
   registration::RegisterParams registration;
+  // Colour balance (engine/points/colour_gain.h): the scan's per-channel gain against the model's static
+  // structure, and the previous segmented scan's, divided out of the colours the stages compare (lookalike
+  // colours, lost objects found again) and fuse. false: colours as scanned.
+  bool colour_balance = true;
+  points::ColourGainParams colour_gain;
   propose::ProposeParams propose;
   arrange::StaticParams statics;    // statics.oracle_from_labels: ORACLE mask from the scan's GT (comparison only)
   // The paper's arrangement (weights {2.0, 0.3, 1.0, 1.8}), except that an object of the previous
@@ -127,6 +133,7 @@ struct StepResult {
   PointCloud segmented;
   registration::Registration registration;  // what registration found (all zero when it was off)
   bool registration_enabled = false;        // registration ran
+  points::ColourGain colour_gain;           // the scan's colour gain (not estimated: 1, colours as scanned)
   TemporalModel model;              // M_i: the new arrangement appended, geometry fused, new objects added
   Arrangement arrangement;          // A_i (also model.arrangements.back())
   std::vector<ObjectChange> changes;  // every dynamic object of M_{i-1} or M_i, by uid

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 
 #include "engine/arrange/placements.h"
@@ -158,33 +159,45 @@ TEST(SceneRun, MovedObjectsAreListedFromWhereTheTruthHadThemToWhereItMovedThem) 
   EXPECT_GE(lines, ok_moves);
 }
 
+// A copy of the shared dataset in `dir` / "data", the scans of steps `first` on rewritten after `edit`.
+store::Dataset editedCopy(const stdfs::path& dir, std::size_t first, const std::function<void(PointCloud&)>& edit) {
+  stdfs::copy(shared().root, dir / "data", stdfs::copy_options::recursive);
+  store::Dataset ds = store::openDataset(dir / "data");
+  const auto& steps = ds.scenes.at(0).steps;
+  for (std::size_t k = first; k < steps.size(); ++k) {
+    PointCloud c = io::readPointCloud(steps[k].ply.string());
+    edit(c);
+    io::writePly(steps[k].ply.string(), c, {.reference_layout = c.hasNormals()});
+  }
+  return ds;
+}
+
+// The run on the edited copy `data` scores the four metrics within 0.01 of the shared run.
+void expectTheSharedRunsMetrics(const stdfs::path& data, const SceneRunResult& run) {
+  const Shared& s = shared();
+  eval::DatasetEvalParams ep;
+  ep.scenes = {s.ds.scenes.at(0).name};
+  const auto shared_run = eval::evaluateDataset(s.root, s.run.predictions, ep).overall;
+  const auto edited = eval::evaluateDataset(data, run.predictions, ep).overall;
+  EXPECT_NEAR(edited.instance_transfer.mean, shared_run.instance_transfer.mean, 0.01);
+  EXPECT_NEAR(edited.instance_transfer.moved_mean, shared_run.instance_transfer.moved_mean, 0.01);
+  EXPECT_NEAR(edited.variants.at(0).semantic_label.mean_iou, shared_run.variants.at(0).semantic_label.mean_iou, 0.01);
+  EXPECT_NEAR(edited.variants.at(0).semantic_instance.ap50, shared_run.variants.at(0).semantic_instance.ap50, 0.01);
+}
+
 // The same scene from scans without normals (ScanNet and 3RScan label files have none): the step estimates
 // them and says so, and every metric stays within 0.01 of the run with the scanner's normals.
 TEST(SceneRun, ScansWithoutNormalsScoreAsWithThem) {
   const Shared& s = shared();
-  const store::Scene& scene = s.ds.scenes.at(0);
   const stdfs::path dir = fixtures::freshDir("scene_run_no_normals");
-  stdfs::copy(s.root, dir / "data", stdfs::copy_options::recursive);
-  const store::Dataset ds = store::openDataset(dir / "data");
-  for (const auto& st : ds.scenes.at(0).steps) {
-    PointCloud c = io::readPointCloud(st.ply.string());
-    c.normals.clear();
-    io::writePly(st.ply.string(), c, {.reference_layout = false});
-  }
+  const store::Dataset ds = editedCopy(dir, 0, [](PointCloud& c) { c.normals.clear(); });
   ASSERT_FALSE(io::readPointCloud(ds.scenes.at(0).steps.at(1).ply.string()).hasNormals());
   SceneRunParams params;
   params.pictures = false;
   const SceneRunResult run = runScene(ds.scenes.at(0), ds.classes, dir / "out", nullptr, params);
   for (const StepRecord& rec : run.steps) EXPECT_TRUE(rec.normals_estimated) << rec.k;
   for (const StepRecord& rec : s.run.steps) EXPECT_FALSE(rec.normals_estimated) << rec.k;
-  eval::DatasetEvalParams ep;
-  ep.scenes = {scene.name};
-  const auto with = eval::evaluateDataset(s.root, s.run.predictions, ep).overall;
-  const auto without = eval::evaluateDataset(dir / "data", run.predictions, ep).overall;
-  EXPECT_NEAR(without.instance_transfer.mean, with.instance_transfer.mean, 0.01);
-  EXPECT_NEAR(without.instance_transfer.moved_mean, with.instance_transfer.moved_mean, 0.01);
-  EXPECT_NEAR(without.variants.at(0).semantic_label.mean_iou, with.variants.at(0).semantic_label.mean_iou, 0.01);
-  EXPECT_NEAR(without.variants.at(0).semantic_instance.ap50, with.variants.at(0).semantic_instance.ap50, 0.01);
+  expectTheSharedRunsMetrics(dir / "data", run);
 }
 
 // A room synthesised with `params` (out and still set here) in a fresh test folder, nothing moving.
@@ -482,6 +495,29 @@ TEST(SceneRun, TheModelKeepsTheScansColours) {
   EXPECT_EQ(coloured, model.objects.size());
 }
 
+// The same scene with every later scan's colours scaled per channel (another white balance and exposure):
+// each step measures the scale against the model's structure, and the metrics stay within 0.01 of the run
+// on the scans as synthesised.
+TEST(SceneRun, ARescansWhiteBalanceIsMeasuredAndDividedOut) {
+  const Shared& s = shared();
+  const stdfs::path dir = fixtures::freshDir("scene_run_colour_gain");
+  const Vec3f scale(0.85f, 0.92f, 0.78f);
+  const store::Dataset ds = editedCopy(dir, 1, [&](PointCloud& c) {
+    for (Rgb& q : c.colors)
+      for (int ch = 0; ch < 3; ++ch) q[ch] = static_cast<std::uint8_t>(std::lround(q[ch] * scale[ch]));
+  });
+  SceneRunParams params;
+  params.pictures = false;
+  const SceneRunResult run = runScene(ds.scenes.at(0), ds.classes, dir / "out", nullptr, params);
+  ASSERT_EQ(run.steps.size(), s.run.steps.size());
+  for (std::size_t k = 0; k < run.steps.size(); ++k) {
+    ASSERT_TRUE(run.steps[k].colour_gain.has_value()) << k;
+    ASSERT_TRUE(s.run.steps[k].colour_gain.has_value()) << k;
+    for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR((*run.steps[k].colour_gain)[ch] / (*s.run.steps[k].colour_gain)[ch], scale[ch], 0.02) << k;
+  }
+  expectTheSharedRunsMetrics(dir / "data", run);
+}
+
 TEST(SceneRun, StepRecordRoundTrips) {
   StepRecord r;
   r.scene = "s";
@@ -498,6 +534,7 @@ TEST(SceneRun, StepRecordRoundTrips) {
   r.stayed = 4;
   r.found_again = 2;
   r.normals_estimated = true;
+  r.colour_gain = Vec3f(1.02f, 0.97f, 1.0f);
   r.options = "seed=1 weights=pipeline";
   const StepRecord back = parseStepRecord(stepRecordJson(r, ClassTable::nyu40()), "mem");
   EXPECT_EQ(back.k, 2);
@@ -505,6 +542,8 @@ TEST(SceneRun, StepRecordRoundTrips) {
   EXPECT_EQ(back.stayed, 4u);
   EXPECT_EQ(back.found_again, 2u);
   EXPECT_TRUE(back.normals_estimated);
+  ASSERT_TRUE(back.colour_gain.has_value());
+  EXPECT_FLOAT_EQ(back.colour_gain->y(), 0.97f);
   ASSERT_EQ(back.changes.size(), 2u);
   EXPECT_EQ(back.changes[0].kind, ChangeKind::kMoved);
   EXPECT_DOUBLE_EQ(back.changes[0].distance, 0.8);
@@ -521,6 +560,7 @@ TEST(SceneRun, StepRecordRoundTrips) {
     "oracle_static_mask": false, "stages": [{"stage": "propose", "seconds": 1}],
     "changes": [{"uid": 6, "class": 5, "class_name": "chair", "change": "moved", "distance": 0.7, "yaw_deg": 12}]})",
                                          "old.json");
+  EXPECT_FALSE(old.colour_gain.has_value());
   ASSERT_EQ(old.changes.size(), 1u);
   EXPECT_EQ(old.changes[0].kind, ChangeKind::kMoved);
   EXPECT_DOUBLE_EQ(old.changes[0].distance, 0.7);
