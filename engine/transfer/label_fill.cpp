@@ -5,11 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <unordered_map>
 
 #include "engine/core/error.h"
 #include "engine/points/grid_index.h"
+#include "engine/transfer/reidentify.h"
 
 namespace rescan::transfer {
 
@@ -114,34 +116,95 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
       std::unordered_map<std::int32_t, Aabb> box_of;
       for (const auto& [uid, o] : placed)
         if (!model.isStatic(*o)) box_of[uid] = boundsOf(o->geometry.positions);
+      // The largest model of each class (component-wise over the extents of its dynamic objects' models).
+      std::unordered_map<std::int32_t, Vec3f> class_size;
+      if (p.grow_class_slack > 0.f)
+        for (const ObjectModel& o : model.objects) {
+          if (model.isStatic(o) || o.geometry.empty()) continue;
+          const Vec3f e = yawInvariantExtents(o.geometry.positions);
+          const auto [it, fresh] = class_size.try_emplace(o.class_id, e);
+          if (!fresh) it->second = it->second.cwiseMax(e);
+        }
+      // The piece with the touched object's posed model no larger than its class's largest model.
+      const auto fitsClass = [&](std::int32_t uid, const std::vector<std::uint32_t>& piece) {
+        const ObjectModel& o = *placed.at(uid);
+        const auto cs = class_size.find(o.class_id);
+        if (cs == class_size.end()) return false;
+        std::vector<Vec3f> all;
+        all.reserve(o.geometry.size() + piece.size());
+        for (const Vec3f& q : o.geometry.positions) all.push_back(pose_of[uid].apply(q));
+        for (const std::uint32_t j : piece) all.push_back(free_pts[j]);
+        return (yawInvariantExtents(all).array() <= cs->second.array() + p.grow_class_slack).all();
+      };
       for (const std::uint32_t r : roots) {
         const auto& piece = pieces[r];
         if (piece.size() > p.grow_max_points) continue;
+        std::vector<std::int32_t> touching;
+        points::Neighbor nb;
+        for (const std::uint32_t j : piece)
+          if (dyn_index.nearest(free_pts[j], p.grow_link, nb) &&
+              std::find(touching.begin(), touching.end(), dyn_lab[nb.index]) == touching.end())
+            touching.push_back(dyn_lab[nb.index]);
+        std::sort(touching.begin(), touching.end());
+        // The piece is part of the one touched object it fits: inside its grown box, or with it no larger
+        // than its class (a bag on a desk touches the desk too, but does not fit it).
+        const auto fits = [&](std::int32_t uid, const std::vector<std::uint32_t>& part) {
+          const auto bit = box_of.find(uid);
+          if (bit == box_of.end() || bit->second.empty()) return false;
+          const Pose inv = pose_of[uid].inverse();
+          Vec3f lo = bit->second.min - Vec3f::Constant(p.grow_margin);
+          lo.y() -= p.grow_below;
+          const Vec3f hi = bit->second.max + Vec3f::Constant(p.grow_margin);
+          std::size_t inside = 0;
+          for (const std::uint32_t j : part) {
+            const Vec3f q = inv.apply(free_pts[j]);
+            inside += (q.array() >= lo.array()).all() && (q.array() <= hi.array()).all();
+          }
+          return static_cast<double>(inside) >= p.grow_inside * static_cast<double>(part.size()) || fitsClass(uid, part);
+        };
+        const auto grow = [&](const std::vector<std::uint32_t>& part, std::int32_t uid) {
+          for (const std::uint32_t j : part) instance[free_idx[j]] = uid;
+          out.grown += part.size();
+          ++out.pieces_grown;
+        };
         std::int32_t touched = kNoInstance;
         bool several = false;
-        points::Neighbor nb;
-        for (const std::uint32_t j : piece) {
-          if (!dyn_index.nearest(free_pts[j], p.grow_link, nb)) continue;
-          const std::int32_t uid = dyn_lab[nb.index];
-          if (touched == kNoInstance) touched = uid;
-          else if (uid != touched) several = true;
+        for (const std::int32_t uid : touching)
+          if (fits(uid, piece)) {
+            several = several || touched != kNoInstance;
+            touched = uid;
+          }
+        if (touched != kNoInstance && !several) {
+          grow(piece, touched);
+          continue;
         }
-        if (touched == kNoInstance || several) continue;
-        const auto bit = box_of.find(touched);
-        if (bit == box_of.end() || bit->second.empty()) continue;
-        const Pose inv = pose_of[touched].inverse();
-        Vec3f lo = bit->second.min - Vec3f::Constant(p.grow_margin);
-        lo.y() -= p.grow_below;
-        const Vec3f hi = bit->second.max + Vec3f::Constant(p.grow_margin);
-        std::size_t inside = 0;
+        if (touching.size() < 2 || several) continue;
+        // Several objects touch the piece and it fits none whole (the parts of a bag and of the desk under
+        // it that their models lack, joined): each point goes to the touching object whose posed model box
+        // is nearest (signed distance: inside, the depth below the nearest face counts negative; ties by the
+        // lower uid), and each part that fits its object takes its label.
+        std::unordered_map<std::uint32_t, std::int32_t> owner;
         for (const std::uint32_t j : piece) {
-          const Vec3f q = inv.apply(free_pts[j]);
-          inside += (q.array() >= lo.array()).all() && (q.array() <= hi.array()).all();
+          double best = std::numeric_limits<double>::infinity();
+          for (const std::int32_t uid : touching) {
+            const auto bit = box_of.find(uid);
+            if (bit == box_of.end() || bit->second.empty()) continue;
+            const Vec3f q = pose_of[uid].inverse().apply(free_pts[j]);
+            const Vec3f below = bit->second.min - q, above = q - bit->second.max;
+            const Vec3f off = below.cwiseMax(above);  // per axis: > 0 outside that slab
+            const double d = (off.array() > 0.f).any() ? double(off.cwiseMax(0.f).norm()) : double(off.maxCoeff());
+            if (d < best) {
+              best = d;
+              owner[j] = uid;
+            }
+          }
         }
-        if (static_cast<double>(inside) < p.grow_inside * static_cast<double>(piece.size())) continue;
-        for (const std::uint32_t j : piece) instance[free_idx[j]] = touched;
-        out.grown += piece.size();
-        ++out.pieces_grown;
+        for (const std::int32_t uid : touching) {
+          std::vector<std::uint32_t> part;
+          for (const std::uint32_t j : piece)
+            if (const auto o = owner.find(j); o != owner.end() && o->second == uid) part.push_back(j);
+          if (!part.empty() && fits(uid, part)) grow(part, uid);
+        }
       }
     }
   }

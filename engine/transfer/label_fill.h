@@ -4,8 +4,8 @@
 //   static fill: a point the static-structure pass found to be floor, wall or ceiling takes the label of the
 //     nearest point labelled with a static object, within `static_radius`.
 //   growth: a connected piece of unlabelled, non-static points that touches exactly one placed dynamic object
-//     and lies mostly inside its posed bounding box (grown by `grow_margin`, and by `grow_below` downwards)
-//     takes its label.
+//     and lies mostly inside its posed bounding box (grown by `grow_margin`, and by `grow_below` downwards),
+//     or that with the object's posed model is no larger than the largest model of its class, takes its label.
 // Deterministic: every decision reads the labels as they were before the pass.
 #include <cstdint>
 #include <span>
@@ -26,6 +26,11 @@ struct FillParams {
   float grow_below = 0.50f;         // metres added below the box's bottom too (gravity: the legs and base a model,
                                     // cut from an earlier view that hid them, lacks hang below what it holds)
   float grow_inside = 0.9f;         // fraction of the piece's points that must lie in that box
+  // Or, for an object whose model lacks what the scan shows of it now (a chair first seen from its back):
+  // the piece with the object's posed model is no larger than the largest model of the object's class
+  // (yaw-invariant extents, transfer/reidentify.h: footprint long and short side, height; each + this).
+  // 0 or less: the box test only.
+  float grow_class_slack = 0.10f;   // metres
   std::size_t grow_max_points = 50000;  // larger pieces are left alone (not a missing part of one object)
 };
 

@@ -136,5 +136,80 @@ TEST(LabelFill, LegsBelowAModelThatLacksThemJoinIt) {
   EXPECT_THROW(fillLabels(scan, is_static, model, arrangement, kept, old), InvalidArgument);
 }
 
+// A chair first seen from behind: its model is the back alone. Scanned now from the front, its seat and
+// legs reach beyond that model's box; they join it because the chair with them is no larger than the class's
+// largest model (another chair, seen whole). Without such a chair, or with the class test off, they do not.
+TEST(LabelFill, APartTheModelLacksJoinsItWhenTheObjectWithItIsNoLargerThanItsClass) {
+  const PointCloud back = fixtures::boxSurface({-0.22f, 0.45f, 0.17f}, {0.22f, 0.9f, 0.22f}, 0.02f);
+  const PointCloud whole = fixtures::seatAndBack(0.02f);
+  TemporalModel model;
+  model.objects = {{.uid = 0, .class_id = 2, .geometry = {}}, {.uid = 7, .class_id = 5, .geometry = back},
+                   {.uid = 8, .class_id = 5, .geometry = whole}};
+  model.objects[0].geometry.positions = {{0.f, 0.f, 0.f}};
+  const Pose at = Pose::floor(0.5, -0.5, 0.3);
+  Arrangement arrangement;
+  arrangement.placements = {{.uid = 0, .pose = Pose::identity(), .score = 1.0}, {.uid = 7, .pose = at, .score = 0.8},
+                            {.uid = 8, .pose = Pose::floor(-2.0, 2.0, 0.0), .score = 0.9}};
+  PointCloud scan = fixtures::floorGrid(3.f, 0.05f);
+  const std::size_t floor_n = scan.size();
+  scan = concatenate(scan, transformed(whole, at));
+  std::vector<std::uint8_t> is_static(scan.size(), 0);
+  std::vector<std::int32_t> labels(scan.size(), kNoInstance);
+  std::size_t missing = 0;
+  for (std::size_t i = 0; i < floor_n; ++i) {
+    is_static[i] = 1;
+    labels[i] = 0;
+  }
+  for (std::size_t i = floor_n; i < scan.size(); ++i) {
+    const Vec3f q = at.inverse().apply(scan.positions[i]);
+    if (q.z() > 0.17f - 1e-3f && q.y() > 0.45f - 1e-3f) labels[i] = 7;  // what the back's model explains
+    else ++missing;
+  }
+  ASSERT_GT(missing, 300u);
+  std::vector<std::int32_t> grown = labels;
+  EXPECT_EQ(fillLabels(scan, is_static, model, arrangement, grown).grown, missing);
+  for (std::size_t i = floor_n; i < scan.size(); ++i) EXPECT_EQ(grown[i], 7) << "chair point " << i;
+  FillParams box_only;
+  box_only.grow_class_slack = 0.f;
+  std::vector<std::int32_t> kept = labels;
+  EXPECT_EQ(fillLabels(scan, is_static, model, arrangement, kept, box_only).grown, 0u);
+  TemporalModel alone = model;
+  alone.objects.pop_back();
+  Arrangement without = arrangement;
+  without.placements.pop_back();
+  kept = labels;
+  EXPECT_EQ(fillLabels(scan, is_static, alone, without, kept).grown, 0u);
+}
+
+// Two boxes side by side, 2 cm apart, their models explaining only their tops: the lower halves form one
+// connected piece touching both, which fits neither whole; split along the piece's own links, each half
+// joins its box.
+TEST(LabelFill, APieceTouchingTwoObjectsIsSplitBetweenThem) {
+  const PointCloud box = fixtures::boxSurface({-0.25f, 0.02f, -0.25f}, {0.25f, 0.62f, 0.25f}, 0.02f);
+  TemporalModel model;
+  model.objects = {{.uid = 0, .class_id = 2, .geometry = {}}, {.uid = 3, .class_id = 29, .geometry = box},
+                   {.uid = 4, .class_id = 39, .geometry = box}};
+  model.objects[0].geometry.positions = {{0.f, 0.f, 0.f}};
+  const Pose a = Pose::floor(0.0, 0.0, 0.0), b = Pose::floor(0.52, 0.0, 0.0);
+  Arrangement arrangement;
+  arrangement.placements = {{.uid = 0, .pose = Pose::identity(), .score = 1.0}, {.uid = 3, .pose = a, .score = 0.8},
+                            {.uid = 4, .pose = b, .score = 0.8}};
+  PointCloud scan = concatenate(transformed(box, a), transformed(box, b));
+  std::vector<std::int32_t> labels(scan.size(), kNoInstance), owner(scan.size());
+  std::size_t lower = 0;
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    owner[i] = i < box.size() ? 3 : 4;
+    if (scan.positions[i].y() > 0.4f) labels[i] = owner[i];
+    else ++lower;
+  }
+  std::vector<std::int32_t> grown = labels;
+  const FillResult r = fillLabels(scan, {}, model, arrangement, grown);
+  EXPECT_EQ(r.pieces_grown, 2u);
+  EXPECT_EQ(r.grown, lower);
+  std::size_t wrong = 0;
+  for (std::size_t i = 0; i < scan.size(); ++i) wrong += grown[i] != owner[i];
+  EXPECT_EQ(wrong, 0u);
+}
+
 }  // namespace
 }  // namespace rescan::transfer
