@@ -339,10 +339,11 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   t0 = stage("update");
   if (params.update_enabled) {
     transfer::UpdateContext uc{.previous_segmented = previous_scan, .unmoved_uids = {}};
-    for (std::size_t i = 0; i < src.arrangement.placements.size(); ++i) {
-      const std::int32_t uid = src.arrangement.placements[i].uid;
-      if (src.kept[i] && arranged.arrangement.find(uid)) uc.unmoved_uids.push_back(uid);  // not the vanished
-    }
+    // Every placement within the unmoved tolerance of its previous pose, whether or not the previous scan
+    // showed the object (a lamp its last scan did not see, kept where it was, would otherwise take the
+    // fusion's ICP yaw: a round lamp's yaw is free, and it was reported turned by 7 degrees).
+    for (const Placement& pl : arranged.arrangement.placements)  // not the vanished
+      if (const Placement* before = previous.find(pl.uid); before && unmoved(*before, pl, params)) uc.unmoved_uids.push_back(pl.uid);
     // Fusion takes the scan's normals, estimated ones (above, in the room's context) rather than each
     // object's own estimate, and its balanced colours. The segmented scan written out keeps the input's
     // attributes.
