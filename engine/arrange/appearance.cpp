@@ -13,7 +13,8 @@ Vec3f unitRgb(const Rgb& c) { return Vec3f(float(c[0]), float(c[1]), float(c[2])
 
 }  // namespace
 
-Appearance::Appearance(const PointCloud& scan, const PointCloud* previous_segmented, const AppearanceParams& params)
+Appearance::Appearance(const PointCloud& scan, const PointCloud* previous_segmented, const AppearanceParams& params,
+                       const TemporalModel* model)
     : params_(params) {
   if (!scan.hasColors() || !previous_segmented || !previous_segmented->hasColors() || !previous_segmented->hasInstances())
     return;
@@ -30,6 +31,13 @@ Appearance::Appearance(const PointCloud& scan, const PointCloud* previous_segmen
   }
   for (const auto& [uid, s] : sums)
     if (s.second >= params.min_points) reference_[uid] = (s.first / double(s.second)).cast<float>();
+  if (model)
+    for (const ObjectModel& o : model->objects) {
+      if (reference_.count(o.uid) || !o.geometry.hasColors() || o.geometry.size() < params.min_points) continue;
+      Vec3d sum = Vec3d::Zero();
+      for (const Rgb& c : o.geometry.colors) sum += unitRgb(c).cast<double>();
+      reference_[o.uid] = (sum / double(o.geometry.size())).cast<float>();
+    }
 }
 
 Appearance::~Appearance() = default;

@@ -29,12 +29,17 @@ class Appearance {
  public:
   // `scan`: the new scan (positions and colours); `previous_segmented`: the previous step's segmented scan
   // with colours and instance labels (optional). Either without colours: no evidence (every query empty).
-  Appearance(const PointCloud& scan, const PointCloud* previous_segmented, const AppearanceParams& params = {});
+  // `model` (optional): an object the previous scan did not show (hidden, or out of view) takes the mean
+  // colour of its model's geometry as its reference, when that has colours (fused from earlier scans; the
+  // step brings every scan into one colour balance first, docs/stages.md "Colour balance").
+  Appearance(const PointCloud& scan, const PointCloud* previous_segmented, const AppearanceParams& params = {},
+             const TemporalModel* model = nullptr);
   ~Appearance();
   Appearance(const Appearance&) = delete;
   Appearance& operator=(const Appearance&) = delete;
 
-  // The mean colour of uid's points in the previous segmented scan, if it had enough.
+  // The mean colour of uid's points in the previous segmented scan, if it had enough; else that of its
+  // model's geometry (with a model given).
   std::optional<Vec3f> reference(std::int32_t uid) const;
   // The mean colour of the new scan's points near `object`'s geometry at `pose`, if it sees enough.
   std::optional<Vec3f> at(const ObjectModel& object, const Pose& pose) const;

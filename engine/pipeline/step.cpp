@@ -269,7 +269,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     out.rescued = std::move(rescued.rescued);
   }
   if (params.lookalike.enabled) {
-    const arrange::Appearance appearance(scan, previous_scan);
+    const arrange::Appearance appearance(scan, previous_scan, {}, &model);
     arrange::LookalikeResult matched =
         arrange::assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike, &appearance);
     arranged.arrangement = std::move(matched.arrangement);

@@ -308,6 +308,28 @@ TEST(Lookalikes, SwappedLookalikesOfDifferentShapeFollowTheirColourToo) {
   EXPECT_TRUE(assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own).changed.empty());
 }
 
+TEST(Lookalikes, ALookalikeThePreviousScanDidNotShowTakesItsModelsColour) {
+  // As in the swap above, but the previous scan did not show the red night stand (hidden behind the bed):
+  // without a reference colour it was pinned at its old place, where the blue one stands now, and the
+  // swap was missed. Its model's colour (fused from earlier scans) is the reference then.
+  SwapCase c;
+  PointCloud hidden;
+  for (std::size_t i = 0; i < c.before.size(); ++i)
+    if (c.before.instance_id[i] != 20) hidden.appendFrom(c.before, i);
+  c.model.objects[1].geometry.colors.assign(c.model.objects[1].geometry.size(), SwapCase::kRed);
+  c.model.objects[2].geometry.colors.assign(c.model.objects[2].geometry.size(), SwapCase::kBlue);
+  const Appearance with_model(c.now, &hidden, {}, &c.model);
+  ASSERT_TRUE(with_model.reference(20).has_value());
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &with_model);
+  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
+  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+  const Appearance scan_only(c.now, &hidden);
+  EXPECT_FALSE(scan_only.reference(20).has_value());
+  const LookalikeResult old = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &scan_only);
+  ASSERT_NE(old.arrangement.find(20), nullptr);
+  EXPECT_TRUE(old.arrangement.find(20)->pose.isApprox(c.P));
+}
+
 TEST(Lookalikes, ARescanWhiteBalanceShiftIsNoEvidence) {
   SwapCase c;
   // Not swapped, every colour 5 % darker in the new scan.
