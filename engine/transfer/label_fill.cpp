@@ -114,8 +114,12 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
       std::sort(roots.begin(), roots.end());
       const points::GridIndex dyn_index(dyn_pts, p.grow_link);
       std::unordered_map<std::int32_t, Aabb> box_of;
+      std::unordered_map<std::int32_t, Pose> inverse_of;  // scan frame -> object frame
       for (const auto& [uid, o] : placed)
-        if (!model.isStatic(*o)) box_of[uid] = boundsOf(o->geometry.positions);
+        if (!model.isStatic(*o)) {
+          box_of[uid] = boundsOf(o->geometry.positions);
+          inverse_of[uid] = pose_of[uid].inverse();
+        }
       // The largest model of each class (component-wise over the extents of its dynamic objects' models).
       std::unordered_map<std::int32_t, Vec3f> class_size;
       if (p.grow_class_slack > 0.f)
@@ -151,7 +155,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         const auto fits = [&](std::int32_t uid, const std::vector<std::uint32_t>& part) {
           const auto bit = box_of.find(uid);
           if (bit == box_of.end() || bit->second.empty()) return false;
-          const Pose inv = pose_of[uid].inverse();
+          const Pose& inv = inverse_of.at(uid);
           Vec3f lo = bit->second.min - Vec3f::Constant(p.grow_margin);
           lo.y() -= p.grow_below;
           const Vec3f hi = bit->second.max + Vec3f::Constant(p.grow_margin);
@@ -189,7 +193,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
           for (const std::int32_t uid : touching) {
             const auto bit = box_of.find(uid);
             if (bit == box_of.end() || bit->second.empty()) continue;
-            const Vec3f q = pose_of[uid].inverse().apply(free_pts[j]);
+            const Vec3f q = inverse_of.at(uid).apply(free_pts[j]);
             const Vec3f below = bit->second.min - q, above = q - bit->second.max;
             const Vec3f off = below.cwiseMax(above);  // per axis: > 0 outside that slab
             const double d = (off.array() > 0.f).any() ? double(off.cwiseMax(0.f).norm()) : double(off.maxCoeff());
