@@ -5,7 +5,9 @@
 // (an object present in the scan has a candidate within 0.2 m: the paper's figure 3 protocol) and
 // precision (its best candidate is within 0.2 m). Datasets are generated once under $TMPDIR.
 // The label names the device. Args: preset (0 tiny, 1 paper with one scene, 2 the whole paper preset:
-// 13 scenes, 32 scans), device (0 cpu, 1 vulkan), icp_everywhere (0/1).
+// 13 scenes, 32 scans, 3 cluttered with one scene: 4 steps, about 80 k points and 40 dynamic objects per
+// scan), device (0 cpu, 1 vulkan), icp_everywhere (0/1). BM_NearestField times the scan's field alone
+// (vdb/propose/build_nearest_field.h) on the same scans.
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
@@ -22,6 +24,7 @@
 #include "engine/propose/propose.h"
 #include "engine/store/init_model.h"
 #include "engine/synth/dataset_writer.h"
+#include "vdb/propose/build_nearest_field.h"
 
 namespace rescan {
 namespace {
@@ -38,7 +41,7 @@ const Data& dataset(int preset) {
   auto it = cache.find(preset);
   if (it != cache.end()) return it->second;
   synth::DatasetParams p;
-  p.preset = preset == 0 ? synth::Preset::kTiny : synth::Preset::kPaper;
+  p.preset = preset == 0 ? synth::Preset::kTiny : preset == 3 ? synth::Preset::kCluttered : synth::Preset::kPaper;
   p.scenes = preset == 2 ? 0 : 1;  // 0: the preset's count
   p.seed = 1;
   p.out = std::filesystem::temp_directory_path() /
@@ -137,9 +140,35 @@ BENCHMARK(BM_ProposeStage)
     ->Args({1, 0, 0})
     ->Args({2, 0, 0})
     ->Args({2, 1, 0})
+    ->Args({3, 0, 0})
+    ->Args({3, 1, 0})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();
+
+// The scan's NearestField (the synthetic scans carry normals): seconds
+// per scan, active voxels and leaves. Args: preset as above.
+void BM_NearestField(benchmark::State& state) {
+  const Data& data = dataset(static_cast<int>(state.range(0)));
+  std::vector<const PointCloud*> scans;
+  for (const SceneData& d : data)
+    for (std::size_t k = 1; k < d.scans.size(); ++k) scans.push_back(&d.scans[k]);
+  std::size_t voxels = 0, leaves = 0, points = 0;
+  for (auto _ : state)
+    for (const PointCloud* s : scans) {
+      vdb::NearestFieldStats st;
+      benchmark::DoNotOptimize(vdb::buildNearestField(*s, {}, &st));
+      voxels = st.active_voxels;
+      leaves = st.leaves;
+      points = s->size();
+    }
+  state.counters["seconds_per_scan"] =
+      benchmark::Counter(static_cast<double>(scans.size()), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["active_voxels"] = static_cast<double>(voxels);
+  state.counters["leaves"] = static_cast<double>(leaves);
+  state.counters["scan_points"] = static_cast<double>(points);
+}
+BENCHMARK(BM_NearestField)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace rescan

@@ -46,7 +46,7 @@ TEST_P(NearestFieldVoxel, VoxelCentresGetTheirNearestPointWithinTheBand) {
   EXPECT_GT(st.active_voxels, 1000u);
   EXPECT_EQ(st.leaves, f.leafCount());
   Rng rng(3);
-  int checked = 0, exact = 0, inside_band = 0;
+  int inside_band = 0;
   for (int t = 0; t < 3000; ++t) {
     // A random voxel centre in a box around the scene.
     const Vec3f q(static_cast<float>(rng.uniform(-0.3, 1.9)), static_cast<float>(rng.uniform(-0.3, 1.2)),
@@ -59,19 +59,15 @@ TEST_P(NearestFieldVoxel, VoxelCentresGetTheirNearestPointWithinTheBand) {
     if (d2 <= p.band * p.band * 0.98f) {
       ++inside_band;
       ASSERT_GE(got, 0) << "voxel centre within the band has no point";
-      const Vec3f gp = scan.positions[static_cast<std::size_t>(got)];
-      const float gd2 = (gp - c).squaredNorm();
-      EXPECT_LE(std::sqrt(gd2) - std::sqrt(d2), 0.25f * f.voxel);  // propagation is near-exact
-      exact += gd2 <= d2 + 1e-7f ? 1 : 0;
-      ++checked;
+      // The nearest point itself, or one as near (a tie).
+      EXPECT_LE((scan.positions[static_cast<std::size_t>(got)] - c).squaredNorm(), d2 * (1.0f + 1e-5f) + 1e-9f);
     } else if (d2 > p.band * p.band * 1.02f) {
       EXPECT_EQ(got, -1) << "voxel centre beyond the band holds a point";
     }
   }
   EXPECT_GT(inside_band, 300);
-  EXPECT_GE(exact, checked * 97 / 100);  // exact in all but rare near-ties
 }
-INSTANTIATE_TEST_SUITE_P(Voxels, NearestFieldVoxel, ::testing::Values(0.02f));  // other voxel sizes: known gap, see docs/propose.md
+INSTANTIATE_TEST_SUITE_P(Voxels, NearestFieldVoxel, ::testing::Values(0.02f, 0.025f, 0.03f, 0.05f));
 
 TEST(NearestField, LookupOfAnyPointFindsAScanPointNearby) {
   const PointCloud scan = scene();

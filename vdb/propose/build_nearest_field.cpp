@@ -1,11 +1,12 @@
 // NearestField construction (Rescan section 3.3: constant-time nearest scan point for pose scoring).
 // 1. OpenVDB MaskGrid: activate the voxel of every scan point, dilate by ceil(band / voxel + 0.5) voxels
-//    (26-neighbour), so every voxel whose centre is within `band` of a point is active.
+//    (26-neighbour), so every voxel whose centre is within `band` of a point lies in a leaf of the grid.
 // 2. Flatten the leaves (8^3 blocks) into a dense block table over their bounding box.
-// 3. Seed each point's own voxel with the point nearest to the voxel centre, then propagate candidates
-//    between 26-neighbours (Jacobi sweeps into a second buffer, so the result does not depend on thread
-//    count or scheduling), as many sweeps as the dilation radius. Finally drop entries farther than
-//    `band` from their voxel centre.
+// 3. Each leaf gathers the points of its 3x3x3 neighbour leaves and keeps, per voxel, the point nearest to
+//    the voxel centre within `band` (exact; each leaf is written by one task, so the result does not
+//    depend on thread count or scheduling). The work is the scan's points times the voxels of one band
+//    sphere (about 500 at the defaults), where the vector propagation this replaced did 27 distance tests
+//    per active voxel per sweep, six sweeps, and was exact only up to near-ties.
 #include "vdb/propose/build_nearest_field.h"
 
 #include <openvdb/openvdb.h>
@@ -83,7 +84,6 @@ openvdb::MaskGrid::Ptr dilatedTopology(const PointCloud& scan, const VoxelCoords
 struct Leaves {
   std::vector<openvdb::Coord> origin;  // index-space origin of each leaf (multiples of 8)
   openvdb::Coord bmin;                 // smallest leaf origin: block (0, 0, 0)
-  std::vector<std::uint8_t> active;    // kVox per leaf: the voxel is in the dilated topology
   std::size_t size() const { return origin.size(); }
   // Block coordinates of leaf l.
   std::array<int, 3> block(std::size_t l) const {
@@ -99,12 +99,10 @@ std::size_t blockIndex(const NearestField& f, int bx, int by, int bz) {
 // Phase 2: leaves -> block table over their bounding box; sets the field's dims, origin and block_table.
 Leaves flattenLeaves(const openvdb::MaskGrid& grid, float voxel, NearestField& f) {
   Leaves lv;
-  std::vector<const openvdb::MaskTree::LeafNodeType*> leaf_ptr;
   openvdb::Coord bmin(std::numeric_limits<openvdb::Int32>::max()), bmax(std::numeric_limits<openvdb::Int32>::min());
   for (auto it = grid.tree().cbeginLeaf(); it; ++it) {
     const openvdb::Coord o = it->origin();
     lv.origin.push_back(o);
-    leaf_ptr.push_back(&*it);
     bmin.minComponent(o);
     bmax.maxComponent(o);
   }
@@ -117,11 +115,9 @@ Leaves flattenLeaves(const openvdb::MaskGrid& grid, float voxel, NearestField& f
   const std::size_t cells = static_cast<std::size_t>(f.dims[0]) * f.dims[1] * f.dims[2];
   if (cells > (std::size_t{1} << 31)) throw InvalidArgument("buildNearestField: block table too large (scan extent)");
   f.block_table.assign(cells, -1);
-  lv.active.assign(leaves * kVox, 0);
   for (std::size_t l = 0; l < leaves; ++l) {
     const auto b = lv.block(l);
     f.block_table[blockIndex(f, b[0], b[1], b[2])] = static_cast<std::int32_t>(l);
-    for (auto v = leaf_ptr[l]->cbeginValueOn(); v; ++v) lv.active[l * kVox + v.pos()] = 1;
   }
   return lv;
 }
@@ -133,32 +129,28 @@ Vec3f centre(const NearestField& f, int cx, int cy, int cz) {
                f.origin.z() + (static_cast<float>(cz) + 0.5f) * f.voxel);
 }
 
-float dist2(const NearestField& f, const Vec3f& c, std::int32_t i) {
-  const auto& p = f.points[static_cast<std::size_t>(i)];
-  const float dx = p[0] - c.x(), dy = p[1] - c.y(), dz = p[2] - c.z();
-  return dx * dx + dy * dy + dz * dz;
-}
 
-// Is point a a better entry than point b for the voxel centred at c (nearer, ties to the lower index;
-// -1 is no point).
-bool better(const NearestField& f, const Vec3f& c, std::int32_t a, std::int32_t b) {
-  if (b < 0) return a >= 0;
-  if (a < 0) return false;
-  const float da = dist2(f, c, a), db = dist2(f, c, b);
-  return da < db || (da == db && a < b);
-}
+// The scan's points grouped by the leaf their voxel lies in: leaf l holds index[start[l] .. start[l+1]),
+// in point order (a counting sort, so the grouping does not depend on thread count).
+struct PointsByLeaf {
+  std::vector<std::size_t> start;
+  std::vector<std::int32_t> index;
+};
 
-// Phase 3a: each point's own voxel gets the point nearest to its centre, in point order (deterministic).
-std::vector<std::int32_t> seedVoxels(const PointCloud& scan, const NearestField& f, const Leaves& lv,
-                                     const VoxelCoords& coordOf) {
-  std::vector<std::int32_t> cur(lv.size() * kVox, -1);
+PointsByLeaf groupByLeaf(const PointCloud& scan, const NearestField& f, const Leaves& lv, const VoxelCoords& coordOf) {
+  PointsByLeaf g;
+  g.start.assign(lv.size() + 1, 0);
+  std::vector<std::int32_t> leaf_of(scan.size());
   for (std::size_t i = 0; i < scan.size(); ++i) {
     const openvdb::Coord c = coordOf(scan.positions[i]) - lv.bmin;
-    const std::int32_t leaf = f.block_table[blockIndex(f, c.x() / kDim, c.y() / kDim, c.z() / kDim)];
-    const std::size_t slot = static_cast<std::size_t>(leaf) * kVox + ((c.x() % kDim) * kDim + c.y() % kDim) * kDim + c.z() % kDim;
-    if (better(f, centre(f, c.x(), c.y(), c.z()), static_cast<std::int32_t>(i), cur[slot])) cur[slot] = static_cast<std::int32_t>(i);
+    leaf_of[i] = f.block_table[blockIndex(f, c.x() / kDim, c.y() / kDim, c.z() / kDim)];
+    ++g.start[static_cast<std::size_t>(leaf_of[i]) + 1];
   }
-  return cur;
+  for (std::size_t l = 0; l < lv.size(); ++l) g.start[l + 1] += g.start[l];
+  g.index.resize(scan.size());
+  std::vector<std::size_t> fill(g.start.begin(), g.start.end() - 1);
+  for (std::size_t i = 0; i < scan.size(); ++i) g.index[fill[static_cast<std::size_t>(leaf_of[i])]++] = static_cast<std::int32_t>(i);
+  return g;
 }
 
 // Neighbour leaves of each leaf (3x3x3, -1 where absent).
@@ -177,89 +169,67 @@ std::vector<std::array<std::int32_t, 27>> neighbourLeaves(const NearestField& f,
   return nbr;
 }
 
-// Phase 3b: `sweeps` Jacobi sweeps over `cur`. Each leaf copies its 10^3 neighbourhood (itself plus a
-// one-voxel rim from the 26 neighbour leaves) into a padded block, so the 27-neighbour loop has no branches
-// on leaf borders; a leaf none of whose 27 neighbour leaves changed in the previous sweep is skipped (it
-// cannot change).
-void propagate(const NearestField& f, const Leaves& lv, int sweeps, std::vector<std::int32_t>& cur) {
-  const std::size_t leaves = lv.size();
-  const std::vector<std::array<std::int32_t, 27>> nbr = neighbourLeaves(f, lv);
-  std::vector<std::int32_t> next(cur);
-  std::vector<std::uint8_t> changed(leaves, 1), changed_next(leaves, 0);
-  constexpr int P = kDim + 2;
-  for (int sweep = 0; sweep < sweeps; ++sweep) {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves, 8), [&](const tbb::blocked_range<std::size_t>& r) {
-      std::int32_t pad[P][P][P];
-      for (std::size_t l = r.begin(); l != r.end(); ++l) {
-        bool dirty = false;
-        for (const std::int32_t nl : nbr[l]) dirty = dirty || (nl >= 0 && changed[static_cast<std::size_t>(nl)]);
-        changed_next[l] = 0;
-        if (!dirty) continue;  // next already equals cur for this leaf
-        for (int x = 0; x < P; ++x)
-          for (int y = 0; y < P; ++y)
-            for (int z = 0; z < P; ++z) {
-              const int vx = x - 1, vy = y - 1, vz = z - 1;
-              const int lx = vx < 0 ? 0 : (vx >= kDim ? 2 : 1);
-              const int ly = vy < 0 ? 0 : (vy >= kDim ? 2 : 1);
-              const int lz = vz < 0 ? 0 : (vz >= kDim ? 2 : 1);
-              const std::int32_t nl = nbr[l][static_cast<std::size_t>(lx * 9 + ly * 3 + lz)];
-              pad[x][y][z] = nl < 0 ? -1
-                                    : cur[static_cast<std::size_t>(nl) * kVox +
-                                          static_cast<std::size_t>((((vx + kDim) % kDim) * kDim + (vy + kDim) % kDim) * kDim + (vz + kDim) % kDim)];
-            }
-        const openvdb::Coord b = lv.origin[l] - lv.bmin;
-        bool any = false;
-        for (int i = 0; i < kDim; ++i)
-          for (int j = 0; j < kDim; ++j)
-            for (int k = 0; k < kDim; ++k) {
-              const std::size_t slot = l * kVox + static_cast<std::size_t>((i * kDim + j) * kDim + k);
-              if (!lv.active[slot]) continue;
-              const Vec3f c = centre(f, b.x() + i, b.y() + j, b.z() + k);
-              std::int32_t best = pad[i + 1][j + 1][k + 1];
-              float best_d2 = best >= 0 ? dist2(f, c, best) : std::numeric_limits<float>::infinity();
-              for (int dx = 0; dx < 3; ++dx)
-                for (int dy = 0; dy < 3; ++dy)
-                  for (int dz = 0; dz < 3; ++dz) {
-                    const std::int32_t cand = pad[i + dx][j + dy][k + dz];
-                    if (cand < 0 || cand == best) continue;
-                    const float d = dist2(f, c, cand);
-                    if (d < best_d2 || (d == best_d2 && cand < best)) {
-                      best = cand;
-                      best_d2 = d;
-                    }
-                  }
-              if (best != cur[slot]) any = true;
-              next[slot] = best;
-            }
-        changed_next[l] = any ? 1 : 0;
-      }
-    });
-    // Leaves that changed copy their new values back; the others are identical in both buffers.
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, leaves, 8), [&](const tbb::blocked_range<std::size_t>& r) {
-      for (std::size_t l = r.begin(); l != r.end(); ++l)
-        if (changed_next[l]) std::copy(next.begin() + static_cast<std::ptrdiff_t>(l * kVox),
-                                       next.begin() + static_cast<std::ptrdiff_t>((l + 1) * kVox),
-                                       cur.begin() + static_cast<std::ptrdiff_t>(l * kVox));
-    });
-    changed.swap(changed_next);
-  }
+// Voxels [lo, hi] (clipped to 0..kDim-1; empty when lo > hi) of a leaf starting at voxel `first` along one
+// axis whose centre lies within `reach` of coordinate v (reach is the band plus a hair, so that rounding
+// never drops a voxel the exact distance test below keeps).
+std::array<int, 2> voxelRange(float v, float origin, float voxel, int first, float reach) {
+  const float u = (v - origin) / voxel - static_cast<float>(first) - 0.5f, r = reach / voxel;
+  return {std::max(static_cast<int>(std::ceil(u - r)), 0), std::min(static_cast<int>(std::floor(u + r)), kDim - 1)};
 }
 
-// Phase 3c: the field's leaf_voxels, keeping only active voxels whose point is within the band of the centre.
-void keepWithinBand(const Leaves& lv, const std::vector<std::int32_t>& cur, NearestField& f) {
-  const float band2 = f.band * f.band;
-  f.leaf_voxels.assign(cur.size(), -1);
+// Phase 3: the field's leaf_voxels. Each leaf gathers the points of its 3x3x3 neighbour leaves (a voxel's
+// band reaches at most ceil(band / voxel + 0.5) < 8 voxels, one leaf, away) and keeps, per voxel, the
+// point nearest to the centre within `band` (ties: the lower index). Exact, and independent of the order
+// in which points and leaves are visited.
+void nearestWithinBand(const PointCloud& scan, const Leaves& lv, const VoxelCoords& coordOf, NearestField& f) {
+  const PointsByLeaf group = groupByLeaf(scan, f, lv, coordOf);
+  const std::vector<std::array<std::int32_t, 27>> nbr = neighbourLeaves(f, lv);
+  const float band2 = f.band * f.band, reach = f.band * 1.0001f + 1e-6f;
+  f.leaf_voxels.assign(lv.size() * kVox, -1);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, lv.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::array<float, kVox> best_d2;
     for (std::size_t l = r.begin(); l != r.end(); ++l) {
+      std::int32_t* best = f.leaf_voxels.data() + l * kVox;
+      best_d2.fill(std::numeric_limits<float>::infinity());
       const openvdb::Coord b = lv.origin[l] - lv.bmin;
-      for (int i = 0; i < kDim; ++i)
-        for (int j = 0; j < kDim; ++j)
-          for (int k = 0; k < kDim; ++k) {
-            const std::size_t slot = l * kVox + static_cast<std::size_t>((i * kDim + j) * kDim + k);
-            const std::int32_t p = cur[slot];
-            if (!lv.active[slot] || p < 0) continue;
-            if (dist2(f, centre(f, b.x() + i, b.y() + j, b.z() + k), p) <= band2) f.leaf_voxels[slot] = p;
+      // Voxel centres along each axis, in the lookups' float arithmetic (origin + (c + 0.5) * voxel).
+      std::array<float, kDim> cx, cy, cz;
+      for (int i = 0; i < kDim; ++i) {
+        const Vec3f c = centre(f, b.x() + i, b.y() + i, b.z() + i);
+        cx[static_cast<std::size_t>(i)] = c.x();
+        cy[static_cast<std::size_t>(i)] = c.y();
+        cz[static_cast<std::size_t>(i)] = c.z();
+      }
+      for (const std::int32_t nl : nbr[l]) {
+        if (nl < 0) continue;
+        for (std::size_t s = group.start[static_cast<std::size_t>(nl)]; s < group.start[static_cast<std::size_t>(nl) + 1]; ++s) {
+          const std::int32_t idx = group.index[s];
+          const auto& p = f.points[static_cast<std::size_t>(idx)];
+          const auto ri = voxelRange(p[0], f.origin.x(), f.voxel, b.x(), reach);
+          if (ri[0] > ri[1]) continue;
+          const auto rj = voxelRange(p[1], f.origin.y(), f.voxel, b.y(), reach);
+          if (rj[0] > rj[1]) continue;
+          const auto rk = voxelRange(p[2], f.origin.z(), f.voxel, b.z(), reach);
+          if (rk[0] > rk[1]) continue;
+          for (int i = ri[0]; i <= ri[1]; ++i) {
+            const float dx = p[0] - cx[static_cast<std::size_t>(i)];
+            for (int j = rj[0]; j <= rj[1]; ++j) {
+              const float dy = p[1] - cy[static_cast<std::size_t>(j)];
+              const float dxy = dx * dx + dy * dy;
+              if (dxy > band2) continue;
+              const std::size_t row = static_cast<std::size_t>((i * kDim + j) * kDim);
+              for (int k = rk[0]; k <= rk[1]; ++k) {  // branch-free: the outcome is data-dependent
+                const float dz = p[2] - cz[static_cast<std::size_t>(k)];
+                const float d = dxy + dz * dz;
+                const std::size_t v = row + static_cast<std::size_t>(k);
+                const bool take = (d <= band2) & ((d < best_d2[v]) | ((d == best_d2[v]) & (idx < best[v])));
+                best[v] = take ? idx : best[v];
+                best_d2[v] = take ? d : best_d2[v];
+              }
+            }
           }
+        }
+      }
     }
   });
 }
@@ -283,9 +253,7 @@ NearestField buildNearestField(const PointCloud& scan, const NearestFieldParams&
   const VoxelCoords coordOf{1.0 / params.voxel};
   const int radius = static_cast<int>(std::ceil(static_cast<double>(params.band) * coordOf.inv + 0.5));
   const Leaves lv = flattenLeaves(*dilatedTopology(scan, coordOf, radius), params.voxel, f);
-  std::vector<std::int32_t> cur = seedVoxels(scan, f, lv, coordOf);
-  propagate(f, lv, radius, cur);
-  keepWithinBand(lv, cur, f);
+  nearestWithinBand(scan, lv, coordOf, f);
 
   for (const std::int32_t v : f.leaf_voxels) st.active_voxels += v >= 0 ? 1 : 0;
   st.leaves = lv.size();

@@ -23,8 +23,7 @@ struct NearestFieldStats {
 // The field of `scan` (scan frame). Requires normals (InvalidArgument otherwise, and for a non-finite
 // coordinate or normal, a non-positive voxel or band, or more than 2^31-1 points). An empty scan gives an
 // empty field (every lookup -1). Each voxel whose centre lies within `band` of some scan point holds the
-// index of the scan point nearest to its centre (ties: the lowest index); exact up to the propagation
-// scheme (vector propagation over 26-neighbours, exact in all but rare near-ties). Deterministic on any
+// index of the scan point nearest to its centre (ties: the lowest index), exactly. Deterministic on any
 // thread count. `stats` is optional.
 NearestField buildNearestField(const PointCloud& scan, const NearestFieldParams& params = {},
                                NearestFieldStats* stats = nullptr);
