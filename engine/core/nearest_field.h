@@ -39,20 +39,28 @@ struct NearestField {
   std::size_t leafCount() const { return leaf_voxels.size() / kNearestFieldLeafVoxels; }
   bool empty() const { return points.empty(); }
   // Index of the stored scan point for the voxel containing p, or -1 (outside the band or the table).
-  // The arithmetic is the shaders' (float, floor of (p - origin) / voxel), so CPU and GPU agree.
+  // The arithmetic is the shaders' (float, floor of (p - origin) / voxel), so CPU and GPU agree. Free of
+  // branches on p (out-of-range lookups read entry 0 and discard it), so that a kernel's loop of lookups
+  // keeps many loads in flight instead of stalling on each mispredicted miss.
   std::int32_t lookup(const Vec3f& p) const {
+    if (block_table.empty()) return -1;
     const float inv = 1.0f / voxel;
     const float g[3] = {(p.x() - origin.x()) * inv, (p.y() - origin.y()) * inv, (p.z() - origin.z()) * inv};
+    bool in = true;
     std::int32_t c[3];
     for (int a = 0; a < 3; ++a) {
-      // Also rejects NaN: the comparison is false.
-      if (!(g[a] >= 0.0f && g[a] < static_cast<float>(dims[a] * kNearestFieldLeafDim))) return -1;
-      c[a] = static_cast<std::int32_t>(g[a]);
+      // Also rejects NaN: the comparisons are false. The value converted is in range either way.
+      const bool ok = (g[a] >= 0.0f) & (g[a] < static_cast<float>(dims[a] * kNearestFieldLeafDim));
+      in = in & ok;
+      c[a] = static_cast<std::int32_t>(ok ? g[a] : 0.0f);
     }
     constexpr int s = kNearestFieldLeafLog2, m = kNearestFieldLeafDim - 1, L = kNearestFieldLeafDim;
-    const std::int32_t leaf = block_table[(static_cast<std::size_t>(c[0] >> s) * dims[1] + (c[1] >> s)) * dims[2] + (c[2] >> s)];
-    if (leaf < 0) return -1;
-    return leaf_voxels[static_cast<std::size_t>(leaf) * kNearestFieldLeafVoxels + ((c[0] & m) * L + (c[1] & m)) * L + (c[2] & m)];
+    const std::size_t block = (static_cast<std::size_t>(c[0] >> s) * dims[1] + (c[1] >> s)) * dims[2] + (c[2] >> s);
+    const std::int32_t leaf = block_table[in ? block : 0];
+    const bool hit = in & (leaf >= 0);
+    const std::size_t slot = static_cast<std::size_t>(hit ? leaf : 0) * kNearestFieldLeafVoxels + ((c[0] & m) * L + (c[1] & m)) * L + (c[2] & m);
+    const std::int32_t v = leaf_voxels[slot];
+    return hit ? v : -1;
   }
   // Throws InvalidArgument naming the problem when the arrays are inconsistent (sizes, indices out of
   // range, non-positive voxel).

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "kernels/propose/kernel_inputs.h"
@@ -10,6 +11,9 @@
 #include "shaders/shared/score_poses_layout.h"
 
 namespace rescan::kernels {
+namespace {
+constexpr std::size_t kChunk = 128;  // object points looked up together
+}  // namespace
 
 std::vector<double> scorePosesCpu(const DeviceField& dfield, const PointCloud& object, std::span<const Pose> poses,
                                   const ScoreParams& params) {
@@ -25,26 +29,36 @@ std::vector<double> scorePosesCpu(const DeviceField& dfield, const PointCloud& o
   const bool plane = params.variant == ScoreVariant::kPointToPlane;
   const std::size_t n = object.size();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, poses.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::array<Vec3f, kChunk> posed;
+    std::array<std::int32_t, kChunk> found;
     for (std::size_t k = r.begin(); k != r.end(); ++k) {
       const detail::PoseF P = detail::toPoseF(poses[k]);
       std::uint64_t acc = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const Vec3f p = P.apply(object.positions[i]);
-        const Vec3f nn = P.rotate(object.normals[i]);
-        const std::int32_t q = f.lookup(p);
-        if (q < 0) continue;
-        const auto& qp = f.points[static_cast<std::size_t>(q)];
-        const auto& qn = f.normals[static_cast<std::size_t>(q)];
-        const float dx = p.x() - qp[0], dy = p.y() - qp[1], dz = p.z() - qp[2];
-        const float d2 = dx * dx + dy * dy + dz * dz;
-        if (d2 > max_d2) continue;
-        float c = nn.x() * qn[0] + nn.y() * qn[1] + nn.z() * qn[2];
-        if (params.unsigned_normals) c = std::abs(c);
-        if (c < cos_max) continue;
-        const float theta = std::acos(std::clamp(c, -1.0f, 1.0f));
-        const float dd = plane ? std::abs(qn[0] * dx + qn[1] * dy + qn[2] * dz) : std::sqrt(d2);
-        const float s = params.weight_normal * std::exp(-theta * theta * kt) + params.weight_dist * std::exp(-dd * dd * kd);
-        acc += static_cast<std::uint32_t>(std::clamp(s, 0.0f, 1.0f) * static_cast<float>(SCORE_FIXED_SCALE) + 0.5f);
+      // In chunks: all lookups first (branch-free, so their loads overlap), then the hits.
+      for (std::size_t base = 0; base < n; base += kChunk) {
+        const std::size_t m = std::min(kChunk, n - base);
+        for (std::size_t i = 0; i < m; ++i) {
+          posed[i] = P.apply(object.positions[base + i]);
+          found[i] = f.lookup(posed[i]);
+        }
+        for (std::size_t i = 0; i < m; ++i) {
+          const std::int32_t q = found[i];
+          if (q < 0) continue;
+          const Vec3f& p = posed[i];
+          const auto& qp = f.points[static_cast<std::size_t>(q)];
+          const float dx = p.x() - qp[0], dy = p.y() - qp[1], dz = p.z() - qp[2];
+          const float d2 = dx * dx + dy * dy + dz * dz;
+          if (d2 > max_d2) continue;
+          const auto& qn = f.normals[static_cast<std::size_t>(q)];
+          const Vec3f nn = P.rotate(object.normals[base + i]);
+          float c = nn.x() * qn[0] + nn.y() * qn[1] + nn.z() * qn[2];
+          if (params.unsigned_normals) c = std::abs(c);
+          if (c < cos_max) continue;
+          const float theta = std::acos(std::clamp(c, -1.0f, 1.0f));
+          const float dd = plane ? std::abs(qn[0] * dx + qn[1] * dy + qn[2] * dz) : std::sqrt(d2);
+          const float s = params.weight_normal * std::exp(-theta * theta * kt) + params.weight_dist * std::exp(-dd * dd * kd);
+          acc += static_cast<std::uint32_t>(std::clamp(s, 0.0f, 1.0f) * static_cast<float>(SCORE_FIXED_SCALE) + 0.5f);
+        }
       }
       out[k] = static_cast<double>(acc) / SCORE_FIXED_SCALE / static_cast<double>(n);
     }
