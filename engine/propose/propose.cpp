@@ -4,6 +4,8 @@
 // their own centroids (engine/core/icp_system.h), every reduction is order-fixed.
 #include "engine/propose/propose.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -315,23 +317,37 @@ ProposeResult proposePoses(const TemporalModel& model, const PointCloud& scan_in
   res.field_seconds = since(t);
   const Aabb box = bounds(*scan);
 
-  for (const ObjectModel& obj : model.objects) {
-    if (model.isStatic(obj)) continue;
+  // One task per dynamic object; each writes only its own slots, and the counters are summed in object
+  // order after, so the result does not depend on the schedule. The Vulkan kernels share the
+  // DeviceField's scratch buffers, so with a device the objects go one at a time (each dispatch already
+  // fills the device).
+  std::vector<const ObjectModel*> dynamic;
+  for (const ObjectModel& obj : model.objects)
+    if (!model.isStatic(obj)) dynamic.push_back(&obj);
+  std::vector<ObjectProposals> props(dynamic.size());
+  std::vector<ObjectStats> stats(dynamic.size());
+  std::vector<ProposeResult> counts(dynamic.size());
+  const auto one = [&](std::size_t i) {
+    const ObjectModel& obj = *dynamic[i];
     const auto t_obj = Clock::now();
-    ObjectProposals props;
-    props.uid = obj.uid;
-    props.class_id = obj.class_id;
-    ObjectStats ost;
-    ost.uid = obj.uid;
-    ost.class_id = obj.class_id;
-    if (!obj.geometry.empty()) {
-      props.candidates = proposeObject(model, obj, dfield, box, params, res, ost);
-      ost.seconds = since(t_obj);
-      log::debug("proposePoses: object ", obj.uid, ": ", props.candidates.size(), " candidates, best ",
-                 props.candidates.empty() ? 0.0 : props.candidates.front().score, " (", ost.seconds, " s)");
-    }
-    res.proposals.objects.push_back(std::move(props));
-    res.objects.push_back(std::move(ost));
+    props[i].uid = stats[i].uid = obj.uid;
+    props[i].class_id = stats[i].class_id = obj.class_id;
+    if (obj.geometry.empty()) return;
+    props[i].candidates = proposeObject(model, obj, dfield, box, params, counts[i], stats[i]);
+    stats[i].seconds = since(t_obj);
+  };
+  if (dfield.context())
+    for (std::size_t i = 0; i < dynamic.size(); ++i) one(i);
+  else
+    tbb::parallel_for(std::size_t{0}, dynamic.size(), one);
+  for (std::size_t i = 0; i < dynamic.size(); ++i) {
+    res.poses_scored += counts[i].poses_scored;
+    res.point_pose_evaluations += counts[i].point_pose_evaluations;
+    if (!dynamic[i]->geometry.empty())
+      log::debug("proposePoses: object ", props[i].uid, ": ", props[i].candidates.size(), " candidates, best ",
+                 props[i].candidates.empty() ? 0.0 : props[i].candidates.front().score, " (", stats[i].seconds, " s)");
+    res.proposals.objects.push_back(std::move(props[i]));
+    res.objects.push_back(std::move(stats[i]));
   }
   res.seconds = since(t_all);
   return res;
