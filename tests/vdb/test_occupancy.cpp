@@ -3,10 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "engine/core/error.h"
+#include "engine/core/random.h"
 #include "tests/support/fixtures.h"
 
 namespace rescan::vdb {
@@ -111,6 +113,40 @@ TEST(VoxelSet, ErosionRemovesTheOuterLayer) {
   const PointCloud sheet = fixtures::boxSurface({0.01f, 0.01f, 0.01f}, {0.99f, 0.01f, 0.99f}, 0.02f);
   EXPECT_EQ(VoxelSet::solidFromPoints(sheet.positions, kVoxel).eroded(1).count(), 0u);
   EXPECT_THROW(static_cast<void>(solid.eroded(-1)), InvalidArgument);
+}
+
+TEST(VoxelSet, ErosionKeepsExactlyTheVoxelsWhoseSixFaceNeighboursAreIn) {
+  // An irregular blob around the origin (negative coordinates too): random voxels of a ball, densest inside.
+  Rng rng(11);
+  std::vector<std::uint64_t> keys;
+  for (int x = -9; x <= 9; ++x)
+    for (int y = -9; y <= 9; ++y)
+      for (int z = -9; z <= 9; ++z)
+        if (x * x + y * y + z * z <= 81 && rng.uniform(0.0, 1.0) < (x * x + y * y + z * z < 25 ? 0.97 : 0.7))
+          keys.push_back(packVoxel({x, y, z}));
+  const VoxelSet blob = VoxelSet::fromKeys(keys, kVoxel);
+  const VoxelSet e1 = blob.eroded(1);
+  std::size_t expect = 0;
+  for (const std::uint64_t k : blob.keys()) {
+    const VoxelCoord c = unpackVoxel(k);
+    bool all = true;
+    for (const VoxelCoord d : {VoxelCoord{1, 0, 0}, VoxelCoord{-1, 0, 0}, VoxelCoord{0, 1, 0}, VoxelCoord{0, -1, 0},
+                               VoxelCoord{0, 0, 1}, VoxelCoord{0, 0, -1}})
+      all = all && std::binary_search(blob.keys().begin(), blob.keys().end(), packVoxel({c.x + d.x, c.y + d.y, c.z + d.z}));
+    const bool kept = std::binary_search(e1.keys().begin(), e1.keys().end(), k);
+    EXPECT_EQ(kept, all) << "voxel " << c.x << " " << c.y << " " << c.z;
+    expect += all ? 1 : 0;
+  }
+  EXPECT_EQ(e1.count(), expect);
+  EXPECT_GT(expect, 100u);
+  EXPECT_LT(expect, blob.count());
+  const VoxelSet e2 = blob.eroded(2), e11 = e1.eroded(1);
+  EXPECT_TRUE(std::ranges::equal(e2.keys(), e11.keys()));
+  // The eroded set's grid agrees with its keys.
+  for (const std::uint64_t k : e1.keys()) {
+    const VoxelCoord c = unpackVoxel(k);
+    ASSERT_TRUE(e1.contains(Vec3f((c.x + 0.5f) * kVoxel, (c.y + 0.5f) * kVoxel, (c.z + 0.5f) * kVoxel)));
+  }
 }
 
 TEST(VoxelSet, CopiesAreIndependentAndKeysSorted) {

@@ -5,6 +5,7 @@
 #include <openvdb/tools/Morphology.h>
 
 #include <algorithm>
+#include <mutex>
 #include <cmath>
 #include <mutex>
 #include <sstream>
@@ -100,25 +101,34 @@ VoxelCoord unpackVoxel(std::uint64_t key) {
   return {g(key >> 42), g(key), g(key >> 21)};
 }
 
+// The sorted keys are the set; the OpenVDB grid of the same voxels is built on first use (contains and
+// the topology operations), once, thread-safely: most sets (every candidate's solid and its erosion in the
+// arrangement) are only ever read as keys.
 struct VoxelSet::Impl {
   float voxel = 0.05f;
-  std::vector<std::uint64_t> keys;  // sorted, unique: the grid's active voxels
-  openvdb::MaskGrid::Ptr grid;      // same voxels
+  std::vector<std::uint64_t> keys;  // sorted, unique: the set's voxels
 
-  void setKeys(std::vector<std::uint64_t> k) {
-    keys = std::move(k);
-    grid = makeGrid(voxel);
-    auto acc = grid->getAccessor();
-    for (const std::uint64_t key : keys) {
-      const VoxelCoord c = unpackVoxel(key);
-      acc.setValueOn(openvdb::Coord(c.x, c.y, c.z));
-    }
-  }
+  void setKeys(std::vector<std::uint64_t> k) { keys = std::move(k); }
   void setGrid(openvdb::MaskGrid::Ptr g) {
-    grid = std::move(g);
-    grid->tree().voxelizeActiveTiles(false);  // keys come from leaf voxels: no active tiles may remain
-    keys = keysOfGrid(*grid);
+    g->tree().voxelizeActiveTiles(false);  // keys come from leaf voxels: no active tiles may remain
+    keys = keysOfGrid(*g);
+    std::call_once(built_, [&] { grid_ = std::move(g); });
   }
+  const openvdb::MaskGrid& grid() const {
+    std::call_once(built_, [&] {
+      grid_ = makeGrid(voxel);
+      auto acc = grid_->getAccessor();
+      for (const std::uint64_t key : keys) {
+        const VoxelCoord c = unpackVoxel(key);
+        acc.setValueOn(openvdb::Coord(c.x, c.y, c.z));
+      }
+    });
+    return *grid_;
+  }
+
+ private:
+  mutable std::once_flag built_;
+  mutable openvdb::MaskGrid::Ptr grid_;  // same voxels as keys, once built
 };
 
 VoxelSet::VoxelSet() : VoxelSet(0.05f) {}
@@ -126,7 +136,6 @@ VoxelSet::VoxelSet() : VoxelSet(0.05f) {}
 VoxelSet::VoxelSet(float voxel) : impl_(std::make_unique<Impl>()) {
   checkVoxel(voxel, "VoxelSet");
   impl_->voxel = voxel;
-  impl_->grid = makeGrid(voxel);
 }
 
 VoxelSet::~VoxelSet() = default;
@@ -134,7 +143,6 @@ VoxelSet::~VoxelSet() = default;
 VoxelSet::VoxelSet(const VoxelSet& o) : impl_(std::make_unique<Impl>()) {
   impl_->voxel = o.impl_->voxel;
   impl_->keys = o.impl_->keys;
-  impl_->grid = o.impl_->grid->deepCopy();
 }
 
 VoxelSet& VoxelSet::operator=(const VoxelSet& o) {
@@ -197,28 +205,28 @@ bool VoxelSet::contains(const Vec3f& p) const {
     if (!(v > -static_cast<double>(kOffset) && v < static_cast<double>(kOffset - 1))) return false;
     c[a] = static_cast<std::int32_t>(v);
   }
-  return impl_->grid->tree().isValueOn(openvdb::Coord(c[0], c[1], c[2]));
+  return impl_->grid().tree().isValueOn(openvdb::Coord(c[0], c[1], c[2]));
 }
 
 std::size_t VoxelSet::intersectionCount(const VoxelSet& other) const {
   checkSame(impl_->voxel, other.impl_->voxel, "VoxelSet::intersectionCount");
-  auto g = impl_->grid->deepCopy();
-  g->topologyIntersection(*other.impl_->grid);
+  auto g = impl_->grid().deepCopy();
+  g->topologyIntersection(other.impl_->grid());
   return static_cast<std::size_t>(g->activeVoxelCount());
 }
 
 std::size_t VoxelSet::unionCount(const VoxelSet& other) const {
   checkSame(impl_->voxel, other.impl_->voxel, "VoxelSet::unionCount");
-  auto g = impl_->grid->deepCopy();
-  g->topologyUnion(*other.impl_->grid);
+  auto g = impl_->grid().deepCopy();
+  g->topologyUnion(other.impl_->grid());
   return static_cast<std::size_t>(g->activeVoxelCount());
 }
 
 VoxelSet VoxelSet::minus(const VoxelSet& other) const {
   checkSame(impl_->voxel, other.impl_->voxel, "VoxelSet::minus");
   VoxelSet s(impl_->voxel);
-  auto g = impl_->grid->deepCopy();
-  g->topologyDifference(*other.impl_->grid);
+  auto g = impl_->grid().deepCopy();
+  g->topologyDifference(other.impl_->grid());
   s.impl_->setGrid(g);
   return s;
 }
@@ -230,7 +238,7 @@ VoxelSet VoxelSet::dilated(int voxels) const {
     throw InvalidArgument(os.str());
   }
   VoxelSet s(impl_->voxel);
-  auto g = impl_->grid->deepCopy();
+  auto g = impl_->grid().deepCopy();
   if (voxels > 0) openvdb::tools::dilateActiveValues(g->tree(), voxels, openvdb::tools::NN_FACE_EDGE_VERTEX, openvdb::tools::PRESERVE_TILES, false);
   s.impl_->setGrid(g);
   return s;
@@ -242,12 +250,25 @@ VoxelSet VoxelSet::eroded(int voxels) const {
     os << "VoxelSet::eroded: voxels must be in 0..64, got " << voxels;
     throw InvalidArgument(os.str());
   }
-  VoxelSet s(impl_->voxel);
-  auto g = impl_->grid->deepCopy();
-  if (voxels > 0) {
-    openvdb::tools::erodeActiveValues(g->tree(), voxels, openvdb::tools::NN_FACE, openvdb::tools::PRESERVE_TILES, false);
+  // On the sorted keys, one face step at a time: a voxel stays when its six face neighbours are in the
+  // set (the OpenVDB erosion with NN_FACE, without copying and eroding a grid per call: the arrangement
+  // erodes every candidate's solid). y is the key's low field, so y +- 1 are the adjacent keys.
+  std::vector<std::uint64_t> cur = impl_->keys, next;
+  constexpr std::uint64_t kZ = std::uint64_t{1} << 21, kX = std::uint64_t{1} << 42;
+  const auto has = [&](std::uint64_t k) { return std::binary_search(cur.begin(), cur.end(), k); };
+  for (int step = 0; step < voxels && !cur.empty(); ++step) {
+    next.clear();
+    for (std::size_t i = 0; i < cur.size(); ++i) {
+      const std::uint64_t k = cur[i];
+      const std::uint64_t x = k >> 42, z = (k >> 21) & kMask21, y = k & kMask21;
+      if (x == 0 || x == kMask21 || z == 0 || z == kMask21 || y == 0 || y == kMask21) continue;  // edge of the key space
+      if (i == 0 || cur[i - 1] != k - 1 || i + 1 == cur.size() || cur[i + 1] != k + 1) continue;
+      if (has(k - kZ) && has(k + kZ) && has(k - kX) && has(k + kX)) next.push_back(k);
+    }
+    cur.swap(next);
   }
-  s.impl_->setGrid(g);
+  VoxelSet s(impl_->voxel);
+  s.impl_->setKeys(std::move(cur));
   return s;
 }
 

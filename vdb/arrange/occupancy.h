@@ -1,8 +1,9 @@
 #pragma once
 // Voxel occupancy sets for the arrangement terms (Rescan section 3.4; docs/arrangement.md): the dynamic scan
 // voxels of the coverage term and the posed objects' surface and solid occupancy of the coverage and
-// intersection terms. An OpenVDB MaskGrid behind a pimpl, mirrored as sorted packed voxel keys so that
-// counts, intersections and per-voxel indexing are cheap. This header speaks only core types.
+// intersection terms. Sorted packed voxel keys behind a pimpl, so that counts, intersections and per-voxel
+// indexing are cheap, with an OpenVDB MaskGrid of the same voxels built on the first operation that needs
+// one (contains, the topology operations, dilation). This header speaks only core types.
 //
 // Voxels: cubes of side `voxel` metres anchored at the scan-frame origin; the voxel of a point p is
 // (floor(p.x / voxel), floor(p.y / voxel), floor(p.z / voxel)). Coordinates must stay within +-2^20
@@ -62,8 +63,8 @@ class VoxelSet {
   VoxelSet minus(const VoxelSet& other) const;
   // This set grown by `voxels` voxels in the 26-neighbourhood sense (a cube of side 2*voxels+1 per voxel).
   VoxelSet dilated(int voxels) const;
-  // This set without every voxel that lies within `voxels` face steps of a voxel outside it (OpenVDB
-  // erosion, 6-neighbourhood): a 20^3 block loses its outer layer and keeps 18^3; a one-voxel-thick sheet
+  // This set without every voxel that lies within `voxels` face steps of a voxel outside it (erosion in the
+  // 6-neighbourhood, OpenVDB's NN_FACE, computed on the keys): a 20^3 block loses its outer layer and keeps 18^3; a one-voxel-thick sheet
   // vanishes.
   VoxelSet eroded(int voxels) const;
 
