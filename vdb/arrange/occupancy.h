@@ -64,8 +64,8 @@ class VoxelSet {
   // This set grown by `voxels` voxels in the 26-neighbourhood sense (a cube of side 2*voxels+1 per voxel).
   VoxelSet dilated(int voxels) const;
   // This set without every voxel that lies within `voxels` face steps of a voxel outside it (erosion in the
-  // 6-neighbourhood, OpenVDB's NN_FACE, computed on the keys): a 20^3 block loses its outer layer and keeps 18^3; a one-voxel-thick sheet
-  // vanishes.
+  // 6-neighbourhood, OpenVDB's NN_FACE, computed on the keys): a 20^3 block loses its outer layer and
+  // keeps 18^3; a one-voxel-thick sheet vanishes.
   VoxelSet eroded(int voxels) const;
 
   std::span<const std::uint64_t> keys() const;  // sorted ascending, unique
