@@ -3,6 +3,8 @@
 // their past placements (they are simply absent from the new arrangement), as in the paper's model.
 #include "engine/transfer/model_update.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -154,32 +156,51 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
   res.instance_id = scan.instance_id;
   std::vector<Placement> placements = effectivePlacements(previous, arrangement, p.carry_static);
 
+  // Each object's fusion is independent: all of them in parallel into their own slots, then applied in
+  // placement order (the same model and statistics on any schedule).
+  struct Job {
+    Placement* pl;
+    ObjectModel* o;
+    const std::vector<std::uint32_t>* seg;  // nullptr: no scan points
+  };
+  std::vector<Job> jobs;
   for (Placement& pl : placements) {
     ObjectModel& o = *std::find_if(res.model.objects.begin(), res.model.objects.end(), [&](const ObjectModel& m) { return m.uid == pl.uid; });
     if (res.model.isStatic(o) || !p.fuse) continue;
+    const auto seg_it = segments.find(o.uid);
+    jobs.push_back({&pl, &o, seg_it == segments.end() ? nullptr : &seg_it->second});
+  }
+  std::vector<FusionResult> fused(jobs.size());
+  std::vector<double> seconds(jobs.size(), 0.0);
+  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
+    if (!jobs[j].seg) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    fused[j] = fuseObject(jobs[j].o->geometry, orientedSubset(scan, *jobs[j].seg), jobs[j].pl->pose, p.fusion);
+    seconds[j] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  });
+  for (std::size_t j = 0; j < jobs.size(); ++j) {
+    Placement& pl = *jobs[j].pl;
+    ObjectModel& o = *jobs[j].o;
     ObjectFusionStats st;
     st.uid = o.uid;
     st.points_before = st.points_after = o.geometry.size();
-    const auto seg_it = segments.find(o.uid);
-    if (seg_it == segments.end()) {
+    if (!jobs[j].seg) {
       st.note = "no scan points";
       res.objects.push_back(st);
       continue;
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    const PointCloud seg = orientedSubset(scan, seg_it->second);
-    const FusionResult fr = fuseObject(o.geometry, seg, pl.pose, p.fusion);
+    const FusionResult& fr = fused[j];
     o.geometry = fr.geometry;
     setLabels(o.geometry, o);
     const bool unmoved = std::find(context.unmoved_uids.begin(), context.unmoved_uids.end(), o.uid) != context.unmoved_uids.end();
     if (p.refine_poses && fr.icp_ok && !unmoved) pl.pose = fr.refined_pose;
-    st.points_segment = seg.size();
+    st.points_segment = jobs[j].seg->size();
     st.points_after = o.geometry.size();
     st.icp_ok = fr.icp_ok;
     st.merged = fr.merged;
     st.surface_ok = fr.surface_ok;
     st.note = fr.icp_reason.empty() ? fr.surface_reason : fr.icp_reason + (fr.surface_reason.empty() ? "" : "; " + fr.surface_reason);
-    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    st.seconds = seconds[j];
     res.objects.push_back(st);
   }
 
