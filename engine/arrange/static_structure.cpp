@@ -1,6 +1,9 @@
 #include "engine/arrange/static_structure.h"
 
 #include <Eigen/Eigenvalues>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -97,9 +100,11 @@ bool ransac(const Context& ctx, const std::vector<std::uint32_t>& cand, Kind kin
   sample.reserve(ns);
   const double stride = static_cast<double>(cand.size()) / static_cast<double>(ns);
   for (std::size_t k = 0; k < ns; ++k) sample.push_back(cand[static_cast<std::size_t>(static_cast<double>(k) * stride)]);
-  std::size_t best_count = 0;
-  bool found = false;
+  // The hypotheses are drawn in order (the same draws as one loop would make), then counted in parallel;
+  // the first with the most inliers wins, as in a serial loop.
   const auto& P = ctx.scan.positions;
+  std::vector<Plane> hyp;
+  hyp.reserve(static_cast<std::size_t>(std::max(p.iterations, 0)));
   for (int it = 0; it < p.iterations; ++it) {
     const Vec3d a = P[cand[rng.index(cand.size())]].cast<double>();
     const Vec3d b = P[cand[rng.index(cand.size())]].cast<double>();
@@ -119,14 +124,21 @@ bool ransac(const Context& ctx, const std::vector<std::uint32_t>& cand, Kind kin
       h.normal = n;
     }
     h.offset = -h.normal.dot(a);
-    std::size_t count = 0;
-    for (const auto i : sample) count += isInlier(ctx, h, i) ? 1 : 0;
-    if (count > best_count) {
-      best_count = count;
-      best = h;
+    hyp.push_back(h);
+  }
+  std::vector<std::size_t> counts(hyp.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hyp.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t h = r.begin(); h != r.end(); ++h)
+      for (const auto i : sample) counts[h] += isInlier(ctx, hyp[h], i) ? 1 : 0;
+  });
+  std::size_t best_count = 0;
+  bool found = false;
+  for (std::size_t h = 0; h < hyp.size(); ++h)
+    if (counts[h] > best_count) {
+      best_count = counts[h];
+      best = hyp[h];
       found = true;
     }
-  }
   if (!found) return false;
   // Two rounds of least-squares refinement on the full candidate set.
   for (int round = 0; round < 2; ++round) {
