@@ -147,7 +147,8 @@ BENCHMARK(BM_ProposeStage)
     ->UseRealTime();
 
 // The scan's NearestField (the synthetic scans carry normals): seconds
-// per scan, active voxels and leaves. Args: preset as above.
+// per scan, active voxels and leaves. Args: preset as above, voxel in mm (20: the proposals' field, 40:
+// registration's).
 void BM_NearestField(benchmark::State& state) {
   const Data& data = dataset(static_cast<int>(state.range(0)));
   std::vector<const PointCloud*> scans;
@@ -157,7 +158,7 @@ void BM_NearestField(benchmark::State& state) {
   for (auto _ : state)
     for (const PointCloud* s : scans) {
       vdb::NearestFieldStats st;
-      benchmark::DoNotOptimize(vdb::buildNearestField(*s, {}, &st));
+      benchmark::DoNotOptimize(vdb::buildNearestField(*s, {.voxel = static_cast<float>(state.range(1)) * 1e-3f}, &st));
       voxels = st.active_voxels;
       leaves = st.leaves;
       points = s->size();
@@ -168,7 +169,7 @@ void BM_NearestField(benchmark::State& state) {
   state.counters["leaves"] = static_cast<double>(leaves);
   state.counters["scan_points"] = static_cast<double>(points);
 }
-BENCHMARK(BM_NearestField)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_NearestField)->ArgsProduct({{1, 3}, {20, 40}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace rescan

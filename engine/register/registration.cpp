@@ -3,10 +3,12 @@
 #include "engine/register/registration.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numbers>
 #include <numeric>
+#include <unordered_map>
 
 #include "engine/core/error.h"
 #include "engine/core/log.h"
@@ -82,11 +84,40 @@ struct Candidate {
   double score = 0.0;
 };
 
-void addUnique(std::vector<Pose>& poses, const Pose& p) {
-  for (const Pose& q : poses)
-    if (q.distanceTo(p) < 0.02 && q.rotationAngleTo(p) < 0.5 * kDeg) return;
-  poses.push_back(p);
-}
+// Candidate poses without near-duplicates: a pose is added unless one already kept lies within 2 cm and
+// 0.5 degree of it. The kept poses are hashed by 2 cm cells of their translation, so a new pose is compared
+// with those of the 27 cells around it only (the same answer as comparing with all: a duplicate is less
+// than one cell away), not with every candidate (13 k of them in a cluttered room: that was 0.2 s).
+class DistinctPoses {
+ public:
+  void add(const Pose& p) {
+    const auto [cx, cy, cz] = cellOf(p);
+    for (std::int64_t dx = -1; dx <= 1; ++dx)
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dz = -1; dz <= 1; ++dz) {
+          const auto it = cells_.find(key(cx + dx, cy + dy, cz + dz));
+          if (it == cells_.end()) continue;
+          for (const std::size_t i : it->second)
+            if (poses_[i].distanceTo(p) < kDistance && poses_[i].rotationAngleTo(p) < kAngle) return;
+        }
+    cells_[key(cx, cy, cz)].push_back(poses_.size());
+    poses_.push_back(p);
+  }
+  const std::vector<Pose>& poses() const { return poses_; }
+
+ private:
+  static constexpr double kDistance = 0.02, kAngle = 0.5 * kDeg;
+  static std::array<std::int64_t, 3> cellOf(const Pose& p) {
+    return {static_cast<std::int64_t>(std::floor(p.t.x() / kDistance)), static_cast<std::int64_t>(std::floor(p.t.y() / kDistance)),
+            static_cast<std::int64_t>(std::floor(p.t.z() / kDistance))};
+  }
+  static std::uint64_t key(std::int64_t x, std::int64_t y, std::int64_t z) {
+    const auto f = [](std::int64_t v) { return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1FFFFF; };
+    return (f(x) << 42) | (f(y) << 21) | f(z);
+  }
+  std::vector<Pose> poses_;
+  std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells_;
+};
 
 // Floor and walls of a Poisson-disk subset: its points are sample_radius apart or more, so the finder's
 // connected pieces are linked over 1.5 spacings at least (at its own 5 cm voxels a 5-10 cm subset would fall
@@ -194,7 +225,8 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   // Per yaw, the floor translations that put parallel walls onto each other.
   const double cos_parallel = std::cos(params.wall_parallel_deg * kDeg);
   const double sin_apart = std::sin(params.min_constraint_angle_deg * kDeg);
-  std::vector<Pose> poses{Pose::identity()};
+  DistinctPoses distinct_poses;
+  distinct_poses.add(Pose::identity());
   for (const double yaw : yaws) {
     const Pose turn = Pose::floor(0.0, 0.0, yaw);
     const Mat3d R = turn.R * tilt;
@@ -221,9 +253,10 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
       }
     for (const Vec3d& t : ts) {
       if (Eigen::Vector2d(t.x(), t.z()).norm() > params.max_translation) continue;
-      addUnique(poses, Pose{R, Vec3d(t.x(), dy, t.z())});
+      distinct_poses.add(Pose{R, Vec3d(t.x(), dy, t.z())});
     }
   }
+  const std::vector<Pose>& poses = distinct_poses.poses();
   out.candidates = poses.size();
 
   // Score every candidate on a coarse sample of the scan's structure, refine the best on a finer one.
