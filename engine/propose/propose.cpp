@@ -188,20 +188,24 @@ std::vector<Pose> gridPoses(const Aabb& box, double y, const ProposeParams& para
 
 // The object's clouds at its four Poisson levels; the finer three at most the scoring kernel's point limit.
 struct ObjectLevels {
+  const PointCloud& l16;  // empty: no 16 cm level
   const PointCloud& l8;
   const PointCloud& l4;
   const PointCloud& l2;
   const PointCloud& l1;
 };
 
-// Scores `poses` on the 8, 4 and 2 cm levels in turn, dropping those at or below each level's threshold.
-// Returns the scores of the survivors (at 2 cm); counts the work in `res`, the stages in `ost`.
+// Scores `poses` on the 16 (when present), 8, 4 and 2 cm levels in turn, dropping those at or below each
+// level's threshold. Returns the scores of the survivors (at 2 cm); counts the work in `res`, the stages
+// in `ost`.
 std::vector<double> scoreCoarseToFine(const kernels::DeviceField& dfield, const ObjectLevels& lv, const ProposeParams& params,
                                       std::vector<Pose>& poses, ProposeResult& res, ObjectStats& ost) {
   std::vector<double> scores;
-  const struct { const char* name; const PointCloud* cloud; float keep; } levels[3] = {
-      {"score_8cm", &lv.l8, params.keep_8cm}, {"score_4cm", &lv.l4, params.keep_4cm}, {"score_2cm", &lv.l2, params.keep_2cm}};
+  const struct { const char* name; const PointCloud* cloud; float keep; } levels[4] = {
+      {"score_16cm", &lv.l16, params.keep_16cm}, {"score_8cm", &lv.l8, params.keep_8cm},
+      {"score_4cm", &lv.l4, params.keep_4cm}, {"score_2cm", &lv.l2, params.keep_2cm}};
   for (const auto& L : levels) {
+    if (L.cloud->empty()) continue;
     const auto t = Clock::now();
     const std::size_t in = poses.size();
     scores = kernels::scorePoses(dfield, *L.cloud, poses, params.score);
@@ -233,7 +237,10 @@ std::vector<PoseCandidate> proposeObject(const TemporalModel& model, const Objec
   geom.normals = obj.geometry.normals;
   if (!geom.hasNormals()) points::estimateNormals(geom);
   const points::PointLevels pl = points::buildLevels(geom, hashIndex(params.seed, static_cast<std::uint64_t>(obj.uid)));
-  const ObjectLevels lv{pl.level[3], levelAtMost(pl, 2, kMaxScorePoints), levelAtMost(pl, 1, kMaxScorePoints),
+  PointCloud l16;
+  if (params.coarse_min_points > 0 && pl.level[3].size() >= params.coarse_min_points)
+    l16 = points::poissonDisk(pl.level[3], {.radius = 0.16f, .seed = hashIndex(hashIndex(params.seed, static_cast<std::uint64_t>(obj.uid)), 4)});
+  const ObjectLevels lv{l16, pl.level[3], levelAtMost(pl, 2, kMaxScorePoints), levelAtMost(pl, 1, kMaxScorePoints),
                         levelAtMost(pl, 0, kMaxScorePoints)};
   const History history = historyOf(model, obj.uid);
 

@@ -31,6 +31,12 @@ struct ProposeParams {
   float keep_8cm = 0.25f;
   float keep_4cm = 0.35f;
   float keep_2cm = 0.40f;
+  // Before the 8 cm level, objects whose 8 cm level has at least coarse_min_points points are scored on a
+  // 16 cm Poisson-disk subset of it, dropping poses at or below keep_16cm (keep_best and keep_floor as
+  // for the other levels): most of the grid lies where nothing of the object could be, and a 16 cm cloud
+  // has a quarter of the points to say so. 0 points: never.
+  std::size_t coarse_min_points = 32;
+  float keep_16cm = 0.15f;
   // ... except the best keep_best poses of each level scoring above keep_floor: an object the scan shows
   // only in part (a sofa seen from one side: a fifth of its model) scores under the thresholds even where it
   // stands, and would otherwise get no candidate there at all.
@@ -50,8 +56,8 @@ struct ProposeParams {
 };
 
 struct StageStats {
-  std::string stage;           // "grid", "icp_everywhere", "score_8cm", "score_4cm", "score_2cm", "nms",
-                               // "history", "icp", "rescore_1cm", "final"
+  std::string stage;           // "grid", "icp_everywhere", "score_16cm" (when used), "score_8cm", "score_4cm",
+                               // "score_2cm", "nms", "history", "icp", "rescore_1cm", "final"
   std::size_t poses_in = 0;    // poses entering the stage
   std::size_t poses_out = 0;   // poses leaving it (survivors)
   std::size_t points = 0;      // object points per pose at this stage (0 where not applicable)

@@ -136,6 +136,32 @@ TEST(Propose, RecoversAKnownMoveWithNoiseAndAPartialView) {
   expectRecovered(r, truth, "noise + partial");
 }
 
+TEST(Propose, TheSixteenCentimetreLevelPrunesTheGridAndFindsTheSameBestPose) {
+  const Pose at0 = Pose::floor(0.6, 0.5, 0.0);
+  const Pose truth = Pose::floor(-0.55, 0.27, 2.0);
+  const PointCloud scan = scanWith(truth, 0.004, false);
+  propose::ProposeParams with = fastParams(), without = fastParams();
+  with.coarse_min_points = 1;  // the chair's 8 cm level is small: use the 16 cm level whatever its size
+  without.coarse_min_points = 0;
+  const propose::ProposeResult a = propose::proposePoses(chairModel(at0), scan, nullptr, with);
+  const propose::ProposeResult b = propose::proposePoses(chairModel(at0), scan, nullptr, without);
+  expectRecovered(a, truth, "16 cm level");
+  const auto& st = a.objects[0].stages;
+  ASSERT_GE(st.size(), 3u);
+  EXPECT_EQ(st[1].stage, "score_16cm");
+  EXPECT_EQ(st[1].poses_in, st[0].poses_out);
+  EXPECT_LT(st[1].poses_out, st[1].poses_in / 4) << "most of the grid is dropped on the 16 cm level";
+  EXPECT_LT(st[1].points, st[2].points);
+  EXPECT_EQ(st[2].stage, "score_8cm");
+  EXPECT_EQ(st[2].poses_in, st[1].poses_out);
+  for (const propose::StageStats& s : b.objects[0].stages) EXPECT_NE(s.stage, "score_16cm");
+  EXPECT_LT(a.point_pose_evaluations, b.point_pose_evaluations);
+  const PoseCandidate& ba = a.proposals.objects[0].candidates.front();
+  const PoseCandidate& bb = b.proposals.objects[0].candidates.front();
+  EXPECT_TRUE(ba.pose.isApprox(bb.pose, 1e-9));
+  EXPECT_EQ(ba.score, bb.score);
+}
+
 TEST(Propose, UnmovedObjectKeepsItsPastPose) {
   const Pose at0 = Pose::floor(0.6, 0.5, 0.7);
   const propose::ProposeResult r = propose::proposePoses(chairModel(at0), scanWith(at0, 0.0, false), nullptr, fastParams());
