@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/device.h"
 #include "engine/gpu/context.h"
 #include "engine/pipeline/step.h"
 #include "engine/store/init_model.h"
@@ -116,13 +117,7 @@ std::vector<Row>& rows() {
 
 void runStep(benchmark::State& state, const Room& r, const char* sweep, double size) {
   std::unique_ptr<gpu::Context> ctx;
-  if (state.range(1) == 1) {
-    ctx = gpu::openContext(gpu::DeviceKind::kAuto);
-    if (!ctx) {
-      state.SkipWithError("no Vulkan device");
-      return;
-    }
-  }
+  if (!bench::openDevice(state, state.range(1) == 1, ctx)) return;
   pipeline::StepInput in;
   in.model = &r.model;
   in.scan = &r.scan1;

@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 
+#include "bench/device.h"
 #include "bench/peak.h"
 #include "engine/core/fs.h"
 #include "engine/gpu/context.h"
@@ -75,13 +76,7 @@ std::optional<Pose> truthPose(const nlohmann::json& truth, int k, std::int32_t i
 void BM_ProposeStage(benchmark::State& state) {
   const Data& data = dataset(static_cast<int>(state.range(0)));
   std::unique_ptr<gpu::Context> ctx;
-  if (state.range(1) == 1) {
-    ctx = gpu::openContext(gpu::DeviceKind::kAuto);
-    if (!ctx) {
-      state.SkipWithError("no Vulkan device");
-      return;
-    }
-  }
+  if (!bench::openDevice(state, state.range(1) == 1, ctx)) return;
   propose::ProposeParams params;
   params.icp_everywhere = state.range(2) == 1;
   std::size_t scans = 0, scored = 0, evals = 0, present = 0, recalled = 0, top = 0, candidates = 0;
