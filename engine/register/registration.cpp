@@ -119,6 +119,17 @@ class DistinctPoses {
   std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells_;
 };
 
+// The `keep` best of `poses` by `scores` (one per pose), best first; ties keep their order.
+std::vector<Pose> bestScored(const std::vector<Pose>& poses, const std::vector<double>& scores, std::size_t keep) {
+  std::vector<std::size_t> order(poses.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return scores[a] > scores[b]; });
+  order.resize(std::min(order.size(), keep));
+  std::vector<Pose> out;
+  for (const std::size_t i : order) out.push_back(poses[i]);
+  return out;
+}
+
 // Floor and walls of a Poisson-disk subset: its points are sample_radius apart or more, so the finder's
 // connected pieces are linked over 1.5 spacings at least (at its own 5 cm voxels a 5-10 cm subset would fall
 // apart into single points, and no floor would be found).
@@ -268,14 +279,15 @@ Registration registerScan(const TemporalModel& model, const PointCloud& scan_in,
   const PointCloud fine = masked(scan, &ss.is_static);
   const PointCloud coarse = scoredSample(fine, 2.0f * params.sample_radius, statics.seed);
   if (fine.empty()) throw refuse("no static structure found in the scan");
-  const std::vector<double> coarse_scores = kernels::scorePoses(sfield, coarse, poses, params.score);
-  std::vector<std::size_t> order(poses.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return coarse_scores[a] > coarse_scores[b]; });
-  order.resize(std::min(order.size(), params.refine));
+  // Many candidates (13 k in a cluttered room): the best `prefilter` of a pass on a sample twice as coarse
+  // go on to the coarse sample.
+  std::vector<Pose> best = poses;
+  if (params.prefilter > 0 && best.size() > params.prefilter) {
+    const PointCloud coarser = scoredSample(fine, 4.0f * params.sample_radius, statics.seed);
+    best = bestScored(best, kernels::scorePoses(sfield, coarser, best, params.score), params.prefilter);
+  }
+  best = bestScored(best, kernels::scorePoses(sfield, coarse, best, params.score), params.refine);
   out.times.score = phase();
-  std::vector<Pose> best;
-  for (const std::size_t i : order) best.push_back(poses[i]);
   const kernels::IcpRefineResult refined = kernels::refinePoses(sfield, fine, best, params.icp);
   const std::vector<double> fine_scores = kernels::scorePoses(sfield, fine, refined.poses, params.score);
   out.times.refine = phase();

@@ -12,7 +12,8 @@
 //      plus the identity;
 //   3. scoring: the scan's static points (a Poisson-disk subset) against a NearestField of the model's
 //      static structure (4 cm voxels, RegisterParams::field), with the pose-scoring kernel of the proposals (kernels/propose/score_poses.h):
-//      moved furniture is never part of it, and a scan point the model never saw only scores 0;
+//      moved furniture is never part of it, and a scan point the model never saw only scores 0; first on
+//      a sample 4 x sample_radius apart, the best `prefilter` again on one 2 x sample_radius apart;
 //   4. refinement: the best candidates refined by the gravity-constrained ICP (kernels/propose/icp_step.h)
 //      with the vertical offset free, scored again; static scores within `tie_margin` of the best (a
 //      symmetric room) are told apart by every scan point against the whole model (objects at their latest
@@ -49,7 +50,11 @@ struct RegisterParams {
   double min_constraint_angle_deg = 30.0;  // degrees: two wall constraints fix a translation when this far apart
   double max_translation = 10.0;       // metres on the floor: candidates farther from the origin are dropped
   double max_tilt_deg = 30.0;          // degrees: a scan floor tilted more than this is refused (not a floor)
-  std::size_t refine = 8;              // best candidates refined by ICP
+  // Candidates are scored on the scan's static points at 4 x sample_radius (only when there are more than
+  // `prefilter` of them; 0: never), the best `prefilter` again at 2 x sample_radius, and the best `refine`
+  // of those refined by ICP.
+  std::size_t prefilter = 256;
+  std::size_t refine = 8;
   double tie_margin = 0.05;            // static scores within this of the best are compared on every point
   double min_score = 0.5;              // best static score below this: the scan cannot be registered
   // Not applied below both (see the header comment). Registering an aligned tiny-preset scan finds about
