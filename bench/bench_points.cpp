@@ -114,6 +114,20 @@ void BM_GridIndexKnn16(benchmark::State& state) {
 }
 BENCHMARK(BM_GridIndexKnn16)->Arg(1'000'000);
 
+// The nearest point of a query 1 cm off a surface point (the fusion ICP's and the coverage tests' query).
+void BM_GridIndexNearest(benchmark::State& state) {
+  const auto& cloud = roomCloud(static_cast<std::size_t>(state.range(0)));
+  const rescan::points::GridIndex grid(cloud.positions, 0.025f);
+  rescan::points::Neighbor nb;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(grid.nearest(cloud.positions[i] + rescan::Vec3f(0.01f, 0.0f, 0.0f), 0.05f, nb));
+    i = (i + 7919) % cloud.size();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_GridIndexNearest)->Arg(1'000'000);
+
 void BM_SampleMesh(benchmark::State& state) {
   const auto mesh = roomMesh();
   const double density = static_cast<double>(state.range(0)) / mesh.area();

@@ -110,17 +110,15 @@ void GridIndex::radius(const Vec3f& q, float r, std::vector<Neighbor>& out) cons
   std::sort(out.begin(), out.end(), lessNeighbor);
 }
 
-void GridIndex::knn(const Vec3f& q, std::size_t k, float max_dist, std::vector<Neighbor>& out) const {
-  checkQuery("knn", q, max_dist);
-  out.clear();
-  if (k == 0 || points_.empty()) return;
-  // The cells meeting the box [q - r, q + r] hold every point closer than g, the distance from q to their
-  // boundary (g >= r; infinite on a side where they reach the end of the grid). Gather the points within
-  // min(g, max_dist): when there are at least k of them, the k nearest are among them; otherwise grow r.
-  const auto kth = static_cast<std::ptrdiff_t>(k - 1);
+// The growing search of knn and nearest: the cells meeting the box [q - r, q + r] hold every point
+// closer than g, the distance from q to their boundary (g >= r; infinite on a side where they reach the end
+// of the grid). Hands found.add(index, d2) the points within min(g, max_dist); when it holds at least k of
+// them, the k nearest are among them; otherwise r grows. `found` also has clear() and size().
+template <typename Found>
+void GridIndex::search(const Vec3f& q, std::size_t k, float max_dist, Found& found) const {
   double r = std::min(static_cast<double>(cell_), static_cast<double>(max_dist));
   for (;;) {
-    out.clear();
+    found.clear();
     std::int64_t lo[3], hi[3];
     if (!cellBox(q, r * (1.0 + 1e-5) + 1e-9, lo, hi)) {  // padded so that g >= r despite rounding
       if (r >= static_cast<double>(max_dist)) return;
@@ -139,24 +137,47 @@ void GridIndex::knn(const Vec3f& q, std::size_t k, float max_dist, std::vector<N
     forEachCell(lo, hi, [&](std::size_t c) {
       for (std::uint32_t j = cell_begin_[c], e = cell_begin_[c + 1]; j < e; ++j) {
         const float d2 = (points_[j] - q).squaredNorm();
-        if (d2 <= limit2) out.push_back({order_[j], d2});
+        if (d2 <= limit2) found.add(order_[j], d2);
       }
     });
-    if (complete || out.size() >= k || r >= static_cast<double>(max_dist)) break;
+    if (complete || found.size() >= k || r >= static_cast<double>(max_dist)) return;
     r = std::min(2.0 * r, static_cast<double>(max_dist));
   }
+}
+
+void GridIndex::knn(const Vec3f& q, std::size_t k, float max_dist, std::vector<Neighbor>& out) const {
+  checkQuery("knn", q, max_dist);
+  out.clear();
+  if (k == 0 || points_.empty()) return;
+  struct All {
+    std::vector<Neighbor>& out;
+    void clear() { out.clear(); }
+    void add(std::uint32_t index, float d2) { out.push_back({index, d2}); }
+    std::size_t size() const { return out.size(); }
+  } all{out};
+  search(q, k, max_dist, all);
   if (out.size() > k) {
-    std::nth_element(out.begin(), out.begin() + kth, out.end(), lessNeighbor);
+    std::nth_element(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(k - 1), out.end(), lessNeighbor);
     out.resize(k);
   }
   std::sort(out.begin(), out.end(), lessNeighbor);
 }
 
 bool GridIndex::nearest(const Vec3f& q, float max_dist, Neighbor& out) const {
-  thread_local std::vector<Neighbor> scratch;
-  knn(q, 1, max_dist, scratch);
-  if (scratch.empty()) return false;
-  out = scratch.front();
+  checkQuery("nearest", q, max_dist);
+  if (points_.empty()) return false;
+  struct Best {  // the least (dist2, index) seen, without collecting the others
+    Neighbor best;
+    std::size_t count = 0;
+    void clear() { count = 0; }
+    void add(std::uint32_t index, float d2) {
+      if (count++ == 0 || lessNeighbor({index, d2}, best)) best = {index, d2};
+    }
+    std::size_t size() const { return count; }
+  } found;
+  search(q, 1, max_dist, found);
+  if (found.count == 0) return false;
+  out = found.best;
   return true;
 }
 

@@ -47,6 +47,9 @@ class GridIndex {
   // Calls visit(cell number) for every non-empty cell in [lo, hi].
   template <typename Visit>
   void forEachCell(const std::int64_t lo[3], const std::int64_t hi[3], Visit&& visit) const;
+  // The growing cell search shared by knn and nearest (grid_index.cpp).
+  template <typename Found>
+  void search(const Vec3f& q, std::size_t k, float max_dist, Found& found) const;
   // Appends the points within `radius` of q to `out`, unsorted.
   void gather(const Vec3f& q, float radius, std::vector<Neighbor>& out) const;
 
