@@ -3,6 +3,7 @@
 #include "engine/arrange/static_structure.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <cmath>
 #include <limits>
@@ -63,6 +64,13 @@ TEST(StaticStructure, NeverReadsLabelsAndIsDeterministic) {
   EXPECT_EQ(a.is_static, b.is_static);
   EXPECT_EQ(a.is_static, c.is_static);
   EXPECT_EQ(a.walls.size(), b.walls.size());
+  {  // RANSAC counts its hypotheses in parallel: one thread gives the same answer
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const StaticStructure serial = detectStaticStructure(r);
+    EXPECT_EQ(a.is_static, serial.is_static);
+    ASSERT_EQ(a.walls.size(), serial.walls.size());
+    for (std::size_t w = 0; w < a.walls.size(); ++w) EXPECT_EQ(a.walls[w].offset, serial.walls[w].offset);
+  }
   StaticParams other;
   other.seed = 99;
   const StaticStructure d = detectStaticStructure(r, other);

@@ -2,6 +2,7 @@
 // view) on the Vulkan kernels and their CPU reference, keeps past poses, and on `rescan synth --preset
 // tiny` proposes every present object within 0.2 m with the right class (the paper's figure 3 protocol).
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -160,6 +161,38 @@ TEST(Propose, TheSixteenCentimetreLevelPrunesTheGridAndFindsTheSameBestPose) {
   const PoseCandidate& bb = b.proposals.objects[0].candidates.front();
   EXPECT_TRUE(ba.pose.isApprox(bb.pose, 1e-9));
   EXPECT_EQ(ba.score, bb.score);
+}
+
+TEST(Propose, SameCandidatesOnAnyThreadCount) {
+  // Three objects, proposed one task each: the answer must not depend on the schedule.
+  TemporalModel m = chairModel(Pose::floor(0.6, 0.5, 0.0));
+  for (const std::int32_t uid : {4, 5}) {
+    ObjectModel o = m.objects[0];
+    o.uid = uid;
+    m.objects.push_back(o);
+    m.arrangements[0].placements.push_back({uid, Pose::floor(-0.6, 0.2 * uid - 1.0, 0.5 * uid), 1.0});
+  }
+  const PointCloud scan = scanWith(Pose::floor(-0.55, 0.27, 2.0), 0.004, false);
+  const propose::ProposeResult all = propose::proposePoses(m, scan, nullptr, fastParams());
+  propose::ProposeResult one;
+  {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+    one = propose::proposePoses(m, scan, nullptr, fastParams());
+  }
+  ASSERT_EQ(all.proposals.objects.size(), 3u);
+  ASSERT_EQ(one.proposals.objects.size(), 3u);
+  EXPECT_EQ(all.poses_scored, one.poses_scored);
+  EXPECT_EQ(all.point_pose_evaluations, one.point_pose_evaluations);
+  for (std::size_t o = 0; o < 3; ++o) {
+    EXPECT_EQ(all.proposals.objects[o].uid, one.proposals.objects[o].uid);
+    const auto& a = all.proposals.objects[o].candidates;
+    const auto& b = one.proposals.objects[o].candidates;
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_TRUE(a[i].pose.isApprox(b[i].pose, 0.0));
+      EXPECT_EQ(a[i].score, b[i].score);
+    }
+  }
 }
 
 TEST(Propose, UnmovedObjectKeepsItsPastPose) {

@@ -3,6 +3,7 @@
 #include "engine/transfer/model_update.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
@@ -95,6 +96,15 @@ TEST(UpdateModel, AppendsFusesAndCreatesNewObjects) {
   const Fixture f = makeFixture();
   const UpdateResult r = updateModel(f.model, f.scan, f.arrangement);
   const TemporalModel& m = r.model;
+  {  // the objects are fused in parallel: one thread gives the same model
+    tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+    const UpdateResult serial = updateModel(f.model, f.scan, f.arrangement);
+    ASSERT_EQ(serial.model.objects.size(), m.objects.size());
+    for (std::size_t o = 0; o < m.objects.size(); ++o) EXPECT_EQ(serial.model.objects[o].geometry, m.objects[o].geometry);
+    ASSERT_EQ(serial.model.arrangements.back().placements.size(), m.arrangements.back().placements.size());
+    for (std::size_t i = 0; i < m.arrangements.back().placements.size(); ++i)
+      EXPECT_TRUE(serial.model.arrangements.back().placements[i].pose.isApprox(m.arrangements.back().placements[i].pose, 0.0));
+  }
   ASSERT_EQ(m.arrangements.size(), 2u);
   const Arrangement& a1 = m.arrangements[1];
   EXPECT_EQ(a1.step, 1);
