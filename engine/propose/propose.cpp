@@ -186,7 +186,8 @@ std::vector<Pose> gridPoses(const Aabb& box, double y, const ProposeParams& para
   return poses;
 }
 
-// The object's clouds at its four Poisson levels; the finer three at most the scoring kernel's point limit.
+// The object's clouds at its four Poisson levels (the finer three at most the scoring kernel's point limit)
+// and, for a large enough object, a 16 cm Poisson-disk subset of the 8 cm level.
 struct ObjectLevels {
   const PointCloud& l16;  // empty: no 16 cm level
   const PointCloud& l8;
