@@ -126,10 +126,31 @@ bool ransac(const Context& ctx, const std::vector<std::uint32_t>& cand, Kind kin
     h.offset = -h.normal.dot(a);
     hyp.push_back(h);
   }
+  // The sample is copied once into contiguous double arrays (one per coordinate), so that counting
+  // streams through memory and vectorises instead of gathering and converting each point per hypothesis.
+  // The test is isInlier's in the same arithmetic, so the counts are identical; it only lacks the early exits.
+  const std::size_t m = sample.size();
+  std::vector<double> soa(6 * m);
+  for (std::size_t k = 0; k < m; ++k)
+    for (int a = 0; a < 3; ++a) {
+      soa[a * m + k] = static_cast<double>(P[sample[k]][a]);
+      soa[(3 + a) * m + k] = ctx.normals ? static_cast<double>(ctx.scan.normals[sample[k]][a]) : 1.0;
+    }
+  const double max_d = p.inlier_distance;
+  const double cos_agree = ctx.normals ? ctx.cos_agree : 0.0;  // without normals every point agrees
   std::vector<std::size_t> counts(hyp.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hyp.size(), 8), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t h = r.begin(); h != r.end(); ++h)
-      for (const auto i : sample) counts[h] += isInlier(ctx, hyp[h], i) ? 1 : 0;
+    const double *x = soa.data(), *y = x + m, *z = y + m, *nx = z + m, *ny = nx + m, *nz = ny + m;
+    for (std::size_t h = r.begin(); h != r.end(); ++h) {
+      const double a = hyp[h].normal.x(), b = hyp[h].normal.y(), c = hyp[h].normal.z(), o = hyp[h].offset;
+      double n = 0.0;  // a count of at most m < 2^53, exact in a double; GCC vectorises this form only
+      for (std::size_t k = 0; k < m; ++k) {
+        const bool near = std::abs(a * x[k] + b * y[k] + c * z[k] + o) <= max_d;
+        const bool agree = std::abs(a * nx[k] + b * ny[k] + c * nz[k]) >= cos_agree;
+        n += near & agree ? 1.0 : 0.0;
+      }
+      counts[h] = static_cast<std::size_t>(n);
+    }
   });
   std::size_t best_count = 0;
   bool found = false;
