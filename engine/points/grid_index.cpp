@@ -110,6 +110,12 @@ void GridIndex::radius(const Vec3f& q, float r, std::vector<Neighbor>& out) cons
   std::sort(out.begin(), out.end(), lessNeighbor);
 }
 
+void GridIndex::radiusUnsorted(const Vec3f& q, float r, std::vector<Neighbor>& out) const {
+  checkQuery("radius", q, r);
+  out.clear();
+  gather(q, r, out);
+}
+
 // The growing search of knn and nearest: the cells meeting the box [q - r, q + r] hold every point
 // closer than g, the distance from q to their boundary (g >= r; infinite on a side where they reach the end
 // of the grid). Hands found.add(index, d2) the points within min(g, max_dist); when it holds at least k of

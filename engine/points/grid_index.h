@@ -34,6 +34,10 @@ class GridIndex {
   std::span<const std::uint32_t> cellOrder() const { return order_; }
   // Points within `radius` of q (inclusive), sorted by (dist2, index). Clears `out` first.
   void radius(const Vec3f& q, float radius, std::vector<Neighbor>& out) const;
+  // The same points in the index's own order (cells, then ascending index): deterministic, but not sorted
+  // by distance. For callers that only sum over the neighbourhood, where the sort would cost as much as the
+  // search. Clears `out` first.
+  void radiusUnsorted(const Vec3f& q, float radius, std::vector<Neighbor>& out) const;
   // Up to k nearest points within `max_dist`, sorted by (dist2, index). Clears `out` first.
   void knn(const Vec3f& q, std::size_t k, float max_dist, std::vector<Neighbor>& out) const;
   // The nearest point within max_dist, or false (ties: the lowest index).

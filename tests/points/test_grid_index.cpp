@@ -59,7 +59,18 @@ TEST(GridIndex, RadiusMatchesBruteForce) {
   for (const auto& q : queries(150, 11, -1.3f, 1.3f)) {
     for (float r : {0.f, 0.03f, 0.1f, 0.25f, 0.7f, kInf}) {
       grid.radius(q, r, got);
-      expectSame(got, bruteRadius(cloud.positions, q, r), "radius");
+      const auto want = bruteRadius(cloud.positions, q, r);
+      expectSame(got, want, "radius");
+      // The unsorted query finds the same points, in an order that is the same on every call.
+      grid.radiusUnsorted(q, r, got);
+      std::vector<Neighbor> again;
+      grid.radiusUnsorted(q, r, again);
+      ASSERT_EQ(got.size(), again.size());
+      for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].index, again[i].index);
+      std::sort(got.begin(), got.end(), [](const Neighbor& a, const Neighbor& b) {
+        return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+      });
+      expectSame(got, want, "radiusUnsorted");
     }
   }
 }

@@ -147,9 +147,14 @@ SurfaceResult fitSurface(const PointCloud& in, const SurfaceParams& p) {
     for (std::size_t v = r.begin(); v != r.end(); ++v) {
       const openvdb::Coord& c = voxels[v];
       const Vec3f x(static_cast<float>((c.x() + 0.5) * h), static_cast<float>((c.y() + 0.5) * h), static_cast<float>((c.z() + 0.5) * h));
-      index.radius(x, p.support_radius, nb);
+      index.radiusUnsorted(x, p.support_radius, nb);
       if (nb.empty()) continue;
-      const Vec3f& nref = pts.normals[nb.front().index];
+      // The nearest point (ties: the lowest index) gives the reference normal; the sums below run in the
+      // index's order, which is fixed, so the result does not depend on the thread count.
+      const points::Neighbor* near = &nb.front();
+      for (const auto& q : nb)
+        if (q.dist2 < near->dist2 || (q.dist2 == near->dist2 && q.index < near->index)) near = &q;
+      const Vec3f& nref = pts.normals[near->index];
       double wsum = 0.0, dsum = 0.0;
       Vec3d nsum = Vec3d::Zero();
       for (const auto& q : nb) {
