@@ -177,6 +177,23 @@ std::array<int, 2> voxelRange(float v, float origin, float voxel, int first, flo
   return {std::max(static_cast<int>(std::ceil(u - r)), 0), std::min(static_cast<int>(std::floor(u + r)), kDim - 1)};
 }
 
+// One row of a leaf (the kDim voxels along z at one x, y): each voxel whose centre (cz along z) lies within
+// the band of the point (z coordinate pz, squared x-y distance dxy) takes it when it is nearer than the
+// voxel's best so far (ties: the lower index). The whole row, branch-free: a fixed-length loop over
+// unaliased rows, kept rolled so that GCC vectorises it instead of unrolling it (1.4x faster than the
+// shorter exact z range per point); voxels beyond the band fail d <= band2, so the result is the same.
+inline void updateRow(float* __restrict row_d2, std::int32_t* __restrict row_best, const float* __restrict cz, float pz,
+                      float dxy, float band2, std::int32_t idx) {
+#pragma GCC unroll 1
+  for (int k = 0; k < kDim; ++k) {
+    const float dz = pz - cz[k];
+    const float d = dxy + dz * dz;
+    const bool take = (d <= band2) & ((d < row_d2[k]) | ((d == row_d2[k]) & (idx < row_best[k])));
+    row_best[k] = take ? idx : row_best[k];
+    row_d2[k] = take ? d : row_d2[k];
+  }
+}
+
 // Phase 3: the field's leaf_voxels. Each leaf gathers the points of its 3x3x3 neighbour leaves (a voxel's
 // band reaches at most ceil(band / voxel + 0.5) < 8 voxels, one leaf, away) and keeps, per voxel, the
 // point nearest to the centre within `band` (ties: the lower index). Exact, and independent of the order
@@ -218,14 +235,7 @@ void nearestWithinBand(const PointCloud& scan, const Leaves& lv, const VoxelCoor
               const float dxy = dx * dx + dy * dy;
               if (dxy > band2) continue;
               const std::size_t row = static_cast<std::size_t>((i * kDim + j) * kDim);
-              for (int k = rk[0]; k <= rk[1]; ++k) {  // branch-free: the outcome is data-dependent
-                const float dz = p[2] - cz[static_cast<std::size_t>(k)];
-                const float d = dxy + dz * dz;
-                const std::size_t v = row + static_cast<std::size_t>(k);
-                const bool take = (d <= band2) & ((d < best_d2[v]) | ((d == best_d2[v]) & (idx < best[v])));
-                best[v] = take ? idx : best[v];
-                best_d2[v] = take ? d : best_d2[v];
-              }
+              updateRow(best_d2.data() + row, best + row, cz.data(), p[2], dxy, band2, idx);
             }
           }
         }
