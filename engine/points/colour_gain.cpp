@@ -1,6 +1,9 @@
 // Colour balance between scans; see colour_gain.h.
 #include "engine/points/colour_gain.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -28,11 +31,20 @@ ColourGain estimateColourGain(const PointCloud& scan, const PointCloud& referenc
   const GridIndex index(sample, p.radius);
   std::array<std::vector<float>, 3> ratios;
   const std::size_t stride = std::max<std::size_t>(1, reference.size() / p.max_samples);
-  Neighbor nb;
-  for (std::size_t i = 0; i < reference.size(); i += stride) {
-    if (!index.nearest(reference.positions[i], p.radius, nb)) continue;
+  // The lookups in parallel, each into its own slot (-1: none within the radius); the pairs are then
+  // taken in reference order, so the result does not depend on the thread count.
+  const std::size_t queries = (reference.size() + stride - 1) / stride;
+  std::vector<std::int64_t> match(queries, -1);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries, 256), [&](const tbb::blocked_range<std::size_t>& r) {
+    Neighbor nb;
+    for (std::size_t q = r.begin(); q != r.end(); ++q)
+      if (index.nearest(reference.positions[q * stride], p.radius, nb)) match[q] = nb.index;
+  });
+  for (std::size_t q = 0; q < queries; ++q) {
+    if (match[q] < 0) continue;
+    const std::size_t i = q * stride;
     ++out.pairs;
-    const Rgb &a = sample_colours[nb.index], &b = reference.colors[i];
+    const Rgb &a = sample_colours[static_cast<std::size_t>(match[q])], &b = reference.colors[i];
     for (int c = 0; c < 3; ++c)
       if (a[c] >= p.min_channel && b[c] >= p.min_channel) ratios[c].push_back(float(a[c]) / float(b[c]));
   }

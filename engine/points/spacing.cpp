@@ -1,6 +1,9 @@
 // Median point spacing; see spacing.h.
 #include "engine/points/spacing.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -15,12 +18,21 @@ double medianSpacing(std::span<const Vec3f> points, std::size_t stride, float ma
   if (!(max_dist > 0.f)) throw InvalidArgument("medianSpacing: max_dist must be > 0");
   if (points.size() < 2) return 0.0;
   const GridIndex index(points, 0.05f);
+  // The queries in parallel, each into its own slot (-1: no neighbour within max_dist), then gathered in
+  // order: the same list, and so the same median, on any thread count.
+  const std::size_t queries = (points.size() + stride - 1) / stride;
+  std::vector<double> slot(queries, -1.0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, queries, 256), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<Neighbor> out;
+    for (std::size_t q = r.begin(); q != r.end(); ++q) {
+      index.knn(points[q * stride], 2, max_dist, out);
+      if (out.size() == 2) slot[q] = std::sqrt(static_cast<double>(out[1].dist2));
+    }
+  });
   std::vector<double> nn;
-  std::vector<Neighbor> out;
-  for (std::size_t i = 0; i < points.size(); i += stride) {
-    index.knn(points[i], 2, max_dist, out);
-    if (out.size() == 2) nn.push_back(std::sqrt(static_cast<double>(out[1].dist2)));
-  }
+  nn.reserve(queries);
+  for (const double d : slot)
+    if (d >= 0.0) nn.push_back(d);
   if (nn.empty()) return 0.0;
   const auto mid = nn.begin() + static_cast<std::ptrdiff_t>(nn.size() / 2);
   std::nth_element(nn.begin(), mid, nn.end());

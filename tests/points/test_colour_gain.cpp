@@ -9,6 +9,7 @@
 
 #include "engine/core/error.h"
 #include "engine/core/random.h"
+#include "tests/points/thread_helpers.h"
 #include "tests/support/fixtures.h"
 
 namespace rescan::points {
@@ -48,6 +49,16 @@ TEST(ColourGain, TheRescansGainIsMeasuredAndDividedOut) {
   for (std::size_t i = 0; i < scan.size(); ++i)
     for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(double(scan.colors[i][k]) - double(room.colors[i][k])));
   EXPECT_LE(worst, 3.0);
+}
+
+TEST(ColourGain, TheSameOnAnyThreadCount) {
+  const PointCloud room = texturedRoom();
+  const PointCloud scan = rescanned(room, Vec3f(1.08f, 0.93f, 0.97f));
+  const ColourGain one = testing::withThreads(1, [&] { return estimateColourGain(scan, room); });
+  const ColourGain all = estimateColourGain(scan, room);
+  ASSERT_TRUE(one.estimated);
+  EXPECT_EQ(one.pairs, all.pairs);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(one.gain[k], all.gain[k]) << "channel " << k;
 }
 
 TEST(ColourGain, ObjectsStandingAgainstTheStructureDoNotMoveTheEstimate) {

@@ -6,6 +6,8 @@
 #include <vector>
 
 #include "engine/core/error.h"
+#include "engine/core/random.h"
+#include "tests/points/thread_helpers.h"
 
 namespace rescan::points {
 namespace {
@@ -23,6 +25,16 @@ TEST(Spacing, AGridsSpacingIsItsStep) {
   EXPECT_NEAR(medianSpacing(grid(0.025f, 60), spacingStride(3600, 100)), 0.025, 1e-6);
   EXPECT_EQ(spacingStride(3600, 100), 36u);
   EXPECT_EQ(spacingStride(50, 100), 1u);
+}
+
+TEST(Spacing, TheSameOnAnyThreadCount) {
+  // An irregular cloud, so that the median depends on which distances are gathered.
+  Rng rng(3);
+  std::vector<Vec3f> p;
+  for (int i = 0; i < 20000; ++i) p.emplace_back(float(rng.uniform()), float(rng.uniform()) * 0.5f, float(rng.uniform()));
+  const double one = testing::withThreads(1, [&] { return medianSpacing(p, 3); });
+  EXPECT_GT(one, 0.0);
+  EXPECT_EQ(one, medianSpacing(p, 3));
 }
 
 TEST(Spacing, DegenerateInput) {
