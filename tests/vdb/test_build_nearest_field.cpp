@@ -36,10 +36,11 @@ float bruteNearest2(const PointCloud& c, const Vec3f& q, std::int32_t* index) {
 
 class NearestFieldVoxel : public ::testing::TestWithParam<float> {};
 
-TEST_P(NearestFieldVoxel, VoxelCentresGetTheirNearestPointWithinTheBand) {
-  const PointCloud scan = scene();
+// Every voxel centre of a random sample in a box around `scan` holds the point nearest to it when that point
+// is within the band, and nothing when none is.
+void expectExact(const PointCloud& scan, float voxel, const Vec3f& shift) {
   vdb::NearestFieldParams p;
-  p.voxel = GetParam();
+  p.voxel = voxel;
   vdb::NearestFieldStats st;
   const NearestField f = vdb::buildNearestField(scan, p, &st);
   EXPECT_NO_THROW(f.validate());
@@ -49,8 +50,8 @@ TEST_P(NearestFieldVoxel, VoxelCentresGetTheirNearestPointWithinTheBand) {
   int inside_band = 0;
   for (int t = 0; t < 3000; ++t) {
     // A random voxel centre in a box around the scene.
-    const Vec3f q(static_cast<float>(rng.uniform(-0.3, 1.9)), static_cast<float>(rng.uniform(-0.3, 1.2)),
-                  static_cast<float>(rng.uniform(-0.5, 1.1)));
+    const Vec3f q = shift + Vec3f(static_cast<float>(rng.uniform(-0.3, 1.9)), static_cast<float>(rng.uniform(-0.3, 1.2)),
+                                  static_cast<float>(rng.uniform(-0.5, 1.1)));
     const Vec3f g = (q - f.origin) / f.voxel;
     const Vec3f c = f.origin + (Vec3f(std::floor(g.x()), std::floor(g.y()), std::floor(g.z())) + Vec3f::Constant(0.5f)) * f.voxel;
     std::int32_t bi = -1;
@@ -67,7 +68,17 @@ TEST_P(NearestFieldVoxel, VoxelCentresGetTheirNearestPointWithinTheBand) {
   }
   EXPECT_GT(inside_band, 300);
 }
-INSTANTIATE_TEST_SUITE_P(Voxels, NearestFieldVoxel, ::testing::Values(0.02f, 0.025f, 0.03f, 0.05f));
+
+TEST_P(NearestFieldVoxel, VoxelCentresGetTheirNearestPointWithinTheBand) {
+  expectExact(scene(), GetParam(), Vec3f::Zero());
+  // Far from the origin, at negative coordinates too (leaf coordinates below zero).
+  const Vec3f shift(-3.31f, -0.73f, -12.9f);
+  PointCloud moved = scene();
+  for (Vec3f& q : moved.positions) q += shift;
+  expectExact(moved, GetParam(), shift);
+}
+// 0.014: the finest voxel for the default 10 cm band (the band reaches 7.5 voxels, one leaf).
+INSTANTIATE_TEST_SUITE_P(Voxels, NearestFieldVoxel, ::testing::Values(0.014f, 0.02f, 0.025f, 0.03f, 0.05f));
 
 TEST(NearestField, LookupOfAnyPointFindsAScanPointNearby) {
   const PointCloud scan = scene();
@@ -107,6 +118,9 @@ TEST(NearestField, BadInputThrowsAndEmptyScanGivesEmptyField) {
   EXPECT_THROW(vdb::buildNearestField(scan, bad), InvalidArgument);
   bad = {};
   bad.band = -1.0f;
+  EXPECT_THROW(vdb::buildNearestField(scan, bad), InvalidArgument);
+  bad = {};
+  bad.voxel = 0.01f;  // the 10 cm band would reach beyond the neighbour leaves
   EXPECT_THROW(vdb::buildNearestField(scan, bad), InvalidArgument);
   scan.positions[5].x() = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(vdb::buildNearestField(scan), InvalidArgument);

@@ -1,6 +1,7 @@
 // NearestField construction (Rescan section 3.3: constant-time nearest scan point for pose scoring).
-// 1. OpenVDB MaskGrid: activate the voxel of every scan point, dilate by ceil(band / voxel + 0.5) voxels
-//    (26-neighbour), so every voxel whose centre is within `band` of a point lies in a leaf of the grid.
+// 1. The leaves (8^3 voxel blocks, OpenVDB's leaf layout and coordinates) that meet the cube of
+//    ceil(band / voxel + 0.5) voxels around some scan point's voxel: every voxel whose centre is within
+//    `band` of a point lies in one of them.
 // 2. Flatten the leaves (8^3 blocks) into a dense block table over their bounding box.
 // 3. Each leaf gathers the points of its 3x3x3 neighbour leaves and keeps, per voxel, the point nearest to
 //    the voxel centre within `band` (exact; each leaf is written by one task, so the result does not
@@ -9,9 +10,10 @@
 //    per active voxel per sweep, six sweeps, and was exact only up to near-ties.
 #include "vdb/propose/build_nearest_field.h"
 
-#include <openvdb/openvdb.h>
-#include <openvdb/tools/Morphology.h>
+#include <openvdb/Types.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -34,6 +36,11 @@ void checkInput(const PointCloud& scan, const NearestFieldParams& params) {
     throw InvalidArgument("buildNearestField: voxel must be positive, got " + std::to_string(params.voxel));
   if (!(params.band > 0.0f) || !std::isfinite(params.band))
     throw InvalidArgument("buildNearestField: band must be positive, got " + std::to_string(params.band));
+  // Each leaf gathers the points of its 3x3x3 neighbour leaves only (phase 3), so the band may reach at
+  // most one leaf: ceil(band / voxel + 0.5) <= 8 voxels.
+  if (std::ceil(static_cast<double>(params.band) / params.voxel + 0.5) > kDim)
+    throw InvalidArgument("buildNearestField: band " + std::to_string(params.band) + " m is more than 7.5 voxels of " +
+                          std::to_string(params.voxel) + " m");
   scan.validate("buildNearestField: scan");
   if (!scan.empty() && !scan.hasNormals()) throw InvalidArgument("buildNearestField: the scan needs normals");
   if (scan.size() > static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max()))
@@ -65,22 +72,60 @@ struct VoxelCoords {
   }
 };
 
-// Phase 1: the voxel of every point, dilated by `radius` voxels over 26-neighbours.
-openvdb::MaskGrid::Ptr dilatedTopology(const PointCloud& scan, const VoxelCoords& coordOf, int radius) {
+// Phase 1: the leaves of the field, those that meet the cube of `radius` voxels around some point's voxel
+// (the leaves of the point voxels dilated by `radius` over 26-neighbours; radius <= kDim, so a cube reaches
+// at most one leaf beyond the point's own along each axis). Each point marks the neighbours of its own
+// leaf that its cube meets, as bits of a 3x3x3 mask; the masks are merged per leaf and expanded. Sorted
+// by leaf origin (x, then y, then z). A set computed on leaves, not voxels: dilating the voxel topology
+// (OpenVDB morphology) to the same end cost a third of the field, most of it on one thread.
+std::vector<openvdb::Coord> bandLeaves(const PointCloud& scan, const VoxelCoords& coordOf, int radius) {
   for (const Vec3f& p : scan.positions)
     if (std::abs(p.x() * coordOf.inv) > 1e8 || std::abs(p.y() * coordOf.inv) > 1e8 || std::abs(p.z() * coordOf.inv) > 1e8)
       throw InvalidArgument("buildNearestField: coordinates too large for the voxel size");
-  openvdb::MaskGrid::Ptr grid = openvdb::MaskGrid::create(false);
-  {
-    auto acc = grid->getAccessor();
-    for (const Vec3f& p : scan.positions) acc.setValueOn(coordOf(p));
+  constexpr int s = kNearestFieldLeafLog2;
+  struct Marked {
+    std::array<int, 3> leaf;  // the point's own leaf (leaf coordinates: voxel >> 3)
+    std::uint32_t mask;       // bit (dx+1)*9 + (dy+1)*3 + dz+1: the cube meets the neighbour (dx, dy, dz)
+    bool operator<(const Marked& o) const { return leaf != o.leaf ? leaf < o.leaf : mask < o.mask; }
+  };
+  std::vector<Marked> marks(scan.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, scan.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
+      const openvdb::Coord c = coordOf(scan.positions[i]);
+      std::array<int, 3> lo{}, hi{};
+      Marked m;
+      for (int a = 0; a < 3; ++a) {
+        m.leaf[static_cast<std::size_t>(a)] = c[a] >> s;  // floor division (arithmetic shift)
+        lo[static_cast<std::size_t>(a)] = ((c[a] - radius) >> s) - (c[a] >> s);  // -1 or 0
+        hi[static_cast<std::size_t>(a)] = ((c[a] + radius) >> s) - (c[a] >> s);  // 0 or 1
+      }
+      m.mask = 0;
+      for (int dx = lo[0]; dx <= hi[0]; ++dx)
+        for (int dy = lo[1]; dy <= hi[1]; ++dy)
+          for (int dz = lo[2]; dz <= hi[2]; ++dz) m.mask |= 1u << ((dx + 1) * 9 + (dy + 1) * 3 + dz + 1);
+      marks[i] = m;
+    }
+  });
+  tbb::parallel_sort(marks.begin(), marks.end());
+  std::vector<std::array<int, 3>> leaves;
+  for (std::size_t i = 0; i < marks.size();) {
+    std::uint32_t mask = 0;
+    std::size_t j = i;
+    for (; j < marks.size() && marks[j].leaf == marks[i].leaf; ++j) mask |= marks[j].mask;
+    const std::array<int, 3>& l = marks[i].leaf;
+    for (int b = 0; b < 27; ++b)
+      if (mask & (1u << b)) leaves.push_back({l[0] + b / 9 - 1, l[1] + (b / 3) % 3 - 1, l[2] + b % 3 - 1});
+    i = j;
   }
-  openvdb::tools::dilateActiveValues(grid->tree(), radius, openvdb::tools::NN_FACE_EDGE_VERTEX,
-                                     openvdb::tools::IGNORE_TILES);
-  return grid;
+  tbb::parallel_sort(leaves.begin(), leaves.end());
+  leaves.erase(std::unique(leaves.begin(), leaves.end()), leaves.end());
+  std::vector<openvdb::Coord> origins;
+  origins.reserve(leaves.size());
+  for (const auto& l : leaves) origins.emplace_back(l[0] * kDim, l[1] * kDim, l[2] * kDim);
+  return origins;
 }
 
-// The grid's leaves, numbered in OpenVDB's iteration order.
+// The field's leaves, numbered in bandLeaves' order.
 struct Leaves {
   std::vector<openvdb::Coord> origin;  // index-space origin of each leaf (multiples of 8)
   openvdb::Coord bmin;                 // smallest leaf origin: block (0, 0, 0)
@@ -97,15 +142,14 @@ std::size_t blockIndex(const NearestField& f, int bx, int by, int bz) {
 }
 
 // Phase 2: leaves -> block table over their bounding box; sets the field's dims, origin and block_table.
-Leaves flattenLeaves(const openvdb::MaskGrid& grid, float voxel, NearestField& f) {
+Leaves flattenLeaves(std::vector<openvdb::Coord> origins, float voxel, NearestField& f) {
   Leaves lv;
   openvdb::Coord bmin(std::numeric_limits<openvdb::Int32>::max()), bmax(std::numeric_limits<openvdb::Int32>::min());
-  for (auto it = grid.tree().cbeginLeaf(); it; ++it) {
-    const openvdb::Coord o = it->origin();
-    lv.origin.push_back(o);
+  for (const openvdb::Coord& o : origins) {
     bmin.minComponent(o);
     bmax.maxComponent(o);
   }
+  lv.origin = std::move(origins);
   lv.bmin = bmin;
   const std::size_t leaves = lv.size();
   for (int a = 0; a < 3; ++a) f.dims[static_cast<std::size_t>(a)] = (bmax[a] - bmin[a]) / kDim + 1;
@@ -259,10 +303,9 @@ NearestField buildNearestField(const PointCloud& scan, const NearestFieldParams&
   }
   copyPoints(scan, f);
 
-  openvdb::initialize();
   const VoxelCoords coordOf{1.0 / params.voxel};
   const int radius = static_cast<int>(std::ceil(static_cast<double>(params.band) * coordOf.inv + 0.5));
-  const Leaves lv = flattenLeaves(*dilatedTopology(scan, coordOf, radius), params.voxel, f);
+  const Leaves lv = flattenLeaves(bandLeaves(scan, coordOf, radius), params.voxel, f);
   nearestWithinBand(scan, lv, coordOf, f);
 
   for (const std::int32_t v : f.leaf_voxels) st.active_voxels += v >= 0 ? 1 : 0;
