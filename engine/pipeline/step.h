@@ -94,6 +94,8 @@ struct StepParams {
   // Scan density (docs/stages.md, "Scan density"): the radii that link scan points to one another grow with
   // the scan's median point spacing s, so that a 2-3 cm scan is linked as a 1 cm one is: label fill's
   // grow_link and new objects' component_radius become max(their value, link_spacings * s). 0: as given.
+  // (The smoothing graph's search grid also becomes 3 s, SmoothParams::index_cell: speed only, the graph is
+  // the same.)
   double link_spacings = 2.0;
 };
 

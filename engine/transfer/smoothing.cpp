@@ -58,7 +58,9 @@ void checkInput(const PointCloud& scan, std::span<const std::int32_t> labels, st
 // Symmetrised k-NN edges, each unordered pair once, sorted by (a, b).
 std::vector<Edge> buildEdges(const PointCloud& scan, const SmoothParams& p) {
   const std::size_t n = scan.size();
-  const points::GridIndex index(scan.positions, p.radius);
+  // index_cell within [radius / 8, radius]: a degenerate spacing cannot make the grid absurdly fine.
+  const float cell = p.index_cell > 0.f ? std::clamp(p.index_cell, 0.125f * p.radius, p.radius) : p.radius;
+  const points::GridIndex index(scan.positions, cell);
   std::vector<std::vector<std::uint32_t>> nbrs(n);
   // Queries in the index's cell order (spatially coherent: several times faster than input order); each
   // point's answer lands in its own slot, so the order does not change the result.

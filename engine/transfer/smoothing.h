@@ -29,6 +29,10 @@ struct SmoothParams {
   // keeps 500 k-point scans fast. Every restricted move is still an exact optimum over its variables,
   // so the energy never increases.
   int expansion_hops = 2;
+  // Cell of the k-NN search's grid, metres, used within [radius / 8, radius]; 0: `radius`. The neighbours
+  // found are the same for any cell; a cell of a few point spacings keeps a dense scan's queries from
+  // visiting hundreds of points each (the step sets it from the scan's measured spacing).
+  float index_cell = 0.f;
 };
 
 struct SmoothResult {

@@ -169,6 +169,24 @@ TEST(SmoothLabels, DeterministicOnAnyThreadCountAndBoundedSweeps) {
   EXPECT_EQ(none.energy_after, none.energy_before);
 }
 
+TEST(SmoothLabels, TheSearchGridsCellChangesNothing) {
+  // The k-NN graph's grid cell (SmoothParams::index_cell) is a speed setting: the same neighbours, so the
+  // same labels and energies, for cells from under a point spacing to the radius.
+  const PointCloud pc = grid(60, 50, 0.012f);
+  std::vector<std::int32_t> labels(pc.size());
+  Rng rng(5);
+  for (auto& l : labels) l = static_cast<std::int32_t>(rng.index(5)) - 1;
+  const SmoothResult ref = smoothLabels(pc, labels, {}, SmoothParams{});
+  for (const float cell : {0.008f, 0.02f, 0.036f, 0.2f}) {
+    SmoothParams p;
+    p.index_cell = cell;
+    const SmoothResult r = smoothLabels(pc, labels, {}, p);
+    EXPECT_EQ(r.labels, ref.labels) << "cell " << cell;
+    EXPECT_EQ(r.edges, ref.edges) << "cell " << cell;
+    EXPECT_EQ(r.energy_after, ref.energy_after) << "cell " << cell;
+  }
+}
+
 TEST(SmoothLabels, WithoutNormalsAndWithIsolatedPoints) {
   PointCloud pc = grid(10, 10, 0.02f);
   pc.normals.clear();
