@@ -224,8 +224,8 @@ std::array<int, 2> voxelRange(float v, float origin, float voxel, int first, flo
 // One row of a leaf (the kDim voxels along z at one x, y): each voxel whose centre (cz along z) lies within
 // the band of the point (z coordinate pz, squared x-y distance dxy) takes it when it is nearer than the
 // voxel's best so far (ties: the lower index). The whole row, branch-free: a fixed-length loop over
-// unaliased rows, kept rolled so that GCC vectorises it instead of unrolling it (1.4x faster than the
-// shorter exact z range per point); voxels beyond the band fail d <= band2, so the result is the same.
+// unaliased rows, kept rolled so that GCC vectorises it instead of unrolling it (faster than the shorter
+// exact z range per point, docs/propose.md); voxels beyond the band fail d <= band2, so the result is the same.
 inline void updateRow(float* __restrict row_d2, std::int32_t* __restrict row_best, const float* __restrict cz, float pz,
                       float dxy, float band2, std::int32_t idx) {
 #pragma GCC unroll 1
