@@ -14,10 +14,6 @@
 namespace rescan::points {
 namespace {
 
-bool lessNeighbor(const Neighbor& a, const Neighbor& b) {
-  return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
-}
-
 void checkQuery(const char* fn, const Vec3f& q, float r) {
   if (!(r >= 0.f)) throw InvalidArgument(std::string("GridIndex::") + fn + ": distance must be >= 0, got " + std::to_string(r));
   if (!q.allFinite()) throw InvalidArgument(std::string("GridIndex::") + fn + ": query point is not finite");
@@ -103,17 +99,15 @@ void GridIndex::gather(const Vec3f& q, float r, std::vector<Neighbor>& out) cons
   });
 }
 
-void GridIndex::radius(const Vec3f& q, float r, std::vector<Neighbor>& out) const {
-  checkQuery("radius", q, r);
-  out.clear();
-  gather(q, r, out);
-  std::sort(out.begin(), out.end(), lessNeighbor);
-}
-
 void GridIndex::radiusUnsorted(const Vec3f& q, float r, std::vector<Neighbor>& out) const {
   checkQuery("radius", q, r);
   out.clear();
   gather(q, r, out);
+}
+
+void GridIndex::radius(const Vec3f& q, float r, std::vector<Neighbor>& out) const {
+  radiusUnsorted(q, r, out);
+  std::sort(out.begin(), out.end(), closer);
 }
 
 // The growing search of knn and nearest: the cells meeting the box [q - r, q + r] hold every point
@@ -163,10 +157,10 @@ void GridIndex::knn(const Vec3f& q, std::size_t k, float max_dist, std::vector<N
   } all{out};
   search(q, k, max_dist, all);
   if (out.size() > k) {
-    std::nth_element(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(k - 1), out.end(), lessNeighbor);
+    std::nth_element(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(k - 1), out.end(), closer);
     out.resize(k);
   }
-  std::sort(out.begin(), out.end(), lessNeighbor);
+  std::sort(out.begin(), out.end(), closer);
 }
 
 bool GridIndex::nearest(const Vec3f& q, float max_dist, Neighbor& out) const {
@@ -177,7 +171,7 @@ bool GridIndex::nearest(const Vec3f& q, float max_dist, Neighbor& out) const {
     std::size_t count = 0;
     void clear() { count = 0; }
     void add(std::uint32_t index, float d2) {
-      if (count++ == 0 || lessNeighbor({index, d2}, best)) best = {index, d2};
+      if (count++ == 0 || closer({index, d2}, best)) best = {index, d2};
     }
     std::size_t size() const { return count; }
   } found;

@@ -17,6 +17,11 @@ struct Neighbor {
   float dist2 = 0.f;        // squared distance, m^2
 };
 
+// The order of every answer below: nearer first, ties by the lower index (a total order on one point set).
+inline bool closer(const Neighbor& a, const Neighbor& b) {
+  return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+}
+
 class GridIndex {
  public:
   // `cell` in metres, > 0; queries are fastest for radii up to about one cell.

@@ -23,9 +23,7 @@ std::vector<Neighbor> bruteRadius(const std::vector<Vec3f>& pts, const Vec3f& q,
     const float d2 = (pts[i] - q).squaredNorm();
     if (d2 <= r * r) out.push_back({static_cast<std::uint32_t>(i), d2});
   }
-  std::sort(out.begin(), out.end(), [](const Neighbor& a, const Neighbor& b) {
-    return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
-  });
+  std::sort(out.begin(), out.end(), closer);
   return out;
 }
 
@@ -67,9 +65,7 @@ TEST(GridIndex, RadiusMatchesBruteForce) {
       grid.radiusUnsorted(q, r, again);
       ASSERT_EQ(got.size(), again.size());
       for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].index, again[i].index);
-      std::sort(got.begin(), got.end(), [](const Neighbor& a, const Neighbor& b) {
-        return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
-      });
+      std::sort(got.begin(), got.end(), closer);
       expectSame(got, want, "radiusUnsorted");
     }
   }

@@ -151,10 +151,7 @@ SurfaceResult fitSurface(const PointCloud& in, const SurfaceParams& p) {
       if (nb.empty()) continue;
       // The nearest point (ties: the lowest index) gives the reference normal; the sums below run in the
       // index's order, which is fixed, so the result does not depend on the thread count.
-      const points::Neighbor* near = &nb.front();
-      for (const auto& q : nb)
-        if (q.dist2 < near->dist2 || (q.dist2 == near->dist2 && q.index < near->index)) near = &q;
-      const Vec3f& nref = pts.normals[near->index];
+      const Vec3f& nref = pts.normals[std::min_element(nb.begin(), nb.end(), points::closer)->index];
       double wsum = 0.0, dsum = 0.0;
       Vec3d nsum = Vec3d::Zero();
       for (const auto& q : nb) {
