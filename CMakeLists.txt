@@ -48,6 +48,9 @@ pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)  # Boykov-Kolmogorov
 if(RESCAN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Line tables only: the sanitizers' stack traces keep file:line, while full debug info of the
+  # OpenVDB/Eigen templates made each statically linked test binary about 300 MB (8 GB a build).
+  add_compile_options(-g1)
 endif()
 
 enable_testing()

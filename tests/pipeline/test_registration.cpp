@@ -34,7 +34,7 @@ struct Tiny {
 const Tiny& tiny() {
   static const Tiny t = [] {
     Tiny x;
-    const stdfs::path root = fixtures::freshDir("registration_tiny");
+    const stdfs::path root = fixtures::sharedDir("registration_tiny");
     synth::writeDataset({.out = root, .preset = synth::Preset::kTiny, .seed = 1});
     const store::Dataset ds = store::openDataset(root);
     const store::Scene& scene = ds.scenes.at(0);

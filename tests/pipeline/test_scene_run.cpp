@@ -38,7 +38,7 @@ struct Shared {
 Shared& shared() {
   static Shared s = [] {
     Shared x;
-    const stdfs::path dir = fixtures::freshDir("scene_run_shared");
+    const stdfs::path dir = fixtures::sharedDir("scene_run_shared");
     x.root = dir / "data";
     x.out = dir / "out";
     synth::writeDataset({.out = x.root, .preset = synth::Preset::kTiny, .seed = 1});

@@ -7,12 +7,45 @@
 #include <cmath>
 #include <cstdlib>
 #include <set>
+#include <system_error>
+#include <vector>
 
 #include "engine/core/random.h"
 
 namespace rescan::fixtures {
+namespace {
 
-std::filesystem::path freshDir(const std::string& tag) {
+// Removes the folders that tests made once they have passed (or were skipped); a failed test keeps its
+// folders for inspection. A whole suite run would otherwise leave about a gigabyte a build folder behind.
+class RemoveFoldersOfPassedTests : public ::testing::EmptyTestEventListener {
+ public:
+  void made(const std::filesystem::path& dir, bool shared) { (shared ? shared_ : own_).push_back(dir); }
+  void OnTestEnd(const ::testing::TestInfo& info) override {
+    removeIf(own_, info.result() != nullptr && !info.result()->Failed());
+  }
+  void OnTestProgramEnd(const ::testing::UnitTest& unit) override { removeIf(shared_, !unit.Failed()); }
+
+ private:
+  static void removeIf(std::vector<std::filesystem::path>& dirs, bool passed) {
+    std::error_code ignored;
+    if (passed)
+      for (const auto& dir : dirs) std::filesystem::remove_all(dir, ignored);
+    dirs.clear();
+  }
+  std::vector<std::filesystem::path> own_, shared_;
+};
+
+RemoveFoldersOfPassedTests& cleaner() {
+  // Owned by gtest's listener list once appended (it deletes its listeners at exit).
+  static RemoveFoldersOfPassedTests* const listener = [] {
+    auto* l = new RemoveFoldersOfPassedTests;
+    ::testing::UnitTest::GetInstance()->listeners().Append(l);
+    return l;
+  }();
+  return *listener;
+}
+
+std::filesystem::path makeDir(const std::string& tag, bool shared) {
   const char* env = std::getenv("RESCAN_TEST_TMP");
   std::filesystem::path base = env ? std::filesystem::path(env) : std::filesystem::temp_directory_path() / "rescan_tests";
   std::string name = "dir";
@@ -24,8 +57,15 @@ std::filesystem::path freshDir(const std::string& tag) {
   const auto dir = base / name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  cleaner().made(dir, shared);
   return dir;
 }
+
+}  // namespace
+
+std::filesystem::path freshDir(const std::string& tag) { return makeDir(tag, false); }
+
+std::filesystem::path sharedDir(const std::string& tag) { return makeDir(tag, true); }
 
 PointCloud seatAndBack(float s) {
   const PointCloud all = concatenate(boxSurface({-0.22f, 0.0f, -0.22f}, {0.22f, 0.45f, 0.22f}, s),

@@ -15,8 +15,13 @@
 namespace rescan::fixtures {
 
 // A fresh, empty folder for one test (under $RESCAN_TEST_TMP or the system temp folder), named after
-// the running test. Removed at the start of the next run with the same name, kept after for inspection.
+// the running test. Removed again when the test passes; a failed test keeps it for inspection (until
+// the next run with the same name).
 std::filesystem::path freshDir(const std::string& tag = "");
+
+// As freshDir, for data that a function-local static shares between the tests of one binary: removed
+// when the whole program has passed, not when the test that first made it ends.
+std::filesystem::path sharedDir(const std::string& tag);
 
 // Points on the surface of an axis-aligned box [min, max], on a regular grid of `spacing` metres per
 // face, with outward normals. Labels set when class_id >= 0 / instance >= kNoInstance given.

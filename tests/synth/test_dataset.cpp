@@ -28,7 +28,7 @@ struct Written {
 const Written& tinyDataset() {
   static const Written w = [] {
     Written r;
-    r.root = fixtures::freshDir("tiny_dataset_shared");
+    r.root = fixtures::sharedDir("tiny_dataset_shared");
     DatasetParams p;
     p.out = r.root;
     p.preset = Preset::kTiny;
