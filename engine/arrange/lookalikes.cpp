@@ -32,10 +32,10 @@ void checkLookalike(const LookalikeParams& p) {
       !unit(p.pin_score))
     bad("slot_score, proposal_score, score_tolerance, max_overlap and pin_score must be in [0, 1]");
   for (const double m : {p.match_radius, p.yaw_weight, p.unseen_motion, p.contact, p.colour_weight, p.colour_noise,
-                         p.unmoved_distance, p.unmoved_yaw})
+                         p.unmoved_distance, p.unmoved_yaw, p.swap_colour_gain})
     if (!(m >= 0.0) || !std::isfinite(m))
-      bad("match_radius, yaw_weight, unseen_motion, contact, colour_weight, colour_noise, unmoved_distance and unmoved_yaw "
-          "must be finite and >= 0");
+      bad("match_radius, yaw_weight, unseen_motion, contact, colour_weight, colour_noise, unmoved_distance, unmoved_yaw "
+          "and swap_colour_gain must be finite and >= 0");
 }
 
 }  // namespace
@@ -191,6 +191,52 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
         if (slots[s].occupant == members[m] && colour[m * ns + s] == 0.0 &&
             withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw))
           pinned_slot[m] = s;
+    }
+    // Swaps the colours show at both places: the pair's stay fills go, their swap fills come, their pins go.
+    if (params.swap_colour_gain > 0.0 && params.swap_colour_gain <= 1.0) {
+      std::vector<std::size_t> slot_of(nm, ns);  // the slot a member stands in at its previous pose
+      for (std::size_t s = 0; s < ns; ++s)
+        if (slots[s].occupant) {
+          const Placement* before = previous.find(slots[s].occupant);
+          if (before && withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw))
+            slot_of[indexOf(slots[s].occupant)] = s;
+        }
+      // Member m's best proposal at slot s scoring at least slot_score, and its colour difference there.
+      const auto bestAt = [&](std::size_t m, std::size_t s) -> std::optional<std::pair<PoseCandidate, double>> {
+        const PoseCandidate* best = nullptr;
+        for (const PoseCandidate& pc : proposals.find(members[m])->candidates)
+          if (pc.score >= params.slot_score && pc.pose.floorDistanceTo(slots[s].pose) < params.match_radius &&
+              (!best || pc.score > best->score))
+            best = &pc;
+        if (!best) return std::nullopt;
+        const std::optional<double> d = colourOff(members[m], best->pose);
+        if (!d) return std::nullopt;
+        return std::make_pair(*best, *d);
+      };
+      std::vector<bool> swapped(nm, false);
+      for (std::size_t a = 0; a < nm; ++a)
+        for (std::size_t b = a + 1; b < nm && slot_of[a] < ns && !swapped[a]; ++b) {
+          const std::size_t sa = slot_of[a], sb = slot_of[b];
+          if (sb == ns || swapped[b]) continue;
+          const std::optional<double> a_home = colourOff(members[a], slots[sa].pose);
+          const std::optional<double> b_home = colourOff(members[b], slots[sb].pose);
+          if (!a_home || !b_home) continue;
+          const auto a_there = bestAt(a, sb), b_there = bestAt(b, sa);
+          if (!a_there || !b_there) continue;
+          const double gain_at_b = *b_home - a_there->second, gain_at_a = *a_home - b_there->second;
+          if (!(gain_at_b > 0.0 && gain_at_a > 0.0 && gain_at_a + gain_at_b >= params.swap_colour_gain)) continue;
+          swapped[a] = swapped[b] = true;
+          fill[a * ns + sa].ok = fill[b * ns + sb].ok = false;
+          fill[a * ns + sb] = {true, a_there->first.pose, a_there->first.score};
+          fill[b * ns + sa] = {true, b_there->first.pose, b_there->first.score};
+          colour[a * ns + sb] = params.colour_weight * std::max(0.0, a_there->second - params.colour_noise);
+          colour[b * ns + sa] = params.colour_weight * std::max(0.0, b_there->second - params.colour_noise);
+          motion[a * ns + sb] = motionOf(*previous.find(members[a]), a_there->first.pose, params);
+          motion[b * ns + sa] = motionOf(*previous.find(members[b]), b_there->first.pose, params);
+          pinned_slot[a] = pinned_slot[b] = ns;
+          log::debug("assignLookalikes: uids ", members[a], " and ", members[b], " swapped (colour gain ", gain_at_a, " + ",
+                     gain_at_b, ")");
+        }
     }
     const auto pinnedBySomeoneElse = [&](std::size_t m, std::size_t s) {
       for (std::size_t o = 0; o < nm; ++o)

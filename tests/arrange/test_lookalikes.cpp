@@ -308,6 +308,47 @@ TEST(Lookalikes, SwappedLookalikesOfDifferentShapeFollowTheirColourToo) {
   EXPECT_TRUE(assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own).changed.empty());
 }
 
+TEST(Lookalikes, LookalikesOfCloserPaintsThatSwappedFollowTheColoursAtBothPlaces) {
+  // Two blues 0.07 apart (less than colour_noise, so neither place alone is evidence), the models fitting
+  // each other's places 0.3 worse than their own (beyond score_tolerance): each place shows the other's
+  // colour, and together that is a swap.
+  SwapCase c;
+  const Rgb blue{40, 60, 190}, bluer{40, 70, 205};
+  const auto paint = [&](PointCloud& cloud, Rgb at_p, Rgb at_q) {
+    for (std::size_t i = 0; i < cloud.size(); ++i) cloud.colors[i] = cloud.positions[i].x() < 0.25f ? at_p : at_q;
+  };
+  paint(c.before, blue, bluer);
+  paint(c.now, bluer, blue);
+  for (auto& op : c.proposals.objects)
+    op.candidates = op.uid == 20 ? std::vector<PoseCandidate>{{c.P, 0.9, true}, {c.Q, 0.6, false}}
+                                 : std::vector<PoseCandidate>{{c.Q, 0.9, true}, {c.P, 0.6, false}};
+  const Appearance appearance(c.now, &c.before);
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance);
+  ASSERT_EQ(r.changed.size(), 2u);
+  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(20)->score, 0.6);
+  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+  // Without the two-place rule the colours are within noise: nothing moves.
+  LookalikeParams off;
+  off.swap_colour_gain = 0.0;
+  EXPECT_TRUE(assignLookalikes(c.model, c.previous, c.chosen, c.proposals, off, &appearance).changed.empty());
+  // Not swapped: each shows its own colour best at its own place.
+  SwapCase same = c;
+  same.now = same.before;
+  same.now.class_id.clear();
+  same.now.instance_id.clear();
+  const Appearance own(same.now, &same.before);
+  EXPECT_TRUE(assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own).changed.empty());
+  // One place alone showing the other colour (the second shows both as they were): no swap.
+  SwapCase half = c;
+  paint(half.now, bluer, bluer);
+  const Appearance one_place(half.now, &half.before);
+  EXPECT_TRUE(assignLookalikes(half.model, half.previous, half.chosen, half.proposals, {}, &one_place).changed.empty());
+  LookalikeParams bad;
+  bad.swap_colour_gain = -0.1;
+  EXPECT_THROW(assignLookalikes(c.model, c.previous, c.chosen, c.proposals, bad, &appearance), InvalidArgument);
+}
+
 TEST(Lookalikes, ALookalikeThePreviousScanDidNotShowTakesItsModelsColour) {
   // As in the swap above, but the previous scan did not show the red night stand (hidden behind the bed):
   // without a reference colour it was pinned at its old place, where the blue one stands now, and the
