@@ -73,8 +73,10 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
   if (!(params.contact >= 0.0) || !std::isfinite(params.contact)) bad("contact must be >= 0");
   if (!(params.unmoved_distance >= 0.0) || !(params.unmoved_yaw >= 0.0)) bad("unmoved_distance and unmoved_yaw must be >= 0");
   if (!(params.unseen_margin >= 0.0) || !std::isfinite(params.unseen_margin) || !unit(params.unseen_fraction) ||
+      !unit(params.partly_seen_fraction) || !unit(params.partly_seen_score) ||
       !(params.unseen_cell >= 0.01) || !std::isfinite(params.unseen_cell))
-    bad("unseen_margin must be finite and >= 0, unseen_fraction in [0, 1], unseen_cell finite and >= 0.01");
+    bad("unseen_margin must be finite and >= 0, unseen_fraction, partly_seen_fraction and partly_seen_score in [0, 1], "
+        "unseen_cell finite and >= 0.01");
   StayResult res;
   res.arrangement = chosen;
   if (!params.enabled) return res;
@@ -160,6 +162,17 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
     log::debug("keepStayers: uid ", before.uid, " stays (previous pose ", h, ", chosen ", chosen_score, ")");
     place(res.arrangement, before.uid, before.pose, h);
   }
+  // Settled at its previous pose: given there (step 0), or placed there by the arrangement before the previous
+  // one too. A place the previous step has just moved it to is a fresh decision that a partial view must not
+  // freeze.
+  const Arrangement* before_previous = nullptr;
+  for (const Arrangement& a : model.arrangements)
+    if (a.step < previous.step && (!before_previous || a.step > before_previous->step)) before_previous = &a;
+  const auto settled = [&](const Placement& before) {
+    if (previous.step == 0) return true;
+    const Placement* earlier = before_previous ? before_previous->find(before.uid) : nullptr;
+    return earlier && withinMotion(earlier->pose, before.pose, params.unmoved_distance, params.unmoved_yaw);
+  };
   // Round 3, objects still left out, or kept at their previous pose on a poorer score, whose previous place
   // the scan did not see: their previous score stands (no later pass takes them elsewhere for want of points).
   if (params.keep_unseen && scan && previous_scan)
@@ -173,7 +186,13 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       Aabb grown = posedBox(obj, before.pose, -params.unseen_margin);
       grown.min.y() = std::numeric_limits<float>::lowest();
       const std::size_t now = cellsSeen(*scan, grown, params.unseen_cell), was = cellsSeen(*previous_scan, grown, params.unseen_cell);
-      if (static_cast<double>(now) > params.unseen_fraction * static_cast<double>(was)) continue;
+      if (static_cast<double>(now) > params.unseen_fraction * static_cast<double>(was)) {
+        // Partly seen: what the scan shows of its place, the previous pose explains.
+        const double seen = static_cast<double>(now) / static_cast<double>(was);  // was > 0 here
+        const ObjectProposals* op = proposals.find(before.uid);
+        const double score = now_pl ? now_pl->score : op ? historyScore(*op, before.pose) : -1.0;
+        if (seen > params.partly_seen_fraction || score < params.partly_seen_score * seen || !settled(before)) continue;
+      }
       const Aabb b = boxOf(obj, before.pose);
       if (const std::int32_t occupant = occupantOf(before.uid, b); !now_pl && occupant >= 0) {
         log::debug("keepStayers: uid ", before.uid, " unseen, but uid ", occupant, " moved to its previous place");

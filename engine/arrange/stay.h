@@ -55,6 +55,13 @@ struct StayParams {
   double unseen_margin = 0.05;        // metres: the posed box grown by this on every side, then down to the floor
   double unseen_cell = 0.05;          // metres: footprint cells (counted, not points: any density reads the same)
   double unseen_fraction = 0.1;       // unseen: at most this fraction of the cells the previous scan saw are seen
+  // Partly seen: at most `partly_seen_fraction` of those cells seen (something stands in front of it now),
+  // and the previous pose explains what is seen, scoring at least `partly_seen_score` times that fraction (a
+  // place the object left shows the floor it hid, and scores a fifth of the seen fraction or less). Kept as
+  // an unseen one, when settled there: given there at step 0, or at that pose in the arrangement before the
+  // previous one too (the model's arrangements). partly_seen_fraction at or below unseen_fraction: off.
+  double partly_seen_fraction = 0.5;
+  double partly_seen_score = 0.35;
 };
 
 struct StayDecision {

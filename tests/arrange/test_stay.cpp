@@ -166,6 +166,35 @@ TEST(Stay, AnObjectWhosePlaceTheScanMissedStays) {
   EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, off, &missed, &before).kept.empty());
 }
 
+TEST(Stay, AnObjectWhosePlaceTheScanSeesOnlyInPartStaysWhenWhatIsSeenFitsIt) {
+  // Something now hides most of the chair's place (a disc missing off its centre): a quarter or so of
+  // the footprint cells seen before are seen now, and the previous pose scores 0.2 on that part.
+  StayCase c;
+  c.proposals.objects[1].candidates = {{c.chair_old, 0.2, true}};
+  Arrangement poor = c.chosen;
+  place(poor, kChair, c.chair_old, 0.2);
+  const PointCloud before = concatenate(
+      concatenate(floorCloud(), posed(c.f.model.find(kChair)->geometry, c.chair_old)),
+      posed(c.f.model.find(kTable)->geometry, c.f.previous.find(kTable)->pose));
+  const PointCloud hidden = withoutDisc(newScan(c.f, false), -1.15f, 0.4f, 0.35f);
+  const StayResult r = keepStayers(c.f.model, c.f.previous, poor, c.proposals, {}, &hidden, &before);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_EQ(r.kept[0].uid, kChair);
+  EXPECT_TRUE(r.kept[0].unseen);
+  const double seen = double(r.kept[0].cells_now) / double(r.kept[0].cells_before);
+  EXPECT_GT(seen, 0.1);  // beyond the unseen rule
+  EXPECT_LE(seen, 0.5);
+  EXPECT_DOUBLE_EQ(r.arrangement.find(kChair)->score, 0.9);
+  // What is seen does not fit it (a fifth of the seen share or less, as an emptied place): not kept.
+  Arrangement empty = poor;
+  place(empty, kChair, c.chair_old, 0.1 * seen);
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, empty, c.proposals, {}, &hidden, &before).kept.empty());
+  // The rule off (its fraction at the unseen one's): not kept either.
+  StayParams off;
+  off.partly_seen_fraction = off.unseen_fraction;
+  EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, poor, c.proposals, off, &hidden, &before).kept.empty());
+}
+
 TEST(Stay, DisabledOrBadParameters) {
   const StayCase c;
   StayParams off;
@@ -177,6 +206,9 @@ TEST(Stay, DisabledOrBadParameters) {
   StayParams bad_place;
   bad_place.in_place_distance = -1.0;
   EXPECT_THROW(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, bad_place), InvalidArgument);
+  StayParams bad_partly;
+  bad_partly.partly_seen_score = 1.5;
+  EXPECT_THROW(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, bad_partly), InvalidArgument);
 }
 
 }  // namespace
