@@ -264,7 +264,29 @@ struct SwapCase {
     now.class_id.clear();
     now.instance_id.clear();
   }
+  // Each model fits the other's place with `score` (its own with 0.9).
+  void fitOthersPlaces(double score) {
+    for (auto& op : proposals.objects)
+      op.candidates = op.uid == 20 ? std::vector<PoseCandidate>{{P, 0.9, true}, {Q, score, false}}
+                                   : std::vector<PoseCandidate>{{Q, 0.9, true}, {P, score, false}};
+  }
+  // The same case with nothing swapped: the new scan shows each colour where it was.
+  SwapCase unswapped() const {
+    SwapCase same = *this;
+    same.now = same.before;
+    same.now.class_id.clear();
+    same.now.instance_id.clear();
+    return same;
+  }
 };
+
+// Each night stand took the other's place, with its proposal there scoring `score`.
+void expectSwapped(const SwapCase& c, const LookalikeResult& r, double score) {
+  ASSERT_EQ(r.changed.size(), 2u);
+  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(20)->score, score);
+  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+}
 
 TEST(Lookalikes, IdsFollowTheColourOfSwappedLookalikes) {
   const SwapCase c;
@@ -286,24 +308,15 @@ TEST(Lookalikes, SwappedLookalikesOfDifferentShapeFollowTheirColourToo) {
   // against 0.9: a partial view completed it differently), beyond score_tolerance. The colours say who
   // stands where, so a proposal explaining scan points there at all (slot_score) fills the place.
   SwapCase c;
-  for (auto& op : c.proposals.objects)
-    op.candidates = op.uid == 20 ? std::vector<PoseCandidate>{{c.P, 0.9, true}, {c.Q, 0.55, false}}
-                                 : std::vector<PoseCandidate>{{c.Q, 0.9, true}, {c.P, 0.55, false}};
+  c.fitOthersPlaces(0.55);
   const Appearance appearance(c.now, &c.before);
-  const LookalikeResult r = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance);
-  ASSERT_EQ(r.changed.size(), 2u);
-  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
-  EXPECT_DOUBLE_EQ(r.arrangement.find(20)->score, 0.55);
-  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+  expectSwapped(c, assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance), 0.55);
   // Below slot_score the place is not explained by that model at all: nothing moves.
   SwapCase poor = c;
   for (auto& op : poor.proposals.objects) op.candidates.back().score = 0.35;
   EXPECT_TRUE(assignLookalikes(poor.model, poor.previous, poor.chosen, poor.proposals, {}, &appearance).changed.empty());
   // Not swapped (each shows its own colour): the poorer fits elsewhere are no reason to move.
-  SwapCase same = c;
-  same.now = same.before;
-  same.now.class_id.clear();
-  same.now.instance_id.clear();
+  const SwapCase same = c.unswapped();
   const Appearance own(same.now, &same.before);
   EXPECT_TRUE(assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own).changed.empty());
 }
@@ -319,24 +332,15 @@ TEST(Lookalikes, LookalikesOfCloserPaintsThatSwappedFollowTheColoursAtBothPlaces
   };
   paint(c.before, blue, bluer);
   paint(c.now, bluer, blue);
-  for (auto& op : c.proposals.objects)
-    op.candidates = op.uid == 20 ? std::vector<PoseCandidate>{{c.P, 0.9, true}, {c.Q, 0.6, false}}
-                                 : std::vector<PoseCandidate>{{c.Q, 0.9, true}, {c.P, 0.6, false}};
+  c.fitOthersPlaces(0.6);
   const Appearance appearance(c.now, &c.before);
-  const LookalikeResult r = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance);
-  ASSERT_EQ(r.changed.size(), 2u);
-  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
-  EXPECT_DOUBLE_EQ(r.arrangement.find(20)->score, 0.6);
-  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+  expectSwapped(c, assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance), 0.6);
   // Without the two-place rule the colours are within noise: nothing moves.
   LookalikeParams off;
   off.swap_colour_gain = 0.0;
   EXPECT_TRUE(assignLookalikes(c.model, c.previous, c.chosen, c.proposals, off, &appearance).changed.empty());
   // Not swapped: each shows its own colour best at its own place.
-  SwapCase same = c;
-  same.now = same.before;
-  same.now.class_id.clear();
-  same.now.instance_id.clear();
+  const SwapCase same = c.unswapped();
   const Appearance own(same.now, &same.before);
   EXPECT_TRUE(assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own).changed.empty());
   // One place alone showing the other colour (the second shows both as they were): no swap.
