@@ -192,7 +192,7 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
             withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw))
           pinned_slot[m] = s;
     }
-    // Swaps the colours show at both places: the pair's stay fills go, their swap fills come, their pins go.
+    // Swaps the colours show at both places: the pair's stay fills go, and each is pinned to the other's place.
     if (params.swap_colour_gain > 0.0 && params.swap_colour_gain <= 1.0) {
       std::vector<std::size_t> slot_of(nm, ns);  // the slot a member stands in at its previous pose
       for (std::size_t s = 0; s < ns; ++s)
@@ -213,30 +213,45 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
         if (!d) return std::nullopt;
         return std::make_pair(*best, *d);
       };
-      std::vector<bool> swapped(nm, false);
+      // Every pair the colours swap, the strongest evidence first (ties in member order); a member swaps once.
+      struct Swap {
+        double gain;
+        std::size_t a, b;
+        PoseCandidate a_at_b, b_at_a;
+        double a_off, b_off;  // their colour differences there
+      };
+      std::vector<Swap> found;
       for (std::size_t a = 0; a < nm; ++a)
-        for (std::size_t b = a + 1; b < nm && slot_of[a] < ns && !swapped[a]; ++b) {
+        for (std::size_t b = a + 1; b < nm && slot_of[a] < ns; ++b) {
           const std::size_t sa = slot_of[a], sb = slot_of[b];
-          if (sb == ns || swapped[b]) continue;
+          if (sb == ns) continue;
           const std::optional<double> a_home = colourOff(members[a], slots[sa].pose);
           const std::optional<double> b_home = colourOff(members[b], slots[sb].pose);
           if (!a_home || !b_home) continue;
           const auto a_there = bestAt(a, sb), b_there = bestAt(b, sa);
           if (!a_there || !b_there) continue;
           const double gain_at_b = *b_home - a_there->second, gain_at_a = *a_home - b_there->second;
-          if (!(gain_at_b > 0.0 && gain_at_a > 0.0 && gain_at_a + gain_at_b >= params.swap_colour_gain)) continue;
-          swapped[a] = swapped[b] = true;
-          fill[a * ns + sa].ok = fill[b * ns + sb].ok = false;
-          fill[a * ns + sb] = {true, a_there->first.pose, a_there->first.score};
-          fill[b * ns + sa] = {true, b_there->first.pose, b_there->first.score};
-          colour[a * ns + sb] = params.colour_weight * std::max(0.0, a_there->second - params.colour_noise);
-          colour[b * ns + sa] = params.colour_weight * std::max(0.0, b_there->second - params.colour_noise);
-          motion[a * ns + sb] = motionOf(*previous.find(members[a]), a_there->first.pose, params);
-          motion[b * ns + sa] = motionOf(*previous.find(members[b]), b_there->first.pose, params);
-          pinned_slot[a] = pinned_slot[b] = ns;
-          log::debug("assignLookalikes: uids ", members[a], " and ", members[b], " swapped (colour gain ", gain_at_a, " + ",
-                     gain_at_b, ")");
+          const double against = -0.25 * params.swap_colour_gain;  // what one place may say against it
+          if (gain_at_b > against && gain_at_a > against && gain_at_a + gain_at_b >= params.swap_colour_gain)
+            found.push_back({gain_at_a + gain_at_b, a, b, a_there->first, b_there->first, a_there->second, b_there->second});
         }
+      std::stable_sort(found.begin(), found.end(), [](const Swap& x, const Swap& y) { return x.gain > y.gain; });
+      std::vector<bool> swapped(nm, false);
+      for (const Swap& w : found) {
+        if (swapped[w.a] || swapped[w.b]) continue;
+        const std::size_t a = w.a, b = w.b, sa = slot_of[a], sb = slot_of[b];
+        swapped[a] = swapped[b] = true;
+        fill[a * ns + sa].ok = fill[b * ns + sb].ok = false;
+        fill[a * ns + sb] = {true, w.a_at_b.pose, w.a_at_b.score};
+        fill[b * ns + sa] = {true, w.b_at_a.pose, w.b_at_a.score};
+        colour[a * ns + sb] = params.colour_weight * std::max(0.0, w.a_off - params.colour_noise);
+        colour[b * ns + sa] = params.colour_weight * std::max(0.0, w.b_off - params.colour_noise);
+        motion[a * ns + sb] = motionOf(*previous.find(members[a]), w.a_at_b.pose, params);
+        motion[b * ns + sa] = motionOf(*previous.find(members[b]), w.b_at_a.pose, params);
+        pinned_slot[a] = sb;  // the colours say who stands at each place: pinned there, as an unmoved member
+        pinned_slot[b] = sa;
+        log::debug("assignLookalikes: uids ", members[a], " and ", members[b], " swapped (colour gain ", w.gain, ")");
+      }
     }
     const auto pinnedBySomeoneElse = [&](std::size_t m, std::size_t s) {
       for (std::size_t o = 0; o < nm; ++o)

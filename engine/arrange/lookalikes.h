@@ -49,11 +49,12 @@ struct LookalikeParams {
   // matching does with its neighbours (without this, filling one more slot elsewhere could move it away).
   bool pin_unmoved = true;
   // Two members each placed at its previous pose, each with a proposal at the other's place scoring at least
-  // slot_score, swap places when the colours say so at both places: each member shows its own colour at the
-  // other's place closer than the occupant there does, by at least `swap_colour_gain` in sum (mean RGB
-  // differences, as colour_noise). Paints of one kind closer than colour_noise then still tell the two
-  // apart, where each place alone would not; a lookalike that stayed shows its own colour best at its own
-  // place, so this never moves two unmoved objects. 0 or above 1: off.
+  // slot_score, swap places when the colours say so at the two places together: each member shows its own
+  // colour at the other's place closer than the occupant there does by `swap_colour_gain` in sum (mean RGB
+  // differences, as colour_noise), and neither place says the opposite by more than a quarter of that.
+  // Paints of one kind closer than colour_noise then still tell the two apart, where each place alone would
+  // not; a lookalike that stayed shows its own colour best at its own place, so two unmoved objects do not
+  // pass. 0 or above 1: off.
   double swap_colour_gain = 0.08;
   double pin_score = 0.25;          // score: a member at its previous pose scoring at least this (below
                                     //   slot_score: a place the scan sees only in part) still holds it
