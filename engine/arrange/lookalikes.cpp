@@ -182,25 +182,25 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
         if (fill[m * ns + s].ok)
           if (const std::optional<double> d = colourOff(members[m], fill[m * ns + s].pose))
             colour[m * ns + s] = params.colour_weight * std::max(0.0, *d - params.colour_noise);
+    // The slot a member holds at its previous pose (its own placement there), or ns.
+    std::vector<std::size_t> home(nm, ns);
+    for (std::size_t s = 0; s < ns; ++s)
+      if (slots[s].occupant) {
+        const Placement* before = previous.find(slots[s].occupant);
+        if (before && withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw))
+          home[indexOf(slots[s].occupant)] = s;
+      }
     // Pinned: a member at its previous pose that explains scan points there (its own slot) and shows its
     // colour there keeps that slot.
     std::vector<std::size_t> pinned_slot(nm, ns);
-    for (std::size_t m = 0; m < nm; ++m) {
-      const Placement* before = previous.find(members[m]);
-      for (std::size_t s = 0; s < ns && params.pin_unmoved && before; ++s)
-        if (slots[s].occupant == members[m] && colour[m * ns + s] == 0.0 &&
-            withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw))
-          pinned_slot[m] = s;
-    }
+    for (std::size_t m = 0; m < nm && params.pin_unmoved; ++m)
+      if (home[m] < ns && colour[m * ns + home[m]] == 0.0) pinned_slot[m] = home[m];
     // Swaps the colours show at both places: the pair's stay fills go, and each is pinned to the other's place.
     if (params.swap_colour_gain > 0.0 && params.swap_colour_gain <= 1.0) {
-      std::vector<std::size_t> slot_of(nm, ns);  // the slot a member stands in at its previous pose
-      for (std::size_t s = 0; s < ns; ++s)
-        if (slots[s].occupant) {
-          const Placement* before = previous.find(slots[s].occupant);
-          if (before && withinMotion(before->pose, slots[s].pose, params.unmoved_distance, params.unmoved_yaw))
-            slot_of[indexOf(slots[s].occupant)] = s;
-        }
+      // Each member's colour difference at its home slot, looked up once.
+      std::vector<std::optional<double>> home_off(nm);
+      for (std::size_t m = 0; m < nm; ++m)
+        if (home[m] < ns) home_off[m] = colourOff(members[m], slots[home[m]].pose);
       // Member m's best proposal at slot s scoring at least slot_score, and its colour difference there.
       const auto bestAt = [&](std::size_t m, std::size_t s) -> std::optional<std::pair<PoseCandidate, double>> {
         const PoseCandidate* best = nullptr;
@@ -221,25 +221,23 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
         double a_off, b_off;  // their colour differences there
       };
       std::vector<Swap> found;
-      for (std::size_t a = 0; a < nm; ++a)
-        for (std::size_t b = a + 1; b < nm && slot_of[a] < ns; ++b) {
-          const std::size_t sa = slot_of[a], sb = slot_of[b];
-          if (sb == ns) continue;
-          const std::optional<double> a_home = colourOff(members[a], slots[sa].pose);
-          const std::optional<double> b_home = colourOff(members[b], slots[sb].pose);
-          if (!a_home || !b_home) continue;
-          const auto a_there = bestAt(a, sb), b_there = bestAt(b, sa);
+      for (std::size_t a = 0; a < nm; ++a) {
+        if (!home_off[a]) continue;
+        for (std::size_t b = a + 1; b < nm; ++b) {
+          if (!home_off[b]) continue;
+          const auto a_there = bestAt(a, home[b]), b_there = bestAt(b, home[a]);
           if (!a_there || !b_there) continue;
-          const double gain_at_b = *b_home - a_there->second, gain_at_a = *a_home - b_there->second;
+          const double gain_at_b = *home_off[b] - a_there->second, gain_at_a = *home_off[a] - b_there->second;
           const double against = -0.25 * params.swap_colour_gain;  // what one place may say against it
           if (gain_at_b > against && gain_at_a > against && gain_at_a + gain_at_b >= params.swap_colour_gain)
             found.push_back({gain_at_a + gain_at_b, a, b, a_there->first, b_there->first, a_there->second, b_there->second});
         }
+      }
       std::stable_sort(found.begin(), found.end(), [](const Swap& x, const Swap& y) { return x.gain > y.gain; });
       std::vector<bool> swapped(nm, false);
       for (const Swap& w : found) {
         if (swapped[w.a] || swapped[w.b]) continue;
-        const std::size_t a = w.a, b = w.b, sa = slot_of[a], sb = slot_of[b];
+        const std::size_t a = w.a, b = w.b, sa = home[a], sb = home[b];
         swapped[a] = swapped[b] = true;
         fill[a * ns + sa].ok = fill[b * ns + sb].ok = false;
         fill[a * ns + sb] = {true, w.a_at_b.pose, w.a_at_b.score};
