@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -27,17 +28,21 @@ double historyScore(const ObjectProposals& op, const Pose& pose) {
   return -1.0;
 }
 
-// The share of `o`'s model points at pose `b` within `distance` of its model at pose `a` (at most 2000 points
-// looked at, evenly strided): 1 when the two poses put the object's surface in the same place.
-double coincidence(const ObjectModel& o, const Pose& a, const Pose& b, double distance) {
-  const PointCloud at_a = transformed(o.geometry, a);
-  const points::GridIndex index(at_a.positions, static_cast<float>(distance));
+// The share of `o`'s model points at `pose` within `distance` of a point of `index` (at most 2000 points looked
+// at, evenly strided).
+double shareNear(const ObjectModel& o, const Pose& pose, const points::GridIndex& index, double distance) {
   const std::size_t n = o.geometry.size(), stride = std::max<std::size_t>(1, n / 2000);
   std::size_t hit = 0, looked = 0;
   points::Neighbor nb;
-  for (std::size_t i = 0; i < n; i += stride, ++looked)
-    hit += index.nearest(b.apply(o.geometry.positions[i]), static_cast<float>(distance), nb);
+  for (std::size_t i = 0; i < n; i += stride, ++looked) hit += index.nearest(pose.apply(o.geometry.positions[i]), static_cast<float>(distance), nb);
   return looked ? static_cast<double>(hit) / static_cast<double>(looked) : 0.0;
+}
+
+// The share of `o`'s model points at pose `b` within `distance` of its model at pose `a`: 1 when the two
+// poses put the object's surface in the same place.
+double coincidence(const ObjectModel& o, const Pose& a, const Pose& b, double distance) {
+  const PointCloud at_a = transformed(o.geometry, a);
+  return shareNear(o, b, points::GridIndex(at_a.positions, static_cast<float>(distance)), distance);
 }
 
 // Cells of a `cell`-metre grid over the box's floor footprint holding a point of `cloud` inside the box.
@@ -68,6 +73,8 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
   if (!(params.in_place_distance >= 0.0)) bad("in_place_distance must be >= 0");
   if (!(params.coincide_distance > 0.0) || !std::isfinite(params.coincide_distance) || !(params.coincide_fraction >= 0.0))
     bad("coincide_distance must be finite and > 0, coincide_fraction >= 0");
+  if (!(params.still_distance > 0.0) || !std::isfinite(params.still_distance) || !(params.still_fraction >= 0.0))
+    bad("still_distance must be finite and > 0, still_fraction >= 0");
   if (!unit(params.absent_min_score)) bad("absent_min_score must be in [0, 1]");
   if (!unit(params.max_overlap)) bad("max_overlap must be in [0, 1]");
   if (!(params.contact >= 0.0) || !std::isfinite(params.contact)) bad("contact must be >= 0");
@@ -112,26 +119,42 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       if (ob.first != uid && !atPreviousPose(ob.first) && boxOverlap(b, ob.second) > params.max_overlap) return ob.first;
     return std::int32_t{-1};
   };
+  // The scan's points, indexed on first use (the still-there test of round 1).
+  std::optional<points::GridIndex> scan_index;
+  const auto scanIndex = [&]() -> const points::GridIndex* {
+    if (!scan || scan->empty()) return nullptr;
+    if (!scan_index) scan_index.emplace(scan->positions, static_cast<float>(params.still_distance));
+    return &*scan_index;
+  };
   // Round 1, pose noise: a placement within the unmoved tolerance, or one putting the object's surface where
   // the previous pose put it, is its previous pose.
   for (const Placement& before : previous.placements) {  // sorted by uid
     const ObjectModel& obj = objectOf(model, before.uid, "keepStayers");
     const Placement* now = res.arrangement.find(before.uid);
     if (model.isStatic(obj) || obj.geometry.empty() || !now || samePose(now->pose, before.pose)) continue;
-    if (!withinMotion(before.pose, now->pose, params.unmoved_distance, params.unmoved_yaw)) {
+    const bool turned = !withinMotion(before.pose, now->pose, params.unmoved_distance, params.unmoved_yaw);
+    if (turned) {
       // Turned in place onto itself (a round lamp by any angle, a square table by 90 degrees): the scan cannot
       // tell the two poses apart, so nothing moved.
       const Aabb* now_box = boxFor(before.uid);
       const Aabb was_box = boxOf(obj, before.pose);
-      if (!(params.coincide_fraction <= 1.0) || !now_box ||
-          floorDistance(was_box.center(), now_box->center()) > params.in_place_distance ||
-          coincidence(obj, before.pose, now->pose, params.coincide_distance) < params.coincide_fraction)
+      if (!now_box || floorDistance(was_box.center(), now_box->center()) > params.in_place_distance) continue;
+      if (params.coincide_fraction <= 1.0 && coincidence(obj, before.pose, now->pose, params.coincide_distance) >= params.coincide_fraction) {
+        log::debug("keepStayers: uid ", before.uid, " turned onto itself: stays");
+      } else if (const points::GridIndex* index = scanIndex();
+                 params.still_fraction <= 1.0 && index &&
+                 shareNear(obj, before.pose, *index, params.still_distance) >=
+                     params.still_fraction * shareNear(obj, now->pose, *index, params.still_distance)) {
+        log::debug("keepStayers: uid ", before.uid, " turned in place, its surface about where it was: stays");
+      } else {
         continue;
-      log::debug("keepStayers: uid ", before.uid, " turned onto itself: stays");
+      }
     }
     const ObjectProposals* op = proposals.find(before.uid);
     const double h = op ? historyScore(*op, before.pose) : -1.0;
-    const double score = h >= 0.0 ? h : now->score;
+    // Turned in place: the scan cannot tell the two poses apart, so the previous one explains it as well as
+    // the chosen one does (a poorer score of its own would only send the rescue pass after it).
+    const double score = turned ? std::max(h, now->score) : h >= 0.0 ? h : now->score;
     res.kept.push_back({before.uid, now->pose, now->score, score, true});
     place(res.arrangement, before.uid, before.pose, score);
     setBox(before.uid, boxOf(obj, before.pose));
@@ -151,7 +174,11 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
     const bool in_place = now_box && h > params.in_place_min_score &&
                           floorDistance(b.center(), now_box->center()) <= params.in_place_distance;
     const double tolerance = in_place ? std::max(params.tolerance, params.in_place_tolerance) : params.tolerance;
-    if (h <= (now ? params.min_score : params.absent_min_score) || h < chosen_score - tolerance) continue;
+    if (h <= (now ? params.min_score : params.absent_min_score) || h < chosen_score - tolerance) {
+      log::debug("keepStayers: uid ", before.uid, " does not stay (previous pose ", h, ", chosen ", chosen_score,
+                 in_place ? ", in place)" : ")");
+      continue;
+    }
     const std::int32_t occupant = occupantOf(before.uid, b);
     if (occupant >= 0) {
       log::debug("keepStayers: uid ", before.uid, " does not stay: uid ", occupant, " moved to its previous place");

@@ -42,6 +42,14 @@ struct StayParams {
   // off.
   double coincide_distance = 0.03;   // metres
   double coincide_fraction = 0.9;
+  // ... or one whose previous pose puts at least `still_fraction` times as many of the object's model points
+  // within `still_distance` of a scan point as the chosen pose does: by distance alone the two explain the
+  // scan about equally, and what favours the turn is the normals, which on a small object at 2-3 cm spacing
+  // (a book, a bin) are too noisy to tell its yaw. A chair really turned in place leaves much of its old
+  // surface empty. Needs the scan; above 1: off. The step sets still_distance to at least
+  // StepParams::link_spacings scan spacings. Either way the object keeps the better of the two scores.
+  double still_distance = 0.03;      // metres
+  double still_fraction = 0.75;
   double absent_min_score = 0.60;  // score: an object left out returns only when its previous pose scores above this
   double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side);
                                 //   1: no occupancy check (the intersection idea off, as its ablation row)

@@ -162,6 +162,7 @@ StepParams atSpacing(const StepParams& given, double spacing) {
   const auto link = [&](float& radius) { radius = std::max(radius, static_cast<float>(given.link_spacings * spacing)); };
   link(p.fill.grow_link);
   link(p.update.component_radius);
+  p.stay.still_distance = std::max(p.stay.still_distance, given.link_spacings * spacing);
   // The smoothing graph's k-NN search on a grid of three spacings (the neighbours are the same for any
   // cell; at 0.43 cm spacing its default 5 cm cell made every query visit hundreds of points).
   if (spacing > 0.0) p.smooth.index_cell = static_cast<float>(3.0 * spacing);

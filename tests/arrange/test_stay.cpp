@@ -69,6 +69,43 @@ TEST(Stay, InPlaceTheOldPoseMayScoreSomewhatLower) {
   EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals).kept.empty());
 }
 
+// A small object's sparse normals can make its true, unmoved pose score poorly (0.30 here) and a pose turned
+// in place score well (0.86). By distance alone its old pose explains the scan as well as the turned one
+// when nothing turned, so it stays, on the better score (the rescue pass then leaves it be); a table really
+// turned in place by 40 degrees leaves much of its old surface empty, and the turn stands.
+TEST(Stay, TurnedInPlaceWithItsSurfaceStillWhereItWasIsNotAMove) {
+  const Fixture f = fixture();
+  const Pose old_pose = f.previous.find(kTable)->pose;
+  const Pose turned = old_pose * Pose::floor(0.0, 0.0, 40.0 * std::numbers::pi / 180.0);
+  ProposalSet proposals;
+  proposals.objects = {{.uid = kTable, .class_id = 7, .candidates = {{turned, 0.86, false}, {old_pose, 0.30, true}}},
+                       {.uid = kChair, .class_id = 5, .candidates = {{f.previous.find(kChair)->pose, 0.9, true}}}};
+  Arrangement chosen = f.previous;
+  chosen.step = 1;
+  place(chosen, kTable, turned, 0.86);
+  const auto sceneWithTable = [&](const Pose& table) {
+    return concatenate(concatenate(floorCloud(), posed(f.model.find(kChair)->geometry, f.previous.find(kChair)->pose)),
+                       posed(f.model.find(kTable)->geometry, table));
+  };
+  const PointCloud unmoved = sceneWithTable(old_pose), really_turned = sceneWithTable(turned);
+
+  const StayResult r = keepStayers(f.model, f.previous, chosen, proposals, {}, &unmoved);
+  ASSERT_EQ(r.kept.size(), 1u);
+  EXPECT_EQ(r.kept[0].uid, kTable);
+  EXPECT_TRUE(r.arrangement.find(kTable)->pose.isApprox(old_pose));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(kTable)->score, 0.86);
+
+  EXPECT_TRUE(keepStayers(f.model, f.previous, chosen, proposals, {}, &really_turned).kept.empty());
+  // Without the scan, or with the test off, the pose score alone decides: a turn.
+  EXPECT_TRUE(keepStayers(f.model, f.previous, chosen, proposals).kept.empty());
+  StayParams off;
+  off.still_fraction = 2.0;
+  EXPECT_TRUE(keepStayers(f.model, f.previous, chosen, proposals, off, &unmoved).kept.empty());
+  StayParams bad;
+  bad.still_distance = 0.0;
+  EXPECT_THROW(keepStayers(f.model, f.previous, chosen, proposals, bad, &unmoved), InvalidArgument);
+}
+
 TEST(Stay, AnEmptyOldPlaceIsNotKept) {
   StayCase c;
   c.chosen.placements[3].score = 0.3;
