@@ -7,12 +7,14 @@
 namespace rescan::cli {
 
 std::string stepSummary(const pipeline::StepRecord& r) {
-  std::size_t counts[4] = {0, 0, 0, 0};
+  std::size_t counts[5] = {0, 0, 0, 0, 0};  // by ChangeKind
   for (const auto& c : r.changes) ++counts[static_cast<int>(c.kind)];
   char b[256];
-  std::snprintf(b, sizeof b, "%zu moved, %zu appeared, %zu disappeared, %zu unchanged; %.1f s (", counts[1], counts[2],
-                counts[3], counts[0], r.seconds);
+  std::snprintf(b, sizeof b, "%zu moved, %zu appeared, %zu disappeared, %zu unchanged", counts[1], counts[2], counts[3], counts[0]);
   std::string s = b;
+  if (counts[4]) s += ", " + std::to_string(counts[4]) + " seen where the previous scan did not look";
+  std::snprintf(b, sizeof b, "; %.1f s (", r.seconds);
+  s += b;
   for (std::size_t i = 0; i < r.times.size(); ++i) {
     std::snprintf(b, sizeof b, "%s%s %.1f", i ? ", " : "", r.times[i].stage.c_str(), r.times[i].seconds);
     s += b;

@@ -75,6 +75,7 @@ std::string_view reportedKindName(ReportedKind kind) {
     case ReportedKind::kDisappeared: return "disappeared";
     case ReportedKind::kAppeared: return "appeared";
     case ReportedKind::kUnchanged: return "unchanged";
+    case ReportedKind::kSeen: return "seen";
   }
   return "unchanged";
 }
@@ -139,7 +140,7 @@ std::vector<ChangeCheck> checkChanges(std::span<const ReportedChange> reported, 
     c.class_id = truth_change ? truth_change->class_id : r.class_id;
     c.engine = r;
     if (truth_change) c.truth = *truth_change;
-    if (r.kind == ReportedKind::kUnchanged) {
+    if (r.kind == ReportedKind::kUnchanged || r.kind == ReportedKind::kSeen) {  // no claim: missed if it changed
       if (!truly_changed || !listed.insert(gt).second) continue;
       c.verdict = ChangeCheck::Verdict::kMissed;
     } else if (truly_changed && truth_change->kind == r.kind && listed.insert(gt).second) {
@@ -269,8 +270,9 @@ std::vector<ReportedChange> loadReportedChanges(const stdfs::path& step_json, bo
     else if (kind == "disappeared") r.kind = ReportedKind::kDisappeared;
     else if (kind == "appeared") r.kind = ReportedKind::kAppeared;
     else if (kind == "unchanged") r.kind = ReportedKind::kUnchanged;
+    else if (kind == "seen") r.kind = ReportedKind::kSeen;
     else throw IoError(path + ": unknown change '" + kind + "' of uid " + std::to_string(r.uid));
-    if (r.kind == ReportedKind::kUnchanged && !keep_unchanged) continue;
+    if ((r.kind == ReportedKind::kUnchanged || r.kind == ReportedKind::kSeen) && !keep_unchanged) continue;
     try {  // the rest is optional (records before these fields lack from / to)
       r.class_id = c.value("class", 0);
       r.distance = c.value("distance", 0.0);

@@ -18,8 +18,9 @@
 
 namespace rescan::eval {
 
-enum class ReportedKind { kMoved, kDisappeared, kAppeared, kUnchanged };
-std::string_view reportedKindName(ReportedKind kind);  // "moved", "disappeared", "appeared", "unchanged"
+// kSeen: a new object where the previous scan did not look; like kUnchanged, no claim of a change.
+enum class ReportedKind { kMoved, kDisappeared, kAppeared, kUnchanged, kSeen };
+std::string_view reportedKindName(ReportedKind kind);  // "moved", "disappeared", "appeared", "unchanged", "seen"
 
 // One entry of a step record's `changes` (unchanged entries are kept only when asked for).
 struct ReportedChange {
@@ -121,7 +122,8 @@ StepChangeCounts scoreChanges(std::span<const ReportedChange> reported, const st
 // file when it cannot be read or parsed or a change names an instance its step does not list.
 std::map<int, TruthChanges> loadTruthChanges(const std::filesystem::path& truth_json, const TruthChangeParams& params = {});
 
-// The changes of a step record (docs/run_format.md), `unchanged` entries left out unless `keep_unchanged`.
+// The changes of a step record (docs/run_format.md), `unchanged` and `seen` entries left out unless
+// `keep_unchanged`.
 // Throws IoError naming the file when it cannot be read or parsed, or an entry lacks `uid` or has an
 // unknown `change`.
 std::vector<ReportedChange> loadReportedChanges(const std::filesystem::path& step_json, bool keep_unchanged = false);

@@ -93,6 +93,7 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
               {"yaw_deg", c.yaw_deg}};
     if (c.from) e["from"] = eval::floorPlaceJson(*c.from);
     if (c.to) e["to"] = eval::floorPlaceJson(*c.to);
+    if (c.kind == ChangeKind::kAppeared || c.kind == ChangeKind::kSeen) e["seen_before"] = c.seen_before;
     changes.push_back(std::move(e));
   }
   j["changes"] = changes;
@@ -156,11 +157,13 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
       oc.kind = kind == "moved" ? ChangeKind::kMoved
                 : kind == "appeared" ? ChangeKind::kAppeared
                 : kind == "disappeared" ? ChangeKind::kDisappeared
+                : kind == "seen"        ? ChangeKind::kSeen
                 : ChangeKind::kUnchanged;
       oc.distance = c.at("distance").get<double>();
       oc.yaw_deg = c.at("yaw_deg").get<double>();
       oc.from = eval::floorPlaceIn(c, "from");
       oc.to = eval::floorPlaceIn(c, "to");
+      oc.seen_before = c.value("seen_before", 1.0);
       r.changes.push_back(oc);
     }
     return r;

@@ -15,6 +15,7 @@
 #include "engine/arrange/placements.h"
 #include "engine/gpu/context.h"
 #include "engine/points/colour_gain.h"
+#include "engine/points/floor_cell.h"
 #include "engine/points/normals.h"
 #include "engine/points/spacing.h"
 
@@ -39,6 +40,7 @@ std::string_view changeKindName(ChangeKind kind) {
     case ChangeKind::kMoved: return "moved";
     case ChangeKind::kAppeared: return "appeared";
     case ChangeKind::kDisappeared: return "disappeared";
+    case ChangeKind::kSeen: return "seen";
   }
   return "unchanged";
 }
@@ -122,9 +124,24 @@ TransferSource transferSource(const TemporalModel& model, const Arrangement& pre
   return src;
 }
 
+// The share of the floor cells (`cell` metres) holding a point of `segmented` labelled `uid` that also hold a
+// point of `before`; 1 when `uid` has no point.
+double footprintSeenBefore(const PointCloud& segmented, std::int32_t uid, const std::vector<std::uint64_t>& before_cells, double cell) {
+  std::vector<std::uint64_t> cells;
+  for (std::size_t i = 0; i < segmented.size(); ++i)
+    if (segmented.instance_id[i] == uid) cells.push_back(points::floorCell(segmented.positions[i], cell));
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  if (cells.empty()) return 1.0;
+  const auto seen = std::count_if(cells.begin(), cells.end(), [&](std::uint64_t c) { return std::binary_search(before_cells.begin(), before_cells.end(), c); });
+  return static_cast<double>(seen) / static_cast<double>(cells.size());
+}
+
+// `segmented` (the new scan's final labels) and `previous_scan`, both in the model's frame, tell appeared from
+// seen; without either every new object appeared.
 std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, const Arrangement& before,
-                                         const TemporalModel& after_model, const Arrangement& after,
-                                         const StepParams& params) {
+                                         const TemporalModel& after_model, const Arrangement& after, const PointCloud* segmented,
+                                         const PointCloud* previous_scan, const StepParams& params) {
   std::vector<ObjectChange> out;
   auto dynamicClass = [](const TemporalModel& m, std::int32_t uid, std::int32_t& cls) {
     const ObjectModel* o = m.find(uid);
@@ -132,25 +149,53 @@ std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, cons
     cls = o->class_id;
     return true;
   };
+  const auto between = [&](ObjectChange& c, const Placement& b, const Placement& a) {
+    c.from = FloorPlace::of(b.pose);
+    c.to = FloorPlace::of(a.pose);
+    c.distance = b.pose.floorDistanceTo(a.pose);
+    c.yaw_deg = arrange::yawDelta(b.pose, a.pose) * 180.0 / std::numbers::pi;
+    c.kind = unmoved(b, a, params) ? ChangeKind::kUnchanged : ChangeKind::kMoved;
+  };
   for (const Placement& b : before.placements) {
     std::int32_t cls = 0;
     if (!dynamicClass(before_model, b.uid, cls)) continue;
     ObjectChange c{.uid = b.uid, .class_id = cls};
-    c.from = FloorPlace::of(b.pose);
     if (const Placement* a = after.find(b.uid)) {
-      c.to = FloorPlace::of(a->pose);
-      c.distance = b.pose.floorDistanceTo(a->pose);
-      c.yaw_deg = arrange::yawDelta(b.pose, a->pose) * 180.0 / std::numbers::pi;
-      c.kind = unmoved(b, *a, params) ? ChangeKind::kUnchanged : ChangeKind::kMoved;
+      between(c, b, *a);
     } else {
+      c.from = FloorPlace::of(b.pose);
       c.kind = ChangeKind::kDisappeared;
     }
     out.push_back(c);
   }
+  // The latest placement of `uid` in the arrangements before `before`, or null.
+  const auto earlier = [&](std::int32_t uid) -> const Placement* {
+    const Placement* found = nullptr;
+    std::int32_t at = -1;
+    for (const Arrangement& arr : before_model.arrangements)
+      if (arr.step < before.step && arr.step > at)
+        if (const Placement* p = arr.find(uid)) found = p, at = arr.step;
+    return found;
+  };
+  std::vector<std::uint64_t> before_cells;
+  const bool tell_seen = segmented && previous_scan && params.seen_fraction > 0.0 && segmented->hasInstances();
+  if (tell_seen) {
+    before_cells.reserve(previous_scan->size());
+    for (const Vec3f& p : previous_scan->positions) before_cells.push_back(points::floorCell(p, params.seen_cell));
+    std::sort(before_cells.begin(), before_cells.end());
+    before_cells.erase(std::unique(before_cells.begin(), before_cells.end()), before_cells.end());
+  }
   for (const Placement& a : after.placements) {
     std::int32_t cls = 0;
     if (before.find(a.uid) || !dynamicClass(after_model, a.uid, cls)) continue;
-    out.push_back({.uid = a.uid, .class_id = cls, .kind = ChangeKind::kAppeared, .to = FloorPlace::of(a.pose)});
+    ObjectChange c{.uid = a.uid, .class_id = cls, .kind = ChangeKind::kAppeared, .to = FloorPlace::of(a.pose)};
+    if (const Placement* b = earlier(a.uid)) {
+      between(c, *b, a);
+    } else if (tell_seen) {
+      c.seen_before = footprintSeenBefore(*segmented, a.uid, before_cells, params.seen_cell);
+      if (c.seen_before < params.seen_fraction) c.kind = ChangeKind::kSeen;
+    }
+    out.push_back(c);
   }
   std::sort(out.begin(), out.end(), [](const ObjectChange& x, const ObjectChange& y) { return x.uid < y.uid; });
   return out;
@@ -375,7 +420,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   out.times.push_back({"update", since(t0)});
 
   for (const std::int32_t id : out.segmented.instance_id) out.labelled_points += id != kNoInstance;
-  out.changes = changesBetween(model, previous, out.model, out.arrangement, params);
+  out.changes = changesBetween(model, previous, out.model, out.arrangement, &out.segmented, previous_scan, params);
   out.seconds = since(t_all);
   const auto carried_n = std::count_if(out.carried.begin(), out.carried.end(), [](const arrange::CarryDecision& d) { return d.applied; });
   log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.stayed.size(), " kept at their previous pose, ",

@@ -91,6 +91,11 @@ struct StepParams {
   // report's "moved" (MotionTolerance, engine/core/motion.h), whose defaults these are.
   double unmoved_distance = MotionTolerance{}.distance;
   double unmoved_yaw = MotionTolerance{}.yaw;
+  // A new object "appeared" only where the previous segmented scan held a point in at least this fraction
+  // of the floor cells (seen_cell metres) its points fill; elsewhere the change report says "seen" (see
+  // ObjectChange). 0: every new object appeared. Needs StepInput::previous_scan.
+  double seen_fraction = 0.5;
+  double seen_cell = 0.05;  // metres
   // Scan density (docs/stages.md, "Scan density"): the radii that link scan points to one another grow with
   // the scan's median point spacing s, so that a 2-3 cm scan is linked as a 1 cm one is: label fill's
   // grow_link and new objects' component_radius become max(their value, link_spacings * s). 0: as given.
@@ -107,20 +112,26 @@ struct StepInput {
   std::function<void(std::string_view stage)> on_stage;  // called as each stage starts (progress), optional
 };
 
-enum class ChangeKind { kUnchanged, kMoved, kAppeared, kDisappeared };
-std::string_view changeKindName(ChangeKind kind);  // "unchanged", "moved", "appeared", "disappeared"
+// kSeen: a new object where the previous scan did not look (it may have stood there all along), which is
+// no evidence of a change.
+enum class ChangeKind { kUnchanged, kMoved, kAppeared, kDisappeared, kSeen };
+std::string_view changeKindName(ChangeKind kind);  // "unchanged", "moved", "appeared", "disappeared", "seen"
 
 // What a person re-scanning a room wants to know first: every object that moved, appeared or disappeared,
-// from where to where. Positions are the object frame's origin (the x-z centroid of the object's points in
+// from where to where. An object the previous arrangement lacks but an earlier one placed (gone a step,
+// found again) is set against its latest earlier pose: moved or unchanged, not appeared. A new object
+// appeared only where the previous scan saw at least `StepParams::seen_fraction` of its floor footprint;
+// elsewhere it is `seen`. Positions are the object frame's origin (the x-z centroid of the object's points in
 // the scan that first showed it), yaws are relative to the object's orientation then.
 struct ObjectChange {
   std::int32_t uid = 0;
   std::int32_t class_id = 0;
   ChangeKind kind = ChangeKind::kUnchanged;
   double distance = 0.0;   // metres on the floor between the previous and the new pose (moved, unchanged)
+  double seen_before = 1.0;  // appeared, seen: share of its floor footprint the previous scan saw (1 without one)
   double yaw_deg = 0.0;    // degrees of rotation about +Y, in (-180, 180] (moved, unchanged)
   std::optional<FloorPlace> from;  // the previous pose (moved, unchanged, disappeared); absent in old records
-  std::optional<FloorPlace> to;    // the new pose (moved, unchanged, appeared); absent in old records
+  std::optional<FloorPlace> to;    // the new pose (moved, unchanged, appeared, seen); absent in old records
 };
 
 struct StageTime {

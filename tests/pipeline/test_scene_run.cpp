@@ -127,7 +127,7 @@ TEST(SceneRun, MovedObjectsAreListedFromWhereTheTruthHadThemToWhereItMovedThem) 
   for (const auto& step : report.steps) {
     const StepRecord& rec = s.run.steps.at(static_cast<std::size_t>(step.metrics.k - 1));
     for (const ObjectChange& c : rec.changes) {
-      EXPECT_EQ(c.from.has_value(), c.kind != ChangeKind::kAppeared) << "uid " << c.uid;
+      EXPECT_EQ(c.from.has_value(), c.kind != ChangeKind::kAppeared && c.kind != ChangeKind::kSeen) << "uid " << c.uid;
       EXPECT_EQ(c.to.has_value(), c.kind != ChangeKind::kDisappeared) << "uid " << c.uid;
       if (c.from && c.to) {
         EXPECT_NEAR(std::hypot(c.to->x - c.from->x, c.to->z - c.from->z), c.distance, 1e-9);

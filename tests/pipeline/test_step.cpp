@@ -1,9 +1,13 @@
 // One inductive step (pipeline::runStep) on a still tiny room scanned again (nothing moved; another path,
 // other noise): an object the previous scan did not show, kept where it was, keeps its pose exactly (the
-// fusion refines only the poses of objects that moved), so its yaw cannot drift into a reported turn.
+// fusion refines only the poses of objects that moved), so its yaw cannot drift into a reported turn; and an
+// object the model does not know is reported appeared where the previous scan showed the floor it stands
+// on, and seen where the previous scan did not look.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 
 #include "engine/io/ply.h"
 #include "engine/pipeline/scene_run.h"
@@ -44,6 +48,55 @@ TEST(Step, AnObjectThePreviousScanDidNotShowKeepsItsPoseExactly) {
     EXPECT_TRUE(after->pose.isApprox(before->pose, 1e-12)) << "uid " << uid << " moved by " << after->pose.distanceTo(before->pose)
                                                            << " m, turned by " << after->pose.rotationAngleTo(before->pose) << " rad";
   }
+}
+
+TEST(Step, ANewObjectAppearedOnlyWhereThePreviousScanLooked) {
+  const std::filesystem::path root = fixtures::freshDir("step_seen_or_appeared");
+  synth::writeDataset({.out = root, .preset = synth::Preset::kTiny, .seed = 1, .scenes = 1, .steps = 2, .still = true});
+  const store::Dataset ds = store::openDataset(root);
+  const PointCloud first = io::readPointCloud(ds.scenes.at(0).steps.at(0).ply.string(), {.require_labels = true});
+  const PointCloud again = io::readPointCloud(ds.scenes.at(0).steps.at(1).ply.string());
+  TemporalModel model = store::initModel(first, "step0").model;
+  // The largest dynamic object, taken out of the model: at this step it is an object the model never had.
+  std::int32_t uid = -1;
+  std::size_t most = 0;
+  for (const ObjectModel& o : model.objects)
+    if (!model.isStatic(o) && o.geometry.size() > most) most = o.geometry.size(), uid = o.uid;
+  ASSERT_GE(most, 400u);
+  std::erase_if(model.objects, [&](const ObjectModel& o) { return o.uid == uid; });
+  for (Arrangement& a : model.arrangements) std::erase_if(a.placements, [&](const Placement& p) { return p.uid == uid; });
+  // Its floor footprint, grown by 10 cm.
+  Aabb box;
+  for (std::size_t i = 0; i < first.size(); ++i)
+    if (first.instance_id[i] == uid) box.extend(first.positions[i]);
+  box.min -= Vec3f(0.1f, 0.f, 0.1f);
+  box.max += Vec3f(0.1f, 0.f, 0.1f);
+  const auto inFootprint = [&](const Vec3f& p) { return p.x() >= box.min.x() && p.x() <= box.max.x() && p.z() >= box.min.z() && p.z() <= box.max.z(); };
+  StepParams params;
+  params.arrange.iterations = 2000;
+  // The kind the step reports for the new object its points become (the object holding most of them).
+  const auto newObjectKind = [&](bool previous_saw_the_floor) {
+    std::vector<std::uint32_t> keep;
+    for (std::uint32_t i = 0; i < first.size(); ++i)
+      if (first.instance_id[i] != uid && (previous_saw_the_floor || !inFootprint(first.positions[i]))) keep.push_back(i);
+    const PointCloud previous = subset(first, keep);
+    StepInput in{.model = &model, .scan = &again, .previous_scan = &previous, .scan_name = "again"};
+    const StepResult r = runStepOnDistinctPoints(in, nullptr, params);
+    std::map<std::int32_t, std::size_t> votes;
+    for (std::size_t i = 0; i < again.size(); ++i)
+      if (again.instance_id[i] == uid && r.segmented.instance_id[i] != kNoInstance) ++votes[r.segmented.instance_id[i]];
+    const auto best = std::max_element(votes.begin(), votes.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+    EXPECT_NE(best, votes.end()) << "the new object's points are unlabelled";
+    if (best == votes.end()) return ChangeKind::kUnchanged;
+    const auto c = std::find_if(r.changes.begin(), r.changes.end(), [&](const ObjectChange& ch) { return ch.uid == best->first; });
+    EXPECT_NE(c, r.changes.end()) << "uid " << best->first << " is not in the change report";
+    if (c == r.changes.end()) return ChangeKind::kUnchanged;
+    EXPECT_FALSE(c->from.has_value());
+    EXPECT_TRUE(c->to.has_value());
+    return c->kind;
+  };
+  EXPECT_EQ(changeKindName(newObjectKind(true)), "appeared");
+  EXPECT_EQ(changeKindName(newObjectKind(false)), "seen");
 }
 
 }  // namespace
