@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -13,13 +14,14 @@
 namespace rescan::arrange {
 
 RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
-                                  const ProposalSet& proposals, const RescueParams& params) {
+                                  const ProposalSet& proposals, const RescueParams& params, const Appearance* appearance) {
   const auto bad = [](const std::string& what) { throw InvalidArgument("rescuePoorPlacements: " + what); };
   if (!(params.poor_score >= 0.0 && params.poor_score <= 1.0)) bad("poor_score must be in [0, 1]");
   if (!(params.min_score >= 0.0 && params.min_score <= 1.0)) bad("min_score must be in [0, 1]");
   if (!(params.min_gain >= 0.0 && params.min_gain <= 1.0)) bad("min_gain must be in [0, 1]");
   if (!(params.max_overlap >= 0.0 && params.max_overlap <= 1.0)) bad("max_overlap must be in [0, 1]");
   if (!(params.contact >= 0.0) || !std::isfinite(params.contact)) bad("contact must be >= 0");
+  if (!(params.max_colour_off >= 0.0)) bad("max_colour_off must be >= 0");
   RescueResult res;
   res.arrangement = chosen;
   if (!params.enabled) return res;
@@ -53,6 +55,15 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
       bool occupied = false;
       for (const auto& ob : boxes) occupied = occupied || (ob.first != uid && boxOverlap(b, ob.second) > params.max_overlap);
       if (occupied) continue;
+      if (appearance && params.max_colour_off < 3.0) {  // RGB in [0, 1]: no distance reaches sqrt(3)
+        const auto ref = appearance->reference(uid);
+        const auto there = ref ? appearance->at(obj, pc.pose) : std::nullopt;
+        if (there && (*ref - *there).norm() > params.max_colour_off) {
+          log::debug("rescuePoorPlacements: uid ", uid, " not to a proposal scoring ", pc.score, ": another colour there (",
+                     (*ref - *there).norm(), " off)");
+          continue;
+        }
+      }
       bool boxed = false;
       for (auto& ob : boxes)
         if (ob.first == uid) {

@@ -3,10 +3,12 @@
 // "Rescue"): an object of the model placed with a score below `poor_score`, or left out (of this arrangement,
 // or of the previous one: gone at an earlier step and seen again), takes
 // its own best proposal instead when that scores above `min_score`, at least `min_gain` above the chosen
-// pose, and no other placed dynamic object occupies it (posed boxes overlapping by more than `max_overlap`).
+// pose, no other placed dynamic object occupies it (posed boxes overlapping by more than `max_overlap`), and,
+// with colour evidence, the scan there shows the object's colour.
 #include <cstdint>
 #include <vector>
 
+#include "engine/arrange/appearance.h"
 #include "engine/core/model.h"
 #include "engine/core/proposal.h"
 
@@ -20,6 +22,13 @@ struct RescueParams {
   double max_overlap = 0.25;    // fraction of the smaller posed bounding box (shrunk by `contact` per side);
                                 //   1: no occupancy check (the intersection idea off, as its ablation row)
   double contact = 0.02;        // metres: boxes that merely touch (a lamp on a night stand) do not overlap
+  // With an Appearance: a proposal whose scan points' mean colour is further than this from the object's
+  // reference colour (mean RGB in [0, 1], Euclidean) is another object, however well the shape fits (a
+  // bag on a box's side, a whiteboard-sized patch of clutter). A rescan's colour balance moves a colour by
+  // a few hundredths and two paints of a kind differ by less than colour_noise (0.08, lookalikes.h); on
+  // cluttered rooms 17 of the 18 rescues beyond 0.2 took the wrong object, 28 of the 33 within 0.06 the
+  // right one. 3 or more: off.
+  double max_colour_off = 0.20;
 };
 
 struct RescueDecision {
@@ -36,9 +45,10 @@ struct RescueResult {
 };
 
 // `previous`: A_{i-1}; `chosen`: the arrangement's A_i; `proposals`: the step's proposal set (scores as the
-// placements'). Objects are looked at in uid order, each against the placements as they are by then.
+// placements'); `appearance`: colour evidence (optional). Objects are looked at in uid order, each against the placements as they are by then.
 // Throws InvalidArgument for uids the model lacks or bad parameters.
 RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
-                                  const ProposalSet& proposals, const RescueParams& params = {});
+                                  const ProposalSet& proposals, const RescueParams& params = {},
+                                  const Appearance* appearance = nullptr);
 
 }  // namespace rescan::arrange

@@ -312,13 +312,14 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     arranged.arrangement = std::move(stayed.arrangement);
     out.stayed = std::move(stayed.kept);
   }
+  // Colour evidence of identity for the rescue and lookalike passes (engine/arrange/appearance.h).
+  const arrange::Appearance appearance(scan, previous_scan, {}, &model);
   if (params.rescue.enabled) {
-    arrange::RescueResult rescued = arrange::rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue);
+    arrange::RescueResult rescued = arrange::rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue, &appearance);
     arranged.arrangement = std::move(rescued.arrangement);
     out.rescued = std::move(rescued.rescued);
   }
   if (params.lookalike.enabled) {
-    const arrange::Appearance appearance(scan, previous_scan, {}, &model);
     arrange::LookalikeResult matched =
         arrange::assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike, &appearance);
     arranged.arrangement = std::move(matched.arrangement);

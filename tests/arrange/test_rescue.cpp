@@ -93,6 +93,46 @@ TEST(Rescue, APlaceAnotherObjectOccupiesIsNotTaken) {
   EXPECT_TRUE(r2.arrangement.find(kChair)->pose.isApprox(c.f.previous.find(kChair)->pose));
 }
 
+// With colour evidence: the red chair's best proposal lands on a blue thing of its shape, which is another
+// object however well it fits; the next proposal, where the scan shows red, is taken instead. Without the
+// evidence, or with the test off, the best proposal is.
+TEST(Rescue, AProposalWhereTheScanShowsAnotherColourIsNotTaken) {
+  const RescueCase c;
+  const Rgb red{200, 40, 40}, blue{40, 60, 190};
+  const auto add = [](PointCloud& cloud, const PointCloud& g, const Pose& pose, Rgb colour, std::int32_t uid) {
+    const PointCloud at = transformed(g, pose);
+    for (std::size_t i = 0; i < at.size(); ++i) {
+      cloud.positions.push_back(at.positions[i]);
+      cloud.normals.push_back(at.normals[i]);
+      cloud.colors.push_back(colour);
+      cloud.class_id.push_back(5);
+      cloud.instance_id.push_back(uid);
+    }
+  };
+  const PointCloud& chair = c.f.model.find(kChair)->geometry;
+  const Pose elsewhere = c.proposals.objects[1].candidates[1].pose;
+  PointCloud before, now;
+  add(before, chair, c.f.previous.find(kChair)->pose, red, kChair);
+  add(now, chair, c.chair_new, blue, kNoInstance);
+  add(now, chair, elsewhere, red, kNoInstance);
+  const Appearance appearance(now, &before);
+
+  const RescueResult r = rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, {}, &appearance);
+  ASSERT_EQ(r.rescued.size(), 1u);
+  EXPECT_TRUE(r.arrangement.find(kChair)->pose.isApprox(elsewhere));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(kChair)->score, 0.7);
+
+  EXPECT_TRUE(rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals).arrangement.find(kChair)->pose.isApprox(c.chair_new));
+  RescueParams off;
+  off.max_colour_off = 3.0;
+  EXPECT_TRUE(rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, off, &appearance)
+                  .arrangement.find(kChair)
+                  ->pose.isApprox(c.chair_new));
+  RescueParams bad;
+  bad.max_colour_off = -0.1;
+  EXPECT_THROW(rescuePoorPlacements(c.f.model, c.f.previous, c.chosen, c.proposals, bad, &appearance), InvalidArgument);
+}
+
 TEST(Rescue, WellExplainedPlacementsAndWeakProposalsAreLeftAlone) {
   RescueCase c;
   c.chosen.placements[3].score = 0.85;  // the chair is where the scan shows it
