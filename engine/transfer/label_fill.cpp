@@ -52,6 +52,17 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
     const ObjectModel* o = model.find(uid);
     return o && model.isStatic(*o);
   };
+  // Static furniture (a cabinet, a bookshelf: every side of its model's bounds at least
+  // grow_static_min_extent) grows like a dynamic object; walls, floor and flat things on them do not.
+  std::unordered_map<std::int32_t, bool> grows_of;  // by placed uid
+  for (const auto& [uid, o] : placed) {
+    bool g = !model.isStatic(*o);
+    if (!g && p.grow_static_min_extent > 0.f && !o->geometry.empty()) {
+      const Aabb b = boundsOf(o->geometry.positions);
+      g = ((b.max - b.min).array() >= p.grow_static_min_extent).all();
+    }
+    grows_of[uid] = g;
+  }
   const std::vector<std::int32_t> before = instance;
 
   if (p.static_fill && !is_static.empty()) {
@@ -91,7 +102,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
     std::vector<Vec3f> dyn_pts;
     std::vector<std::int32_t> dyn_lab;
     for (std::size_t i = 0; i < n; ++i)
-      if (before[i] != kNoInstance && !isStaticUid(before[i]) && placed.count(before[i])) {
+      if (const auto g = before[i] != kNoInstance ? grows_of.find(before[i]) : grows_of.end(); g != grows_of.end() && g->second) {
         dyn_pts.push_back(scan.positions[i]);
         dyn_lab.push_back(before[i]);
       }
@@ -116,7 +127,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
       std::unordered_map<std::int32_t, Aabb> box_of;
       std::unordered_map<std::int32_t, Pose> inverse_of;  // scan frame -> object frame
       for (const auto& [uid, o] : placed)
-        if (!model.isStatic(*o)) {
+        if (grows_of.at(uid)) {
           box_of[uid] = boundsOf(o->geometry.positions);
           inverse_of[uid] = pose_of[uid].inverse();
         }

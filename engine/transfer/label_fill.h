@@ -4,6 +4,7 @@
 //   static fill: a point the static-structure pass found to be floor, wall or ceiling takes the label of the
 //     nearest point labelled with a static object, within `static_radius`.
 //   growth: a connected piece of unlabelled, non-static points that touches exactly one placed dynamic object
+//     (or static furniture: see grow_static_min_extent)
 //     and lies mostly inside its posed bounding box (grown by `grow_margin`, and by `grow_below` downwards),
 //     or that with the object's posed model is no larger than the largest model of its class, takes its label.
 // Deterministic: every decision reads the labels as they were before the pass.
@@ -32,6 +33,10 @@ struct FillParams {
   // 0 or less: the box test only.
   float grow_class_slack = 0.10f;   // metres
   std::size_t grow_max_points = 50000;  // larger pieces are left alone (not a missing part of one object)
+  // A static object grows too when every side of its model's bounds reaches this (a cabinet or a
+  // bookshelf, whose far side a new viewpoint shows; a wall, the floor, a picture or a window on a wall is
+  // thinner, and the static fill covers planes). 0: static objects never grow.
+  float grow_static_min_extent = 0.10f;  // metres
 };
 
 struct FillResult {

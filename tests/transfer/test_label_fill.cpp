@@ -88,6 +88,38 @@ TEST(LabelFill, GrowthNeedsTheBox) {
   EXPECT_EQ(r.static_filled, 0u);  // no static mask given
 }
 
+// Static furniture (a cabinet: static, and no side of its model thinner than grow_static_min_extent) grows
+// like a dynamic object: the sides a new viewpoint shows join it. The floor, flat, never grows.
+TEST(LabelFill, StaticFurnitureGrowsToo) {
+  Scene s = scene();
+  s.model.objects[1].class_id = 3;  // cabinet
+  ASSERT_TRUE(s.model.isStatic(s.model.objects[1]));
+  const std::size_t floor_n = 80 * 80;
+  const auto knownLabelled = [&](const std::vector<std::int32_t>& labels) {
+    std::size_t n = 0;
+    for (std::size_t i = floor_n; i < s.scan.size(); ++i) n += s.scan.positions[i].x() > 0.f && labels[i] == 5;
+    return n;
+  };
+  std::vector<std::int32_t> labels = s.labels;
+  const FillResult r = fillLabels(s.scan, s.is_static, s.model, s.arrangement, labels);
+  EXPECT_EQ(r.pieces_grown, 1u);
+  std::size_t known_total = 0, unknown_labelled = 0;
+  for (std::size_t i = floor_n; i < s.scan.size(); ++i) {
+    known_total += s.scan.positions[i].x() > 0.f;
+    unknown_labelled += s.scan.positions[i].x() < 0.f && labels[i] != kNoInstance;
+  }
+  EXPECT_EQ(knownLabelled(labels), known_total);
+  EXPECT_EQ(unknown_labelled, 0u);
+  // Off, or a cabinet thinner than the extent asked for: its sides stay unlabelled.
+  for (const float extent : {0.f, 0.7f}) {
+    FillParams p;
+    p.grow_static_min_extent = extent;
+    labels = s.labels;
+    EXPECT_EQ(fillLabels(s.scan, s.is_static, s.model, s.arrangement, labels, p).pieces_grown, 0u) << extent;
+    EXPECT_EQ(knownLabelled(labels), knownLabelled(s.labels)) << extent;
+  }
+}
+
 TEST(LabelFill, RejectsMismatchedSizes) {
   Scene s = scene();
   std::vector<std::int32_t> short_labels(3, kNoInstance);
