@@ -67,4 +67,17 @@ inline Arrangement chosenWithBooksAtOldPlace(const Fixture& f, bool books_placed
 
 inline double yawBetween(const Pose& a, const Pose& b) { return std::abs(arrange::yawDelta(a, b)); }
 
+// Appends `g` at `pose` to `c` in one colour, every point of class `class_id` and instance `uid` (the
+// scans of the colour tests: a previous segmented scan, or a new one with uid kNoInstance).
+inline void addPainted(PointCloud& c, const PointCloud& g, const Pose& pose, Rgb colour, std::int32_t class_id, std::int32_t uid) {
+  const PointCloud at = transformed(g, pose);
+  for (std::size_t i = 0; i < at.size(); ++i) {
+    c.positions.push_back(at.positions[i]);
+    c.normals.push_back(at.normals[i]);
+    c.colors.push_back(colour);
+    c.class_id.push_back(class_id);
+    c.instance_id.push_back(uid);
+  }
+}
+
 }  // namespace rescan::passes_fixtures

@@ -248,14 +248,7 @@ struct SwapCase {
     for (const std::int32_t uid : {20, 21})
       proposals.objects.push_back({.uid = uid, .class_id = 32, .candidates = {{P, 0.9, uid == 20}, {Q, 0.9, uid == 21}}});
     const auto add = [](PointCloud& c, const PointCloud& g, const Pose& pose, Rgb colour, std::int32_t uid) {
-      const PointCloud posed = transformed(g, pose);
-      for (std::size_t i = 0; i < posed.size(); ++i) {
-        c.positions.push_back(posed.positions[i]);
-        c.normals.push_back(posed.normals[i]);
-        c.colors.push_back(colour);
-        c.class_id.push_back(32);
-        c.instance_id.push_back(uid);
-      }
+      addPainted(c, g, pose, colour, 32, uid);
     };
     add(before, stand, P, kRed, 20);
     add(before, stand, Q, kBlue, 21);

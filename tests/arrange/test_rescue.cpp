@@ -100,14 +100,7 @@ TEST(Rescue, AProposalWhereTheScanShowsAnotherColourIsNotTaken) {
   const RescueCase c;
   const Rgb red{200, 40, 40}, blue{40, 60, 190};
   const auto add = [](PointCloud& cloud, const PointCloud& g, const Pose& pose, Rgb colour, std::int32_t uid) {
-    const PointCloud at = transformed(g, pose);
-    for (std::size_t i = 0; i < at.size(); ++i) {
-      cloud.positions.push_back(at.positions[i]);
-      cloud.normals.push_back(at.normals[i]);
-      cloud.colors.push_back(colour);
-      cloud.class_id.push_back(5);
-      cloud.instance_id.push_back(uid);
-    }
+    addPainted(cloud, g, pose, colour, 5, uid);
   };
   const PointCloud& chair = c.f.model.find(kChair)->geometry;
   const Pose elsewhere = c.proposals.objects[1].candidates[1].pose;

@@ -19,12 +19,20 @@
 namespace rescan::pipeline {
 namespace {
 
-TEST(Step, AnObjectThePreviousScanDidNotShowKeepsItsPoseExactly) {
-  const std::filesystem::path root = fixtures::freshDir("step_unseen_before");
+// The still tiny room of seed 1, scanned twice: the labelled first scan and the second.
+struct StillScans {
+  PointCloud first, again;
+};
+StillScans stillScans(const char* tag) {
+  const std::filesystem::path root = fixtures::freshDir(tag);
   synth::writeDataset({.out = root, .preset = synth::Preset::kTiny, .seed = 1, .scenes = 1, .steps = 2, .still = true});
   const store::Dataset ds = store::openDataset(root);
-  const PointCloud first = io::readPointCloud(ds.scenes.at(0).steps.at(0).ply.string(), {.require_labels = true});
-  const PointCloud again = io::readPointCloud(ds.scenes.at(0).steps.at(1).ply.string());
+  return {io::readPointCloud(ds.scenes.at(0).steps.at(0).ply.string(), {.require_labels = true}),
+          io::readPointCloud(ds.scenes.at(0).steps.at(1).ply.string())};
+}
+
+TEST(Step, AnObjectThePreviousScanDidNotShowKeepsItsPoseExactly) {
+  const auto [first, again] = stillScans("step_unseen_before");
   const TemporalModel model = store::initModel(first, "step0").model;
   // The dynamic objects of the first scan; the previous scan given to the step lacks every point of each in
   // turn (as a scan that did not see it).
@@ -51,11 +59,7 @@ TEST(Step, AnObjectThePreviousScanDidNotShowKeepsItsPoseExactly) {
 }
 
 TEST(Step, ANewObjectAppearedOnlyWhereThePreviousScanLooked) {
-  const std::filesystem::path root = fixtures::freshDir("step_seen_or_appeared");
-  synth::writeDataset({.out = root, .preset = synth::Preset::kTiny, .seed = 1, .scenes = 1, .steps = 2, .still = true});
-  const store::Dataset ds = store::openDataset(root);
-  const PointCloud first = io::readPointCloud(ds.scenes.at(0).steps.at(0).ply.string(), {.require_labels = true});
-  const PointCloud again = io::readPointCloud(ds.scenes.at(0).steps.at(1).ply.string());
+  const auto [first, again] = stillScans("step_seen_or_appeared");
   TemporalModel model = store::initModel(first, "step0").model;
   // The largest dynamic object, taken out of the model: at this step it is an object the model never had.
   std::int32_t uid = -1;
