@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <unordered_map>
 
 #include "engine/core/error.h"
@@ -124,17 +125,30 @@ TransferSource transferSource(const TemporalModel& model, const Arrangement& pre
   return src;
 }
 
-// The share of the floor cells (`cell` metres) holding a point of `segmented` labelled `uid` that also hold a
-// point of `before`; 1 when `uid` has no point.
-double footprintSeenBefore(const PointCloud& segmented, std::int32_t uid, const std::vector<std::uint64_t>& before_cells, double cell) {
-  std::vector<std::uint64_t> cells;
-  for (std::size_t i = 0; i < segmented.size(); ++i)
-    if (segmented.instance_id[i] == uid) cells.push_back(points::floorCell(segmented.positions[i], cell));
+// The floor cells (`cell` metres) holding one of `points`, sorted and unique.
+std::vector<std::uint64_t> floorCells(std::span<const Vec3f> points, double cell) {
+  std::vector<std::uint64_t> cells(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) cells[i] = points::floorCell(points[i], cell);
   std::sort(cells.begin(), cells.end());
   cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-  if (cells.empty()) return 1.0;
-  const auto seen = std::count_if(cells.begin(), cells.end(), [&](std::uint64_t c) { return std::binary_search(before_cells.begin(), before_cells.end(), c); });
-  return static_cast<double>(seen) / static_cast<double>(cells.size());
+  return cells;
+}
+
+// Per uid of `uids`: the share of the floor cells holding a point of `segmented` labelled with it that also
+// hold a point of `before` (sorted cells); 1 for a uid without points. One pass over the scan.
+std::unordered_map<std::int32_t, double> footprintsSeenBefore(const PointCloud& segmented, const std::vector<std::int32_t>& uids,
+                                                              const std::vector<std::uint64_t>& before_cells, double cell) {
+  std::unordered_map<std::int32_t, std::vector<Vec3f>> points_of;
+  for (const std::int32_t uid : uids) points_of[uid];
+  for (std::size_t i = 0; i < segmented.size(); ++i)
+    if (const auto it = points_of.find(segmented.instance_id[i]); it != points_of.end()) it->second.push_back(segmented.positions[i]);
+  std::unordered_map<std::int32_t, double> out;
+  for (const auto& [uid, pts] : points_of) {
+    const std::vector<std::uint64_t> cells = floorCells(pts, cell);
+    const auto seen = std::count_if(cells.begin(), cells.end(), [&](std::uint64_t c) { return std::binary_search(before_cells.begin(), before_cells.end(), c); });
+    out[uid] = cells.empty() ? 1.0 : static_cast<double>(seen) / static_cast<double>(cells.size());
+  }
+  return out;
 }
 
 // `segmented` (the new scan's final labels) and `previous_scan`, both in the model's frame, tell appeared from
@@ -177,26 +191,28 @@ std::vector<ObjectChange> changesBetween(const TemporalModel& before_model, cons
         if (const Placement* p = arr.find(uid)) found = p, at = arr.step;
     return found;
   };
-  std::vector<std::uint64_t> before_cells;
-  const bool tell_seen = segmented && previous_scan && params.seen_fraction > 0.0 && segmented->hasInstances();
-  if (tell_seen) {
-    before_cells.reserve(previous_scan->size());
-    for (const Vec3f& p : previous_scan->positions) before_cells.push_back(points::floorCell(p, params.seen_cell));
-    std::sort(before_cells.begin(), before_cells.end());
-    before_cells.erase(std::unique(before_cells.begin(), before_cells.end()), before_cells.end());
-  }
+  std::vector<ObjectChange> fresh;  // objects no arrangement placed before
   for (const Placement& a : after.placements) {
     std::int32_t cls = 0;
     if (before.find(a.uid) || !dynamicClass(after_model, a.uid, cls)) continue;
     ObjectChange c{.uid = a.uid, .class_id = cls, .kind = ChangeKind::kAppeared, .to = FloorPlace::of(a.pose)};
     if (const Placement* b = earlier(a.uid)) {
       between(c, *b, a);
-    } else if (tell_seen) {
-      c.seen_before = footprintSeenBefore(*segmented, a.uid, before_cells, params.seen_cell);
+      out.push_back(c);
+    } else {
+      fresh.push_back(c);
+    }
+  }
+  if (!fresh.empty() && segmented && previous_scan && params.seen_fraction > 0.0 && segmented->hasInstances()) {
+    std::vector<std::int32_t> uids;
+    for (const ObjectChange& c : fresh) uids.push_back(c.uid);
+    const auto seen = footprintsSeenBefore(*segmented, uids, floorCells(previous_scan->positions, params.seen_cell), params.seen_cell);
+    for (ObjectChange& c : fresh) {
+      c.seen_before = seen.at(c.uid);
       if (c.seen_before < params.seen_fraction) c.kind = ChangeKind::kSeen;
     }
-    out.push_back(c);
   }
+  out.insert(out.end(), fresh.begin(), fresh.end());
   std::sort(out.begin(), out.end(), [](const ObjectChange& x, const ObjectChange& y) { return x.uid < y.uid; });
   return out;
 }
