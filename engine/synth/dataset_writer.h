@@ -31,7 +31,9 @@ int presetSteps(Preset preset, int index);
 SceneParams presetSceneParams(Preset preset, int index);
 ScanParams presetScanParams(Preset preset);
 // The preset's scan parameters with `spacing` (metres, > 0) instead of its own; for a finer spacing than
-// the preset's the fusion voxel shrinks to at most 0.7 x spacing, so the fused cloud stays denser.
+// the preset's the fusion voxel shrinks to at most 0.7 x spacing, so the fused cloud stays denser. The
+// point budget of the scan variation (points_min, points_max) scales with the density, (preset spacing /
+// spacing) squared, so that the same room at another spacing is walked and cut the same way.
 ScanParams scanParamsWithSpacing(Preset preset, float spacing);
 
 // How the scans are laid out on disk. kRescan: the Rescan dataset's layout with truth.json (README

@@ -407,14 +407,17 @@ ScanResult scanMesh(const TriangleMesh& mesh, std::span<const Pose> path, const 
 namespace {
 
 // Leaves out the points of a region: a wedge around a point near the middle of the room, or a disc around
-// a random point; its size is the quantile of the points' key that leaves out exactly `missing`.
+// a random point of the floor plan; its size is the quantile of the points' key that leaves out exactly
+// `missing`. Both places are drawn in the room's bounds, never as a point index, so that the same room
+// scanned at another spacing misses the same region.
 void missRegion(PointCloud& cloud, double missing, bool wedge, double angle0, Rng& rng) {
   const std::size_t n = cloud.size();
   const Aabb box = boundsOf(cloud.positions);
   const Vec3f mid = box.center();
   const Vec3f apex(static_cast<float>(mid.x() + rng.uniform(-0.25, 0.25) * box.size().x()), 0.f,
                    static_cast<float>(mid.z() + rng.uniform(-0.25, 0.25) * box.size().z()));
-  const Vec3f centre = cloud.positions[rng.index(n)];
+  const Vec3f centre(static_cast<float>(box.min.x() + rng.uniform() * box.size().x()), 0.f,
+                     static_cast<float>(box.min.z() + rng.uniform() * box.size().z()));
   std::vector<double> key(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3f& p = cloud.positions[i];
@@ -451,12 +454,17 @@ void unannotatePatches(PointCloud& cloud, const ScanVariationParams& v, std::uin
     if (cloud.class_id[i] == 1 || cloud.class_id[i] == 2) structure.push_back(static_cast<std::uint32_t>(i));
   }
   auto need = static_cast<std::ptrdiff_t>(std::llround(target * static_cast<double>(n))) - static_cast<std::ptrdiff_t>(have);
+  Aabb structure_box;
+  for (const std::uint32_t i : structure) structure_box.extend(cloud.positions[i]);
   std::vector<double> d2(structure.size());
   while (need > 0 && !structure.empty()) {
     // a patch of 0.4-1.2 % of the scan (a few square metres at mesh-vertex density), the last one smaller
     const auto size = std::min<std::ptrdiff_t>(
         {need, static_cast<std::ptrdiff_t>(structure.size()), std::max<std::ptrdiff_t>(1, static_cast<std::ptrdiff_t>(rng.uniform(0.004, 0.012) * static_cast<double>(n)))});
-    const Vec3f c = cloud.positions[structure[rng.index(structure.size())]];
+    // around a random place in the structure's bounds (not a random point: the same room at another
+    // spacing loses the same patches)
+    const Vec3f c = structure_box.min + Vec3f(static_cast<float>(rng.uniform()), static_cast<float>(rng.uniform()),
+                                              static_cast<float>(rng.uniform())).cwiseProduct(structure_box.size());
     std::vector<std::size_t> order(structure.size());
     for (std::size_t j = 0; j < structure.size(); ++j) {
       order[j] = j;

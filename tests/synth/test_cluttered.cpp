@@ -234,6 +234,61 @@ TEST(Cluttered, RescansKeepTheirPointsInABandAndAFixedUnannotatedShare) {
   EXPECT_THROW(varyScan(first, v, 1, 1), InvalidArgument);  // min > max
 }
 
+// The floor of a 5 m room, `per_side` points a side, in a scrambled order (a fused cloud has no grid order).
+PointCloud scrambledFloor(int per_side) {
+  const std::size_t n = static_cast<std::size_t>(per_side) * static_cast<std::size_t>(per_side);
+  PointCloud c;
+  for (std::size_t j = 0; j < n; ++j) {
+    const std::size_t i = (j * 7919) % n;  // 7919 is prime, coprime with both sizes
+    const float step = 5.f / static_cast<float>(per_side);
+    c.positions.emplace_back(step * static_cast<float>(i / static_cast<std::size_t>(per_side)), 0.f,
+                             step * static_cast<float>(i % static_cast<std::size_t>(per_side)));
+    c.class_id.push_back(2);
+    c.instance_id.push_back(0);
+  }
+  return c;
+}
+
+TEST(Cluttered, TheSameRoomAtAnotherSpacingMissesAndUnannotatesTheSamePlaces) {
+  ScanVariationParams v;
+  v.missing_min = 0.05f;
+  v.missing_max = 0.15f;
+  v.unannotated_min = 0.042f;
+  v.unannotated_max = 0.048f;
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    PointCloud coarse = scrambledFloor(100), fine = scrambledFloor(200);  // 5 cm and 2.5 cm apart
+    varyScan(coarse, v, 1, seed);
+    varyScan(fine, v, 1, seed);
+    // what became of each 5 cm cell: missing (absent), unannotated (class 0) or as it was
+    const auto states = [](const PointCloud& c, int per_side) {
+      std::vector<int> state(100 * 100, 0);
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const int x = static_cast<int>(std::lround(c.positions[i].x() * static_cast<float>(per_side) / 5.f));
+        const int z = static_cast<int>(std::lround(c.positions[i].z() * static_cast<float>(per_side) / 5.f));
+        if (per_side == 200 && (x % 2 || z % 2)) continue;  // the fine points on the coarse grid
+        const int scale = per_side / 100;
+        state[static_cast<std::size_t>(x / scale * 100 + z / scale)] = c.class_id[i] == 0 ? 2 : 1;
+      }
+      return state;
+    };
+    const std::vector<int> a = states(coarse, 100), b = states(fine, 200);
+    std::size_t agree = 0, missing = 0, unannotated = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      agree += a[i] == b[i];
+      missing += a[i] == 0;
+      unannotated += a[i] == 2;
+    }
+    EXPECT_GE(missing, 400u) << "seed " << seed;  // the rescan misses at least 5 %
+    EXPECT_GE(unannotated, 300u) << "seed " << seed;
+    EXPECT_GE(static_cast<double>(agree) / static_cast<double>(a.size()), 0.97) << "seed " << seed;
+  }
+  // the preset's point budget follows the density
+  const ScanParams preset = presetScanParams(Preset::kCluttered);
+  const ScanParams half = scanParamsWithSpacing(Preset::kCluttered, preset.spacing / 2.f);
+  EXPECT_EQ(half.variation.points_min, 4 * preset.variation.points_min);
+  EXPECT_EQ(half.variation.points_max, 4 * preset.variation.points_max);
+}
+
 TEST(Cluttered, DatasetOptionsAreChecked) {
   DatasetParams p;
   p.out = fixtures::freshDir();
