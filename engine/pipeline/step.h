@@ -102,6 +102,11 @@ struct StepParams {
   // (The smoothing graph's search grid also becomes 3 s, SmoothParams::index_cell: speed only, the graph is
   // the same.)
   double link_spacings = 2.0;
+  // The minimum and maximum point counts of scan pieces (a new object's min_new_points, the pieces
+  // re-identified or stacked, the static fill's planes, the label fill's largest piece, a vanished object's
+  // points, a fused segment) are given for scans count_spacing metres apart; at spacing s each becomes
+  // count x (count_spacing / s)^2, the same surface area. 0: as given.
+  double count_spacing = 0.025;
 };
 
 struct StepInput {

@@ -2,13 +2,16 @@
 // other noise): an object the previous scan did not show, kept where it was, keeps its pose exactly (the
 // fusion refines only the poses of objects that moved), so its yaw cannot drift into a reported turn; and an
 // object the model does not know is reported appeared where the previous scan showed the floor it stands
-// on, and seen where the previous scan did not look.
+// on, and seen where the previous scan did not look. A piece of clutter is judged by its surface area, not
+// its point count: the same piece at 1 cm and at 2.5 cm spacing is too small for a new object at both.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <map>
+#include <set>
 
+#include "engine/core/error.h"
 #include "engine/io/ply.h"
 #include "engine/pipeline/scene_run.h"
 #include "engine/store/dataset.h"
@@ -101,6 +104,44 @@ TEST(Step, ANewObjectAppearedOnlyWhereThePreviousScanLooked) {
   };
   EXPECT_EQ(changeKindName(newObjectKind(true)), "appeared");
   EXPECT_EQ(changeKindName(newObjectKind(false)), "seen");
+}
+
+// A 3 m square floor (class 2, instance 4) with a table (class 7, instance 5), every `spacing` metres; with
+// `clutter` (metres, the sides of a box: x, height, z) also an unannotated box beside the table.
+PointCloud tableRoom(float spacing, const Vec3f& clutter = Vec3f::Zero()) {
+  PointCloud room = fixtures::floorGrid(1.5f, spacing);
+  room.class_id.assign(room.size(), 2);
+  room.instance_id.assign(room.size(), 4);
+  room = concatenate(room, fixtures::boxSurface({-0.6f, 0.f, -0.4f}, {0.4f, 0.7f, 0.4f}, spacing, 7, 5));
+  if (clutter.minCoeff() > 0.f)
+    room = concatenate(room, fixtures::boxSurface({0.6f, 0.f, 0.6f}, Vec3f(0.6f, 0.f, 0.6f) + clutter, spacing, 0, kNoInstance));
+  return room;
+}
+
+TEST(Step, ASmallPieceOfClutterIsNoNewObjectAtAnyDensity) {
+  // The uids the step gives the clutter's points that the model does not have (new objects).
+  const auto newUidsOnClutter = [](float spacing, const Vec3f& clutter) {
+    const PointCloud first = tableRoom(spacing);
+    const TemporalModel model = store::initModel(first, "step0").model;
+    const PointCloud again = tableRoom(spacing, clutter);
+    StepParams params;
+    params.arrange.iterations = 2000;
+    params.registration.enabled = false;  // no walls to register by; the scans share a frame
+    StepInput in{.model = &model, .scan = &again, .previous_scan = &first, .scan_name = "again"};
+    const StepResult r = runStep(in, nullptr, params);
+    std::set<std::int32_t> fresh;
+    for (std::size_t i = first.size(); i < again.size(); ++i)
+      if (r.segmented.instance_id[i] != kNoInstance && !model.find(r.segmented.instance_id[i])) fresh.insert(r.segmented.instance_id[i]);
+    return fresh.size();
+  };
+  // 0.12 m2 of surface: about 190 points at 2.5 cm, under the 300 a new object needs there, and 1150 at 1 cm
+  const Vec3f small(0.16f, 0.10f, 0.16f);
+  EXPECT_EQ(newUidsOnClutter(0.025f, small), 0u);
+  EXPECT_EQ(newUidsOnClutter(0.01f, small), 0u);
+  // 1 m2: a new object at both
+  const Vec3f large(0.5f, 0.3f, 0.4f);
+  EXPECT_EQ(newUidsOnClutter(0.025f, large), 1u);
+  EXPECT_EQ(newUidsOnClutter(0.01f, large), 1u);
 }
 
 }  // namespace
