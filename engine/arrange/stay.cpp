@@ -64,7 +64,7 @@ std::size_t cellsSeen(const PointCloud& cloud, const Aabb& box, double cell) {
 
 StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
                        const ProposalSet& proposals, const StayParams& params, const PointCloud* scan,
-                       const PointCloud* previous_scan) {
+                       const PointCloud* previous_scan, const Appearance* appearance) {
   const auto bad = [](const std::string& what) { throw InvalidArgument("keepStayers: " + what); };
   const auto unit = [](double v) { return v >= 0.0 && v <= 1.0; };
   if (!unit(params.min_score)) bad("min_score must be in [0, 1]");
@@ -84,6 +84,7 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       !(params.unseen_cell >= 0.01) || !std::isfinite(params.unseen_cell))
     bad("unseen_margin must be finite and >= 0, unseen_fraction, partly_seen_fraction and partly_seen_score in [0, 1], "
         "unseen_cell finite and >= 0.01");
+  if (!(params.max_colour_off >= 0.0)) bad("max_colour_off must be >= 0");
   StayResult res;
   res.arrangement = chosen;
   if (!params.enabled) return res;
@@ -207,13 +208,23 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       const ObjectModel& obj = objectOf(model, before.uid, "keepStayers");
       if (model.isStatic(obj) || obj.geometry.empty()) continue;
       const Placement* now_pl = res.arrangement.find(before.uid);
-      if (now_pl && (!samePose(now_pl->pose, before.pose) || now_pl->score >= before.score)) continue;
+      // Moved by the arrangement: considered only when its chosen place shows another colour.
+      const bool moved = now_pl && !samePose(now_pl->pose, before.pose);
+      double colour_off = 0.0;
+      if (moved) {
+        const auto ref = appearance && params.max_colour_off < 3.0 ? appearance->reference(before.uid) : std::nullopt;
+        const auto there = ref ? appearance->at(obj, now_pl->pose) : std::nullopt;
+        if (!there || (colour_off = (*ref - *there).norm()) <= params.max_colour_off) continue;
+      } else if (now_pl && now_pl->score >= before.score) {
+        continue;
+      }
       // Its column: what stood there, and what it stood on and hid, down to the floor (the model of an
       // object holds only what scans saw of it: a chair's seat and back, not its legs).
       Aabb grown = posedBox(obj, before.pose, -params.unseen_margin);
       grown.min.y() = std::numeric_limits<float>::lowest();
       const std::size_t now = cellsSeen(*scan, grown, params.unseen_cell), was = cellsSeen(*previous_scan, grown, params.unseen_cell);
       if (static_cast<double>(now) > params.unseen_fraction * static_cast<double>(was)) {
+        if (moved) continue;
         // Partly seen: what the scan shows of its place, the previous pose explains.
         const double seen = static_cast<double>(now) / static_cast<double>(was);  // was > 0 here
         const ObjectProposals* op = proposals.find(before.uid);
@@ -221,7 +232,7 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
         if (seen > params.partly_seen_fraction || score < params.partly_seen_score * seen || !settled(before)) continue;
       }
       const Aabb b = boxOf(obj, before.pose);
-      if (const std::int32_t occupant = occupantOf(before.uid, b); !now_pl && occupant >= 0) {
+      if (const std::int32_t occupant = occupantOf(before.uid, b); (!now_pl || moved) && occupant >= 0) {
         log::debug("keepStayers: uid ", before.uid, " unseen, but uid ", occupant, " moved to its previous place");
         continue;
       }
@@ -229,7 +240,11 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       res.kept.push_back({.uid = before.uid, .chosen = now_pl ? now_pl->pose : Pose::identity(), .chosen_score = now_pl ? now_pl->score : 0.0,
                           .history_score = before.score, .was_placed = now_pl != nullptr, .unseen = true, .cells_now = now,
                           .cells_before = was});
-      log::debug("keepStayers: uid ", before.uid, " unseen (", now, " footprint cells seen, ", was, " before): stays");
+      if (moved)
+        log::debug("keepStayers: uid ", before.uid, " unseen (", now, " footprint cells seen, ", was,
+                   " before), its chosen place shows another colour (", colour_off, " off): stays");
+      else
+        log::debug("keepStayers: uid ", before.uid, " unseen (", now, " footprint cells seen, ", was, " before): stays");
       place(res.arrangement, before.uid, before.pose, before.score);
     }
   std::sort(res.kept.begin(), res.kept.end(), [](const StayDecision& a, const StayDecision& b) { return a.uid < b.uid; });

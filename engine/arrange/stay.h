@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "engine/arrange/appearance.h"
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
 #include "engine/core/proposal.h"
@@ -70,6 +71,11 @@ struct StayParams {
   // previous one too (the model's arrangements). partly_seen_fraction at or below unseen_fraction: off.
   double partly_seen_fraction = 0.5;
   double partly_seen_score = 0.35;
+  // An object the arrangement moved whose previous place the scan did not see (as above, not even in part)
+  // stays there too when, with an Appearance given, the scan's colour at the chosen place is more than this
+  // from the object's own (mean RGB in [0, 1], as RescueParams::max_colour_off): it would take another
+  // object's points there on shape alone. 3 or more: off.
+  double max_colour_off = 0.20;
 };
 
 struct StayDecision {
@@ -90,10 +96,10 @@ struct StayResult {
 // `previous`: A_{i-1}; `chosen`: the arrangement's A_i; `proposals`: the step's proposal set, whose
 // from_history candidates carry the previous poses' scores. Objects are looked at in uid order, each against
 // the placements as they are by then. `scan` (the new scan, model frame) and `previous_scan` (the previous
-// segmented scan) are for the unseen rule, which is off when either is null. Throws InvalidArgument for uids
-// the model lacks or bad parameters.
+// segmented scan) are for the unseen rule, which is off when either is null; `appearance` (optional) for
+// its colour test of moved objects. Throws InvalidArgument for uids the model lacks or bad parameters.
 StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
                        const ProposalSet& proposals, const StayParams& params = {}, const PointCloud* scan = nullptr,
-                       const PointCloud* previous_scan = nullptr);
+                       const PointCloud* previous_scan = nullptr, const Appearance* appearance = nullptr);
 
 }  // namespace rescan::arrange

@@ -336,13 +336,14 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     lookalike.least_motion = lookalike.pin_unmoved = false;
     stay.enabled = false;
   }
+  // Colour evidence of identity for the stay, rescue and lookalike passes (engine/arrange/appearance.h).
+  const arrange::Appearance appearance(scan, previous_scan, {}, &model);
   if (stay.enabled) {
-    arrange::StayResult stayed = arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay, &scan, previous_scan);
+    arrange::StayResult stayed =
+        arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay, &scan, previous_scan, &appearance);
     arranged.arrangement = std::move(stayed.arrangement);
     out.stayed = std::move(stayed.kept);
   }
-  // Colour evidence of identity for the rescue and lookalike passes (engine/arrange/appearance.h).
-  const arrange::Appearance appearance(scan, previous_scan, {}, &model);
   if (params.rescue.enabled) {
     arrange::RescueResult rescued = arrange::rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue, &appearance);
     arranged.arrangement = std::move(rescued.arrangement);

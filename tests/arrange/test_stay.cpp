@@ -203,6 +203,43 @@ TEST(Stay, AnObjectWhosePlaceTheScanMissedStays) {
   EXPECT_TRUE(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, off, &missed, &before).kept.empty());
 }
 
+TEST(Stay, AnObjectWhosePlaceTheScanMissedStaysRatherThanTakeAnotherColoursPlace) {
+  // The red chair's place is missed by the scan; the arrangement moved it 2 m onto a box of its shape.
+  StayCase c;
+  const Pose elsewhere = Pose::floor(1.0, 1.5, 0.0);
+  c.proposals.objects[1].candidates = {{elsewhere, 0.8, false}, {c.chair_old, 0.0, true}};
+  c.chosen.placements[3].pose = elsewhere;
+  c.chosen.placements[3].score = 0.8;
+  const PointCloud& chair = c.f.model.find(kChair)->geometry;
+  const Rgb grey{120, 120, 120}, red{200, 30, 30}, blue{30, 40, 190}, brown{120, 80, 40};
+  PointCloud before;
+  addPainted(before, floorCloud(), Pose::identity(), grey, 2, kFloor);
+  addPainted(before, chair, c.chair_old, red, 5, kChair);
+  addPainted(before, c.f.model.find(kTable)->geometry, c.f.previous.find(kTable)->pose, brown, 7, kTable);
+  // The new scan: the table where it was, the disc around the chair's place missed, and at `elsewhere` a
+  // box of the chair's shape in `paint`.
+  const auto scanWith = [&](Rgb paint) {
+    PointCloud s;
+    addPainted(s, floorCloud(), Pose::identity(), grey, 0, kNoInstance);
+    addPainted(s, c.f.model.find(kTable)->geometry, c.f.previous.find(kTable)->pose, brown, 0, kNoInstance);
+    addPainted(s, chair, elsewhere, paint, 0, kNoInstance);
+    return withoutDisc(s, -1.0f, 0.4f, 0.6f);
+  };
+  const auto keptAtOldPlace = [&](Rgb paint, const StayParams& params) {
+    const PointCloud scan = scanWith(paint);
+    const Appearance appearance(scan, &before);
+    const StayResult r = keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, params, &scan, &before, &appearance);
+    const Placement* p = r.arrangement.find(kChair);
+    EXPECT_NE(p, nullptr);
+    return p && p->pose.isApprox(c.chair_old);
+  };
+  EXPECT_TRUE(keptAtOldPlace(blue, {}));   // another object stands there: the chair stays where it was unseen
+  EXPECT_FALSE(keptAtOldPlace(red, {}));   // the chair itself: it moved
+  StayParams off;
+  off.max_colour_off = 3.0;
+  EXPECT_FALSE(keptAtOldPlace(blue, off));  // the colour test off: the arrangement's move stands
+}
+
 TEST(Stay, AnObjectWhosePlaceTheScanSeesOnlyInPartStaysWhenWhatIsSeenFitsIt) {
   // Something now hides most of the chair's place (a disc missing off its centre): a quarter or so of
   // the footprint cells seen before are seen now, and the previous pose scores 0.2 on that part.
@@ -246,6 +283,9 @@ TEST(Stay, DisabledOrBadParameters) {
   StayParams bad_partly;
   bad_partly.partly_seen_score = 1.5;
   EXPECT_THROW(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, bad_partly), InvalidArgument);
+  StayParams bad_colour;
+  bad_colour.max_colour_off = std::nan("");
+  EXPECT_THROW(keepStayers(c.f.model, c.f.previous, c.chosen, c.proposals, bad_colour), InvalidArgument);
 }
 
 }  // namespace
