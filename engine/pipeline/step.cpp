@@ -230,7 +230,8 @@ StepParams atSpacing(const StepParams& given, double spacing) {
   if (given.count_spacing > 0.0 && spacing > 0.0) {
     const double density = std::pow(given.count_spacing / spacing, 2.0);
     const auto area = [&](std::size_t& count) {
-      count = static_cast<std::size_t>(std::max(1.0, std::round(static_cast<double>(count) * density)));
+      // at least 1; at most 1e15 (a scan of points nanometres apart must not overflow the count)
+      count = static_cast<std::size_t>(std::clamp(std::round(static_cast<double>(count) * density), 1.0, 1e15));
     };
     area(p.update.min_new_points);
     area(p.update.reidentify_min_points);
