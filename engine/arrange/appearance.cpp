@@ -64,4 +64,12 @@ std::optional<Vec3f> Appearance::at(const ObjectModel& object, const Pose& pose)
   return (sum / double(n)).cast<float>();
 }
 
+std::optional<double> Appearance::off(const ObjectModel& object, const Pose& pose) const {
+  const std::optional<Vec3f> ref = reference(object.uid);
+  if (!ref) return std::nullopt;
+  const std::optional<Vec3f> shown = at(object, pose);
+  if (!shown) return std::nullopt;
+  return static_cast<double>((*shown - *ref).norm());
+}
+
 }  // namespace rescan::arrange

@@ -43,6 +43,9 @@ class Appearance {
   std::optional<Vec3f> reference(std::int32_t uid) const;
   // The mean colour of the new scan's points near `object`'s geometry at `pose`, if it sees enough.
   std::optional<Vec3f> at(const ObjectModel& object, const Pose& pose) const;
+  // How far (mean RGB in [0, 1], Euclidean) the colour `at(object, pose)` shows is from
+  // `reference(object.uid)`; none without either.
+  std::optional<double> off(const ObjectModel& object, const Pose& pose) const;
 
  private:
   const PointCloud* scan_ = nullptr;

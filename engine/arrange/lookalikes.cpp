@@ -116,11 +116,7 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     // from its previous colour (nothing without colours).
     const auto colourOff = [&](std::int32_t uid, const Pose& pose) -> std::optional<double> {
       if (!appearance || params.colour_weight <= 0.0) return std::nullopt;
-      const std::optional<Vec3f> ref = appearance->reference(uid);
-      if (!ref) return std::nullopt;
-      const std::optional<Vec3f> shown = appearance->at(objectOf(model, uid, "assignLookalikes"), pose);
-      if (!shown) return std::nullopt;
-      return double((*shown - *ref).norm());
+      return appearance->off(objectOf(model, uid, "assignLookalikes"), pose);
     };
     const auto colourMatches = [&](std::int32_t uid, const Pose& pose) {
       const std::optional<double> d = colourOff(uid, pose);

@@ -56,10 +56,8 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
       for (const auto& ob : boxes) occupied = occupied || (ob.first != uid && boxOverlap(b, ob.second) > params.max_overlap);
       if (occupied) continue;
       if (appearance && params.max_colour_off < 3.0) {  // RGB in [0, 1]: no distance reaches sqrt(3)
-        const auto ref = appearance->reference(uid);
-        const auto there = ref ? appearance->at(obj, pc.pose) : std::nullopt;
-        if (const double off = there ? (*ref - *there).norm() : 0.0; off > params.max_colour_off) {
-          log::debug("rescuePoorPlacements: uid ", uid, " not to a proposal scoring ", pc.score, ": another colour there (", off, " off)");
+        if (const std::optional<double> off = appearance->off(obj, pc.pose); off && *off > params.max_colour_off) {
+          log::debug("rescuePoorPlacements: uid ", uid, " not to a proposal scoring ", pc.score, ": another colour there (", *off, " off)");
           continue;
         }
       }

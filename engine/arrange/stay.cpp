@@ -210,11 +210,10 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       const Placement* now_pl = res.arrangement.find(before.uid);
       // Moved by the arrangement: considered only when its chosen place shows another colour.
       const bool moved = now_pl && !samePose(now_pl->pose, before.pose);
-      double colour_off = 0.0;
+      std::optional<double> colour_off;
       if (moved) {
-        const auto ref = appearance && params.max_colour_off < 3.0 ? appearance->reference(before.uid) : std::nullopt;
-        const auto there = ref ? appearance->at(obj, now_pl->pose) : std::nullopt;
-        if (!there || (colour_off = (*ref - *there).norm()) <= params.max_colour_off) continue;
+        if (appearance && params.max_colour_off < 3.0) colour_off = appearance->off(obj, now_pl->pose);
+        if (!colour_off || *colour_off <= params.max_colour_off) continue;
       } else if (now_pl && now_pl->score >= before.score) {
         continue;
       }
@@ -240,11 +239,8 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
       res.kept.push_back({.uid = before.uid, .chosen = now_pl ? now_pl->pose : Pose::identity(), .chosen_score = now_pl ? now_pl->score : 0.0,
                           .history_score = before.score, .was_placed = now_pl != nullptr, .unseen = true, .cells_now = now,
                           .cells_before = was});
-      if (moved)
-        log::debug("keepStayers: uid ", before.uid, " unseen (", now, " footprint cells seen, ", was,
-                   " before), its chosen place shows another colour (", colour_off, " off): stays");
-      else
-        log::debug("keepStayers: uid ", before.uid, " unseen (", now, " footprint cells seen, ", was, " before): stays");
+      log::debug("keepStayers: uid ", before.uid, " unseen (", now, " footprint cells seen, ", was, " before)",
+                 moved ? ", its chosen place shows another colour (" + std::to_string(*colour_off) + " off)" : std::string(), ": stays");
       place(res.arrangement, before.uid, before.pose, before.score);
     }
   std::sort(res.kept.begin(), res.kept.end(), [](const StayDecision& a, const StayDecision& b) { return a.uid < b.uid; });

@@ -227,20 +227,10 @@ StepParams atSpacing(const StepParams& given, double spacing) {
   // The smoothing graph's k-NN search on a grid of three spacings (the neighbours are the same for any
   // cell; at 0.43 cm spacing its default 5 cm cell made every query visit hundreds of points).
   if (spacing > 0.0) p.smooth.index_cell = static_cast<float>(3.0 * spacing);
-  if (given.count_spacing > 0.0 && spacing > 0.0) {
-    const double density = std::pow(given.count_spacing / spacing, 2.0);
-    const auto area = [&](std::size_t& count) {
-      // at least 1; at most 1e15 (a scan of points nanometres apart must not overflow the count)
-      count = static_cast<std::size_t>(std::clamp(std::round(static_cast<double>(count) * density), 1.0, 1e15));
-    };
-    area(p.update.min_new_points);
-    area(p.update.reidentify_min_points);
-    area(p.update.stack_min_points);
-    area(p.update.fusion.min_segment_points);
-    area(p.transfer.static_fill_min_points);
-    area(p.fill.grow_max_points);
-    area(p.vanish.min_points);
-  }
+  for (std::size_t* count : {&p.update.min_new_points, &p.update.reidentify_min_points, &p.update.stack_min_points,
+                             &p.update.fusion.min_segment_points, &p.transfer.static_fill_min_points, &p.fill.grow_max_points,
+                             &p.vanish.min_points})
+    *count = points::countAtSpacing(*count, given.count_spacing, spacing);
   return p;
 }
 

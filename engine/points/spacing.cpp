@@ -13,6 +13,12 @@
 
 namespace rescan::points {
 
+std::size_t countAtSpacing(std::size_t count, double count_spacing, double spacing) {
+  if (!(count_spacing > 0.0) || !(spacing > 0.0) || count == 0) return count;
+  const double scaled = static_cast<double>(count) * std::pow(count_spacing / spacing, 2.0);
+  return static_cast<std::size_t>(std::clamp(std::round(scaled), 1.0, 1e15));
+}
+
 double medianSpacing(std::span<const Vec3f> points, std::size_t stride, float max_dist) {
   if (stride == 0) throw InvalidArgument("medianSpacing: stride must be >= 1");
   if (!(max_dist > 0.f)) throw InvalidArgument("medianSpacing: max_dist must be > 0");

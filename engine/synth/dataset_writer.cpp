@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <numbers>
 #include <nlohmann/json.hpp>
@@ -16,6 +15,7 @@
 #include "engine/core/log.h"
 #include "engine/core/random.h"
 #include "engine/io/ply.h"
+#include "engine/points/spacing.h"
 
 namespace rescan::synth {
 namespace {
@@ -313,10 +313,8 @@ ScanParams scanParamsWithSpacing(Preset preset, float spacing) {
   if (!(spacing > 0.f)) throw InvalidArgument("scanParamsWithSpacing: spacing must be > 0");
   ScanParams s = presetScanParams(preset);
   if (spacing < s.spacing) s.fusion_voxel = std::min(s.fusion_voxel, 0.7f * spacing);
-  const double density = std::pow(static_cast<double>(s.spacing) / spacing, 2.0);  // surface points scale so
-  const auto scaled = [&](std::size_t count) { return static_cast<std::size_t>(std::llround(static_cast<double>(count) * density)); };
-  s.variation.points_min = scaled(s.variation.points_min);
-  s.variation.points_max = scaled(s.variation.points_max);
+  s.variation.points_min = points::countAtSpacing(s.variation.points_min, s.spacing, spacing);
+  s.variation.points_max = points::countAtSpacing(s.variation.points_max, s.spacing, spacing);
   s.spacing = spacing;
   return s;
 }

@@ -45,5 +45,15 @@ TEST(Spacing, DegenerateInput) {
   EXPECT_THROW(medianSpacing(grid(0.01f, 3), 1, 0.f), InvalidArgument);
 }
 
+TEST(Spacing, ACountKeepsItsSurfaceAreaAtAnotherSpacing) {
+  EXPECT_EQ(countAtSpacing(300, 0.025, 0.01), 1875u);  // 6.25 times as many points on the same surface
+  EXPECT_EQ(countAtSpacing(300, 0.025, 0.05), 75u);
+  EXPECT_EQ(countAtSpacing(20, 0.025, 1.0), 1u);       // never below 1 ...
+  EXPECT_EQ(countAtSpacing(0, 0.025, 0.01), 0u);       // ... unless it was 0 (a bound that is off)
+  EXPECT_EQ(countAtSpacing(50000, 0.025, 1e-12), 1000000000000000u);  // bounded
+  EXPECT_EQ(countAtSpacing(300, 0.0, 0.01), 300u);     // no spacing to scale by: as given
+  EXPECT_EQ(countAtSpacing(300, 0.025, 0.0), 300u);
+}
+
 }  // namespace
 }  // namespace rescan::points
