@@ -31,11 +31,7 @@ double historyScore(const ObjectProposals& op, const Pose& pose) {
 // The share of `o`'s model points at `pose` within `distance` of a point of `index` (at most 2000 points looked
 // at, evenly strided).
 double shareNear(const ObjectModel& o, const Pose& pose, const points::GridIndex& index, double distance) {
-  const std::size_t n = o.geometry.size(), stride = std::max<std::size_t>(1, n / 2000);
-  std::size_t hit = 0, looked = 0;
-  points::Neighbor nb;
-  for (std::size_t i = 0; i < n; i += stride, ++looked) hit += index.nearest(pose.apply(o.geometry.positions[i]), static_cast<float>(distance), nb);
-  return looked ? static_cast<double>(hit) / static_cast<double>(looked) : 0.0;
+  return points::shareNear(index, o.geometry.positions, pose, static_cast<float>(distance));
 }
 
 // The share of `o`'s model points at pose `b` within `distance` of its model at pose `a`: 1 when the two

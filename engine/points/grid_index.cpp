@@ -181,4 +181,12 @@ bool GridIndex::nearest(const Vec3f& q, float max_dist, Neighbor& out) const {
   return true;
 }
 
+double shareNear(const GridIndex& index, std::span<const Vec3f> pts, const Pose& pose, float distance, std::size_t max_looked) {
+  const std::size_t stride = std::max<std::size_t>(1, pts.size() / std::max<std::size_t>(1, max_looked));
+  std::size_t hit = 0, looked = 0;
+  Neighbor nb;
+  for (std::size_t i = 0; i < pts.size(); i += stride, ++looked) hit += index.nearest(pose.apply(pts[i]), distance, nb);
+  return looked ? static_cast<double>(hit) / static_cast<double>(looked) : 0.0;
+}
+
 }  // namespace rescan::points

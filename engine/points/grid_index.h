@@ -73,4 +73,9 @@ class GridIndex {
   detail::CellHash hash_;                   // cell key -> cell number
 };
 
+// The share of `pts` that `pose` puts within `distance` of a point of `index`, looking at most `max_looked`
+// of them (evenly strided); 0 for no points. (A posed model against a scan, or against a piece of one.)
+double shareNear(const GridIndex& index, std::span<const Vec3f> pts, const Pose& pose, float distance,
+                 std::size_t max_looked = 2000);
+
 }  // namespace rescan::points

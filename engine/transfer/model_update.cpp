@@ -249,12 +249,17 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     for (const auto& o : previous.objects)
       if (!previous.isStatic(o) && !o.geometry.empty()) refs.emplace_back(yawInvariantExtents(o.geometry.positions), o.class_id);
 
-    // Lost objects: the dynamic objects with geometry that the step does not place.
+    // Lost objects: the dynamic objects with geometry that the step does not place, and (with
+    // reidentify_unexplained) those it places where no scan point is theirs: kept where the scan shows
+    // nothing of them, they may be the unexplained piece elsewhere.
+    const auto placedAt = [&](std::int32_t uid) {
+      return std::find_if(placements.begin(), placements.end(), [&](const Placement& pl) { return pl.uid == uid; });
+    };
     std::vector<std::int32_t> lost;
     if (p.reidentify.enabled)
       for (const auto& o : previous.objects)
         if (!previous.isStatic(o) && !o.geometry.empty() &&
-            std::none_of(placements.begin(), placements.end(), [&](const Placement& pl) { return pl.uid == o.uid; }))
+            (placedAt(o.uid) == placements.end() || (p.reidentify_unexplained && !segments.count(o.uid))))
           lost.push_back(o.uid);
 
     for (const auto& comp : found) {
@@ -276,6 +281,7 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
           st.surface_ok = fr.surface_ok;
           st.note = fr.icp_reason.empty() ? fr.surface_reason : fr.icp_reason;
         }
+        if (const auto was = placedAt(o.uid); was != placements.end()) placements.erase(was);
         placements.push_back(Placement{o.uid, pose, p.new_object_score});
         res.reidentified_uids.push_back(o.uid);
         std::erase(lost, o.uid);

@@ -49,6 +49,9 @@ struct UpdateParams {
   // Components from reidentify_min_points up are tried (min_new_points still bounds new objects).
   ReidentifyParams reidentify{};
   std::size_t reidentify_min_points = 100;
+  // ... and so are the dynamic objects it places where no scan point is labelled theirs (kept at a place
+  // the scan does not show, or placed on nothing): one that explains a piece elsewhere moved there.
+  bool reidentify_unexplained = true;
 };
 
 struct ObjectFusionStats {

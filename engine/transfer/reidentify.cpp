@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/core/error.h"
+#include "engine/core/log.h"
 #include "engine/points/grid_index.h"
 
 namespace rescan::transfer {
@@ -70,6 +71,18 @@ Explained explainedWithColour(const points::GridIndex& index, const PointCloud& 
   return e;
 }
 
+// The share of the piece's points (scan frame) whose place on the floor lies within the footprint of the
+// model's bounding box `box` (object frame) at `pose`, grown by `slack` metres on every side.
+double inFootprint(const PointCloud& piece, const Aabb& box, const Pose& pose, float slack) {
+  const Eigen::Matrix3d Rt = pose.R.transpose();
+  std::size_t in = 0;
+  for (const Vec3f& q : piece.positions) {
+    const Vec3d g = Rt * (q.cast<double>() - pose.t);
+    in += g.x() >= box.min.x() - slack && g.x() <= box.max.x() + slack && g.z() >= box.min.z() - slack && g.z() <= box.max.z() + slack;
+  }
+  return piece.empty() ? 0.0 : double(in) / double(piece.size());
+}
+
 struct Scored {
   Pose pose;
   double hits = 0.0;
@@ -113,10 +126,11 @@ Vec3f yawInvariantExtents(std::span<const Vec3f> pts) {
 std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::span<const std::int32_t> candidates,
                                             const PointCloud& piece, const ReidentifyParams& p) {
   if (!(p.match_distance > 0.f) || !(p.grid_step > 0.f) || p.yaw_steps < 1 || p.search_points == 0 ||
-      !(p.min_explained >= 0.0 && p.min_explained <= 1.0) || !(p.extent_slack >= 0.f) || !(p.max_colour_difference >= 0.0) ||
+      !(p.min_explained >= 0.0 && p.min_explained <= 1.0) || !(p.min_explained_whole >= 0.0 && p.min_explained_whole <= 1.0) ||
+      !(p.min_on_piece >= 0.0) || !(p.extent_slack >= 0.f) || !(p.max_colour_difference >= 0.0) ||
       !(p.prefilter_colour_difference >= 0.0))
     throw InvalidArgument("reidentifyPiece: match_distance and grid_step must be > 0, yaw_steps and search_points >= 1, "
-                          "min_explained in [0, 1], extent_slack and the colour differences >= 0");
+                          "min_explained and min_explained_whole in [0, 1], min_on_piece, extent_slack and the colour differences >= 0");
   if (!p.enabled || piece.empty()) return std::nullopt;
   const Vec3f piece_ext = yawInvariantExtents(piece.positions);
   const std::optional<Eigen::Vector3d> piece_colour = meanColour(piece);
@@ -128,6 +142,7 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
   for (std::size_t i = 0; i < piece.size(); i += stride) sample.push_back(piece.positions[i]);
 
   std::optional<Reidentified> best;
+  std::optional<points::GridIndex> piece_index;  // built on first use
   for (const std::int32_t uid : candidates) {
     const ObjectModel* o = model.find(uid);
     if (!o) throw InvalidArgument("reidentifyPiece: unknown uid " + std::to_string(uid));
@@ -137,7 +152,11 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
     if (piece_ext.x() > std::hypot(ext.x(), ext.y()) + p.extent_slack || piece_ext.z() > ext.z() + p.extent_slack) continue;
     const std::optional<Eigen::Vector3d> model_colour = meanColour(o->geometry);
     const bool coloured = model_colour && piece_colour;
-    if (coloured && (*model_colour - *piece_colour).norm() > p.prefilter_colour_difference) continue;
+    if (coloured && (*model_colour - *piece_colour).norm() > p.prefilter_colour_difference) {
+      log::debug("reidentifyPiece: uid ", uid, " not on a piece of ", piece.size(), " points: another colour (",
+                 (*model_colour - *piece_colour).norm(), " off overall)");
+      continue;
+    }
     const Aabb box = bounds(o->geometry);
     const double y = latestHeight(model, uid);
     // Coarse: the piece's centre at every grid point of the model's footprint, at every yaw.
@@ -154,6 +173,7 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
         }
     }
     std::stable_sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.hits > b.hits; });
+    double best_explained = 0.0, best_colour = 0.0;
     // Local refinement of the best few: a finer grid of shifts and turns, then the score on every point.
     const points::GridIndex fine(o->geometry.positions, p.match_distance);
     const double dyaw = 2.0 * std::numbers::pi / p.yaw_steps;
@@ -183,9 +203,18 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
       }
       const Explained e = explainedWithColour(fine, piece, o->geometry.colors, at, p.match_distance);
       const double explained = double(e.n) / double(piece.size());
+      if (explained > best_explained) best_explained = explained, best_colour = (e.piece_colour - e.model_colour).norm();
       if (coloured && (e.piece_colour - e.model_colour).norm() > p.max_colour_difference) continue;
-      if (explained >= p.min_explained && (!best || explained > best->explained)) best = Reidentified{uid, at, explained};
+      // A model that saw fewer sides than the piece shows explains less of it, but lies on it whole, and the
+      // rest of the piece stands within its footprint (not beside it: another object in the same piece).
+      const bool whole_on_piece = explained >= p.min_explained_whole &&
+                                  inFootprint(piece, box, at, p.extent_slack) >= p.min_explained &&
+                                  (piece_index ? *piece_index : piece_index.emplace(piece.positions, p.match_distance),
+                                   points::shareNear(*piece_index, o->geometry.positions, at, p.match_distance) >= p.min_on_piece);
+      if ((explained >= p.min_explained || whole_on_piece) && (!best || explained > best->explained)) best = Reidentified{uid, at, explained};
     }
+    log::debug("reidentifyPiece: uid ", uid, " on a piece of ", piece.size(), " points: explains ", best_explained,
+               " of it, colour ", best_colour, " off there");
   }
   return best;
 }

@@ -18,6 +18,12 @@ struct ReidentifyParams {
   bool enabled = true;
   float match_distance = 0.03f;       // metres: a piece point this close to the posed model is explained
   double min_explained = 0.70;        // fraction of the piece's points the model must explain
+  // ... or at least `min_explained_whole` of them, when `min_on_piece` of the model's points lie on the piece
+  // at that pose and min_explained of the piece stands within the model's footprint (its bounding box on
+  // the floor, grown by extent_slack): the model saw fewer sides of the object than this scan shows (a box
+  // seen from above before, now from the side too). min_on_piece above 1: off.
+  double min_explained_whole = 0.40;
+  double min_on_piece = 0.80;
   float extent_slack = 0.10f;         // metres: the piece's long side may exceed the model's footprint
                                       //   diagonal, and its height the model's, by this (a view is a part
                                       //   of the object)
@@ -25,7 +31,7 @@ struct ReidentifyParams {
   // explained points against that of the model points nearest them, at the found pose. A mean over the
   // explained part only, because a piece holds what the scan shows next to the object too (the top of the
   // desk under a monitor), and a model's mean over all its points is that of the sides it was seen from.
-  double max_colour_difference = 0.10;
+  double max_colour_difference = 0.15;
   // Cheap reject before the search: the whole piece's mean colour against the whole model's.
   double prefilter_colour_difference = 0.25;
   int yaw_steps = 24;                 // coarse yaws over 360 degrees

@@ -162,5 +162,72 @@ TEST(Reidentify, UpdateModelTakesThePieceBackForTheLostObject) {
   EXPECT_EQ(n.new_uids.size(), 1u);
 }
 
+TEST(Reidentify, AModelThatSawOneSideIsFoundInAPieceShowingMore) {
+  // The chair's model holds only what the first scan saw of it (all but the faces towards -x and -z); the
+  // later scan shows it whole.
+  TemporalModel m = lostChairModel();
+  const PointCloud whole = fixtures::seatAndBack(0.01f);
+  PointCloud seen;
+  for (std::size_t i = 0; i < whole.size(); ++i)
+    if (whole.normals[i].x() > -0.5f && whole.normals[i].z() > -0.5f) seen.appendFrom(whole, i);
+  paint(seen, {200, 40, 40});
+  m.objects[1].geometry = seen;
+  const Pose at = Pose::floor(2.0, -1.0, 1.0);
+  PointCloud piece = transformed(whole, at);
+  paint(piece, {205, 45, 38});
+  const std::vector<std::int32_t> chair = {kChair};
+  const auto r = reidentifyPiece(m, chair, piece);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->uid, kChair);
+  // Less of the piece is explained than min_explained asks, but the model lies on it whole.
+  EXPECT_LT(r->explained, ReidentifyParams{}.min_explained);
+  EXPECT_LT(r->pose.floorDistanceTo(at), 0.03);
+  ReidentifyParams part_only;
+  part_only.min_on_piece = 2.0;  // off: the piece must be explained by min_explained
+  EXPECT_FALSE(reidentifyPiece(m, chair, piece, part_only).has_value());
+  // The part the model saw in one piece with a narrow box just beside its footprint (the piece no longer
+  // than the model's footprint diagonal): the rest of the piece is not more of the chair.
+  const Pose straight = Pose::floor(2.0, -1.0, 0.0);  // footprint x 1.78..2.22, z -1.22..-0.78
+  PointCloud two = transformed(seen, straight);
+  paint(two, {205, 45, 38});
+  PointCloud slab = fixtures::boxSurface({2.37f, 0.f, -1.2f}, {2.47f, 0.5f, -0.8f}, 0.01f);
+  paint(slab, {205, 45, 38});
+  for (std::size_t i = 0; i < slab.size(); ++i) two.appendFrom(slab, i);
+  EXPECT_FALSE(reidentifyPiece(m, chair, two).has_value());
+}
+
+TEST(Reidentify, AnObjectPlacedWhereTheScanShowsNothingOfItIsFoundWhereItMoved) {
+  const TemporalModel m = lostChairModel();
+  PointCloud scan = sideView(Pose::floor(2.0, -1.0, 1.0));
+  scan.class_id.assign(scan.size(), 0);
+  scan.instance_id.assign(scan.size(), kNoInstance);
+  Arrangement a;  // step 1 keeps the chair at its old place, where no scan point is
+  a.step = 1;
+  a.placements = {{kFloor, Pose::identity(), 1.0}, {kChair, Pose::floor(-1.0, 0.5, 0.0), 0.9}, {kTall, Pose::floor(1.0, 1.0, 0.0), 0.9}};
+  const UpdateResult r = updateModel(m, scan, a, {});
+  EXPECT_EQ(r.reidentified_uids, (std::vector<std::int32_t>{kChair}));
+  EXPECT_TRUE(r.new_uids.empty());
+  for (std::size_t i = 0; i < scan.size(); ++i) ASSERT_EQ(r.instance_id[i], kChair) << "point " << i;
+  const Arrangement& next = r.model.arrangements.back();
+  EXPECT_EQ(std::count_if(next.placements.begin(), next.placements.end(), [](const Placement& p) { return p.uid == kChair; }), 1);
+  EXPECT_LT(next.find(kChair)->pose.floorDistanceTo(Pose::floor(2.0, -1.0, 1.0)), 0.03);
+  // Off: the piece is a new object and the chair stays where it was placed.
+  UpdateParams off;
+  off.reidentify_unexplained = false;
+  const UpdateResult n = updateModel(m, scan, a, off);
+  EXPECT_TRUE(n.reidentified_uids.empty());
+  EXPECT_EQ(n.new_uids.size(), 1u);
+  EXPECT_LT(n.model.arrangements.back().find(kChair)->pose.floorDistanceTo(Pose::floor(-1.0, 0.5, 0.0)), 1e-6);
+  // A chair placed where scan points are its own is not lost, whatever lies elsewhere.
+  PointCloud both = scan;
+  PointCloud at_old = sideView(Pose::floor(-1.0, 0.5, 0.0));
+  at_old.class_id.assign(at_old.size(), 5);
+  at_old.instance_id.assign(at_old.size(), kChair);
+  for (std::size_t i = 0; i < at_old.size(); ++i) both.appendFrom(at_old, i);
+  const UpdateResult kept = updateModel(m, both, a, {});
+  EXPECT_TRUE(kept.reidentified_uids.empty());
+  EXPECT_LT(kept.model.arrangements.back().find(kChair)->pose.floorDistanceTo(Pose::floor(-1.0, 0.5, 0.0)), 0.05);
+}
+
 }  // namespace
 }  // namespace rescan::transfer
