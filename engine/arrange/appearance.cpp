@@ -2,6 +2,10 @@
 #include "engine/arrange/appearance.h"
 
 #include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "engine/core/error.h"
 
 #include "engine/points/grid_index.h"
 
@@ -70,6 +74,23 @@ std::optional<double> Appearance::off(const ObjectModel& object, const Pose& pos
   const std::optional<Vec3f> shown = at(object, pose);
   if (!shown) return std::nullopt;
   return static_cast<double>((*shown - *ref).norm());
+}
+
+ProposalSet weighByColour(const ProposalSet& proposals, const TemporalModel& model, const Appearance& appearance,
+                          const ColourScoreParams& params) {
+  if (!(params.noise >= 0.0) || !(params.weight >= 0.0) || !std::isfinite(params.noise) || !std::isfinite(params.weight))
+    throw InvalidArgument("weighByColour: noise and weight must be finite and >= 0");
+  ProposalSet out = proposals;
+  if (!params.enabled) return out;
+  for (ObjectProposals& op : out.objects) {
+    const ObjectModel* o = model.find(op.uid);
+    if (!o) throw InvalidArgument("weighByColour: a proposal of uid " + std::to_string(op.uid) + ", which the model lacks");
+    for (PoseCandidate& c : op.candidates)
+      if (const std::optional<double> off = appearance.off(*o, c.pose); off && *off > params.noise)
+        c.score *= std::max(0.0, 1.0 - params.weight * (*off - params.noise));
+    std::stable_sort(op.candidates.begin(), op.candidates.end(), [](const PoseCandidate& a, const PoseCandidate& b) { return a.score > b.score; });
+  }
+  return out;
 }
 
 }  // namespace rescan::arrange

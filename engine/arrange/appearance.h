@@ -11,6 +11,7 @@
 #include "engine/core/math.h"
 #include "engine/core/model.h"
 #include "engine/core/point_cloud.h"
+#include "engine/core/proposal.h"
 
 namespace rescan::points {
 class GridIndex;
@@ -53,5 +54,23 @@ class Appearance {
   std::unique_ptr<points::GridIndex> index_;
   std::map<std::int32_t, Vec3f> reference_;
 };
+
+// Colour in the pose scores (docs/arrangement.md, "Colour in the scores"): a candidate pose at which the
+// scan shows another colour than the object's own explains the scan with another object's points. Its score
+// is multiplied by max(0, 1 - weight x (off - noise)) where `off` (Appearance::off) exceeds `noise`, so the
+// arrangement and every pass after it weigh shape and colour together. A candidate without colour evidence
+// (no reference, too few scan points there) keeps its score.
+struct ColourScoreParams {
+  bool enabled = true;
+  double noise = 0.10;   // mean RGB in [0, 1], Euclidean: differences up to this cost nothing (a rescan's
+                         //   white balance and a partial view shift the mean by a few hundredths)
+  double weight = 1.5;   // score lost per unit of colour difference beyond `noise` (0.3 beyond: 45 %)
+};
+
+// `proposals` with each candidate's score weighed by its colour agreement, each object's candidates again
+// best first (stable: equal scores keep their order). Deterministic. Throws InvalidArgument for a negative
+// noise or weight, or a proposal of an object the model lacks.
+ProposalSet weighByColour(const ProposalSet& proposals, const TemporalModel& model, const Appearance& appearance,
+                          const ColourScoreParams& params = {});
 
 }  // namespace rescan::arrange

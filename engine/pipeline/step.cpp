@@ -307,7 +307,11 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   ain.scan = &scan;
   ain.dynamic_mask = dynamic;
   ain.model = &model;
-  ain.proposals = &proposals.proposals;
+  // Colour evidence of identity (engine/arrange/appearance.h): in the scores the arrangement and the
+  // passes after it compare, and in the stay, rescue and lookalike passes' own tests.
+  const arrange::Appearance appearance(scan, previous_scan, {}, &model);
+  const ProposalSet scored = arrange::weighByColour(proposals.proposals, model, appearance, params.colour_score);
+  ain.proposals = &scored;
   ain.previous = &previous;
   ain.step = step;
   arrange::ArrangeResult arranged = arrange::optimizeArrangement(ain, params.arrange);
@@ -327,22 +331,20 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     lookalike.least_motion = lookalike.pin_unmoved = false;
     stay.enabled = false;
   }
-  // Colour evidence of identity for the stay, rescue and lookalike passes (engine/arrange/appearance.h).
-  const arrange::Appearance appearance(scan, previous_scan, {}, &model);
   if (stay.enabled) {
     arrange::StayResult stayed =
-        arrange::keepStayers(model, previous, arranged.arrangement, proposals.proposals, stay, &scan, previous_scan, &appearance);
+        arrange::keepStayers(model, previous, arranged.arrangement, scored, stay, &scan, previous_scan, &appearance);
     arranged.arrangement = std::move(stayed.arrangement);
     out.stayed = std::move(stayed.kept);
   }
   if (params.rescue.enabled) {
-    arrange::RescueResult rescued = arrange::rescuePoorPlacements(model, previous, arranged.arrangement, proposals.proposals, rescue, &appearance);
+    arrange::RescueResult rescued = arrange::rescuePoorPlacements(model, previous, arranged.arrangement, scored, rescue, &appearance);
     arranged.arrangement = std::move(rescued.arrangement);
     out.rescued = std::move(rescued.rescued);
   }
   if (params.lookalike.enabled) {
     arrange::LookalikeResult matched =
-        arrange::assignLookalikes(model, previous, arranged.arrangement, proposals.proposals, lookalike, &appearance);
+        arrange::assignLookalikes(model, previous, arranged.arrangement, scored, lookalike, &appearance);
     arranged.arrangement = std::move(matched.arrangement);
     out.reassigned = std::move(matched.changed);
   }
@@ -354,7 +356,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     cp.moved_distance = params.unmoved_distance;
     cp.moved_yaw = params.unmoved_yaw;
     const kernels::DeviceField dfield(ctx, *proposals.field);
-    arrange::CarryResult carried = arrange::carryOnSupports(model, previous, arranged.arrangement, dfield, &proposals.proposals, cp);
+    arrange::CarryResult carried = arrange::carryOnSupports(model, previous, arranged.arrangement, dfield, &scored, cp);
     arranged.arrangement = std::move(carried.arrangement);
     out.carried = std::move(carried.decisions);
   }

@@ -64,6 +64,10 @@ struct StepParams {
     a.hysteresis.absent = 0.4;
     return a;
   }();
+  // Each pose candidate's score weighed by the colour the scan shows there against the object's own
+  // (engine/arrange/appearance.h), before the arrangement: the arrangement and every pass after it compare
+  // these scores. colour_score.enabled = false: shape alone.
+  arrange::ColourScoreParams colour_score;
   // Objects resting on a support that moved (engine/arrange/carry.h), after the arrangement; its seed, score and icp
   // are taken from `propose` and its moved_distance / moved_yaw from unmoved_distance / unmoved_yaw, so
   // its scores compare with the proposals'. carry.enabled = false: the arrangement's placements as they are.

@@ -314,6 +314,37 @@ TEST(Lookalikes, SwappedLookalikesOfDifferentShapeFollowTheirColourToo) {
   EXPECT_TRUE(assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own).changed.empty());
 }
 
+TEST(ColourScore, APoseShowingAnotherColourScoresLessThanOneShowingTheObjectsOwn) {
+  const SwapCase c;  // each model scores 0.9 at both places; the red one now stands at Q
+  const Appearance appearance(c.now, &c.before);
+  const ProposalSet w = weighByColour(c.proposals, c.model, appearance);
+  const ObjectProposals& red = *w.find(20);
+  ASSERT_EQ(red.candidates.size(), 2u);
+  EXPECT_TRUE(red.candidates[0].pose.isApprox(c.Q));  // its own colour there: best first now
+  EXPECT_DOUBLE_EQ(red.candidates[0].score, 0.9);
+  EXPECT_LT(red.candidates[1].score, 0.5);            // blue at P, far beyond the noise
+  EXPECT_TRUE(red.candidates[1].from_history);
+  // Nothing swapped: the old place shows the object's own colour and keeps its score, first.
+  const SwapCase same = c.unswapped();
+  const Appearance own(same.now, &same.before);
+  const ObjectProposals unswapped_red = *weighByColour(same.proposals, same.model, own).find(20);
+  EXPECT_TRUE(unswapped_red.candidates[0].pose.isApprox(c.P));
+  EXPECT_DOUBLE_EQ(unswapped_red.candidates[0].score, 0.9);
+  EXPECT_LT(unswapped_red.candidates[1].score, 0.5);
+  // No colour evidence: the scores stand.
+  const Appearance none(c.now, nullptr);
+  EXPECT_EQ(weighByColour(c.proposals, c.model, none), c.proposals);
+  ColourScoreParams off;
+  off.enabled = false;
+  EXPECT_EQ(weighByColour(c.proposals, c.model, appearance, off), c.proposals);
+  ColourScoreParams bad;
+  bad.weight = -1.0;
+  EXPECT_THROW(weighByColour(c.proposals, c.model, appearance, bad), InvalidArgument);
+  ProposalSet unknown = c.proposals;
+  unknown.objects.push_back({.uid = 99, .class_id = 32, .candidates = {}});
+  EXPECT_THROW(weighByColour(unknown, c.model, appearance), InvalidArgument);
+}
+
 TEST(Lookalikes, LookalikesOfCloserPaintsThatSwappedFollowTheColoursAtBothPlaces) {
   // Two blues 0.07 apart (less than colour_noise, so neither place alone is evidence), the models fitting
   // each other's places 0.3 worse than their own (beyond score_tolerance): each place shows the other's
