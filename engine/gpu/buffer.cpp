@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <cstring>
+#include <string>
 #include <utility>
 
 #include "engine/core/error.h"
@@ -16,7 +17,7 @@ namespace {
 std::atomic<std::uint64_t> next_id{1};
 constexpr VkBufferUsageFlags kUsage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
                                       VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_VERTEX_BUFFER_BIT |
-                                      VK_BUFFER_USAGE_INDEX_BUFFER_BIT;
+                                      VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
 }
 
 Buffer::Buffer(Context& ctx, VkDeviceSize bytes, Memory memory) : ctx_(&ctx), id_(next_id++), size_(bytes) {
@@ -64,7 +65,9 @@ Buffer::Buffer(Buffer&& o) noexcept
       buffer_(std::exchange(o.buffer_, VK_NULL_HANDLE)),
       memory_(std::exchange(o.memory_, VK_NULL_HANDLE)),
       size_(std::exchange(o.size_, 0)),
-      mapped_(std::exchange(o.mapped_, nullptr)) {}
+      mapped_(std::exchange(o.mapped_, nullptr)),
+      view_(std::exchange(o.view_, VK_NULL_HANDLE)),
+      view_format_(std::exchange(o.view_format_, VK_FORMAT_UNDEFINED)) {}
 
 Buffer& Buffer::operator=(Buffer&& o) noexcept {
   if (this != &o) {
@@ -75,6 +78,8 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
     memory_ = std::exchange(o.memory_, VK_NULL_HANDLE);
     size_ = std::exchange(o.size_, 0);
     mapped_ = std::exchange(o.mapped_, nullptr);
+    view_ = std::exchange(o.view_, VK_NULL_HANDLE);
+    view_format_ = std::exchange(o.view_format_, VK_FORMAT_UNDEFINED);
   }
   return *this;
 }
@@ -82,10 +87,13 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
 void Buffer::reset() noexcept {
   if (!ctx_) return;
   const VkDevice dev = ctx_->device();
+  if (view_) vkDestroyBufferView(dev, view_, nullptr);
   if (mapped_) vkUnmapMemory(dev, memory_);
   if (buffer_) vkDestroyBuffer(dev, buffer_, nullptr);
   if (memory_) vkFreeMemory(dev, memory_, nullptr);
   mapped_ = nullptr;
+  view_ = VK_NULL_HANDLE;
+  view_format_ = VK_FORMAT_UNDEFINED;
   buffer_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;
   size_ = 0;
@@ -135,6 +143,41 @@ void Buffer::download(void* out, std::size_t bytes, std::size_t offset) const {
 void Buffer::fill(std::uint32_t value) {
   if (!valid()) throw InvalidArgument("gpu::Buffer::fill: empty buffer");
   ctx_->submit([&](VkCommandBuffer cmd) { vkCmdFillBuffer(cmd, buffer_, 0, VK_WHOLE_SIZE, value); });
+}
+
+namespace {
+std::size_t texelBytes(VkFormat format) {
+  switch (format) {
+    case VK_FORMAT_R32_SINT:
+    case VK_FORMAT_R32_UINT:
+    case VK_FORMAT_R32_SFLOAT:
+      return 4;
+    case VK_FORMAT_R32G32B32A32_SINT:
+    case VK_FORMAT_R32G32B32A32_UINT:
+    case VK_FORMAT_R32G32B32A32_SFLOAT:
+      return 16;
+    default:
+      throw InvalidArgument("gpu::Buffer::makeTexelView: unsupported format " + std::to_string(static_cast<int>(format)));
+  }
+}
+}  // namespace
+
+void Buffer::makeTexelView(VkFormat format) {
+  if (!valid()) throw InvalidArgument("gpu::Buffer::makeTexelView: empty buffer");
+  const std::size_t texel = texelBytes(format);
+  const VkDeviceSize texels = size_ / texel;
+  if (texels == 0 || texels > ctx_->properties().limits.maxTexelBufferElements)
+    throw GpuError("gpu::Buffer::makeTexelView: " + std::to_string(texels) + " texels of " + std::to_string(texel) +
+                   " bytes, the device allows 1 to " + std::to_string(ctx_->properties().limits.maxTexelBufferElements));
+  if (view_) throw InvalidArgument("gpu::Buffer::makeTexelView: the buffer has a view already");
+  const VkDevice dev = ctx_->device();
+  const VkBufferViewCreateInfo ci{.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO,
+                                  .buffer = buffer_,
+                                  .format = format,
+                                  .offset = 0,
+                                  .range = texels * texel};
+  VK_CHECK(vkCreateBufferView(dev, &ci, nullptr, &view_));
+  view_format_ = format;
 }
 
 }  // namespace rescan::gpu

@@ -46,6 +46,16 @@ class Buffer {
   // Fills the whole buffer with a 32-bit pattern (vkCmdFillBuffer).
   void fill(std::uint32_t value);
 
+  // Makes the buffer readable as a uniform texel buffer (GLSL samplerBuffer / isamplerBuffer, texelFetch)
+  // of `format` over its whole size; once per buffer (descriptor sets are cached by id(), so a view never
+  // changes under one; InvalidArgument the second time). Throws GpuError, also when the buffer holds
+  // more texels than the device's maxTexelBufferElements. On llvmpipe a texelFetch at lane-varying
+  // coordinates is one vector gather, where a storage-buffer load is a loop over the lanes
+  // (docs/propose.md, "Kernels").
+  void makeTexelView(VkFormat format);
+  VkBufferView texelView() const { return view_; }
+  VkFormat texelFormat() const { return view_format_; }
+
   VkBuffer handle() const { return buffer_; }
   // Unique for the life of the process (never reused, unlike Vulkan handles); kept across moves.
   std::uint64_t id() const { return id_; }
@@ -59,6 +69,8 @@ class Buffer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkDeviceSize size_ = 0;
   void* mapped_ = nullptr;  // host-visible buffers stay mapped
+  VkBufferView view_ = VK_NULL_HANDLE;
+  VkFormat view_format_ = VK_FORMAT_UNDEFINED;
   void reset() noexcept;
 };
 

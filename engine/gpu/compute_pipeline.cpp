@@ -11,10 +11,20 @@
 
 namespace rescan::gpu {
 
+namespace {
+VkDescriptorType descriptorType(VkFormat texel_format) {
+  return texel_format == VK_FORMAT_UNDEFINED ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+}
+}  // namespace
 
 ComputePipeline::ComputePipeline(Context& ctx, std::span<const std::uint32_t> spirv, std::uint32_t bindings,
-                                 std::uint32_t push_bytes, std::string name)
-    : ctx_(&ctx), name_(std::move(name)), bindings_(bindings), push_bytes_(push_bytes) {
+                                 std::uint32_t push_bytes, std::string name, std::span<const VkFormat> texel_formats)
+    : ctx_(&ctx), name_(std::move(name)), bindings_(bindings), push_bytes_(push_bytes),
+      texel_formats_(bindings, VK_FORMAT_UNDEFINED) {
+  if (!texel_formats.empty() && texel_formats.size() != bindings)
+    throw InvalidArgument("gpu::ComputePipeline(" + name_ + "): " + std::to_string(texel_formats.size()) +
+                          " texel formats for " + std::to_string(bindings) + " bindings");
+  std::copy(texel_formats.begin(), texel_formats.end(), texel_formats_.begin());
   // Invalid SPIR-V is undefined behaviour for a driver: check the magic number here.
   if (spirv.size() < 5 || spirv[0] != 0x07230203u)
     throw InvalidArgument("gpu::ComputePipeline(" + name_ + "): not a SPIR-V module (bad magic or too short)");
@@ -31,7 +41,7 @@ ComputePipeline::ComputePipeline(Context& ctx, std::span<const std::uint32_t> sp
     std::vector<VkDescriptorSetLayoutBinding> b(bindings);
     for (std::uint32_t i = 0; i < bindings; ++i)
       b[i] = {.binding = i,
-              .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+              .descriptorType = descriptorType(texel_formats_[i]),
               .descriptorCount = 1,
               .stageFlags = VK_SHADER_STAGE_COMPUTE_BIT};
     const VkDescriptorSetLayoutCreateInfo dslci{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO,
@@ -70,6 +80,8 @@ ComputePipeline& ComputePipeline::operator=(ComputePipeline&& o) noexcept {
     name_ = std::move(o.name_);
     bindings_ = std::exchange(o.bindings_, 0);
     push_bytes_ = std::exchange(o.push_bytes_, 0);
+    texel_formats_ = std::move(o.texel_formats_);
+    o.texel_formats_.clear();
     module_ = std::exchange(o.module_, VK_NULL_HANDLE);
     set_layout_ = std::exchange(o.set_layout_, VK_NULL_HANDLE);
     layout_ = std::exchange(o.layout_, VK_NULL_HANDLE);
@@ -113,14 +125,18 @@ VkDescriptorSet ComputePipeline::descriptorSet(std::span<const Buffer* const> bu
   const VkDevice dev = ctx_->device();
   if (pools_.empty()) {
     // One pool for the cache's sets; sets are freed individually when evicted.
-    const VkDescriptorPoolSize size{.type = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                    .descriptorCount = static_cast<std::uint32_t>(kMaxCachedSets) *
-                                                       (bindings_ ? bindings_ : 1)};
+    const std::uint32_t n = bindings_ ? bindings_ : 1;
+    const std::uint32_t texels = static_cast<std::uint32_t>(
+        std::count_if(texel_formats_.begin(), texel_formats_.end(), [](VkFormat f) { return f != VK_FORMAT_UNDEFINED; }));
+    const VkDescriptorPoolSize sizes[] = {
+        {.type = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, .descriptorCount = static_cast<std::uint32_t>(kMaxCachedSets) * n},
+        {.type = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+         .descriptorCount = static_cast<std::uint32_t>(kMaxCachedSets) * (texels ? texels : 1)}};
     const VkDescriptorPoolCreateInfo dpci{.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO,
                                           .flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT,
                                           .maxSets = static_cast<std::uint32_t>(kMaxCachedSets),
-                                          .poolSizeCount = 1,
-                                          .pPoolSizes = &size};
+                                          .poolSizeCount = 2,
+                                          .pPoolSizes = sizes};
     VkDescriptorPool pool = VK_NULL_HANDLE;
     VK_CHECK(vkCreateDescriptorPool(dev, &dpci, nullptr, &pool));
     pools_.push_back(pool);
@@ -140,15 +156,19 @@ VkDescriptorSet ComputePipeline::descriptorSet(std::span<const Buffer* const> bu
   VkDescriptorSet set = VK_NULL_HANDLE;
   VK_CHECK(vkAllocateDescriptorSets(dev, &dsai, &set));
   std::vector<VkDescriptorBufferInfo> infos(buffers.size());
+  std::vector<VkBufferView> views(buffers.size(), VK_NULL_HANDLE);
   std::vector<VkWriteDescriptorSet> writes(buffers.size());
   for (std::uint32_t i = 0; i < buffers.size(); ++i) {
     infos[i] = {.buffer = buffers[i]->handle(), .offset = 0, .range = VK_WHOLE_SIZE};
+    views[i] = buffers[i]->texelView();
+    const bool texel = texel_formats_[i] != VK_FORMAT_UNDEFINED;
     writes[i] = {.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET,
                  .dstSet = set,
                  .dstBinding = i,
                  .descriptorCount = 1,
-                 .descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                 .pBufferInfo = &infos[i]};
+                 .descriptorType = descriptorType(texel_formats_[i]),
+                 .pBufferInfo = texel ? nullptr : &infos[i],
+                 .pTexelBufferView = texel ? &views[i] : nullptr};
   }
   vkUpdateDescriptorSets(dev, static_cast<std::uint32_t>(writes.size()), writes.data(), 0, nullptr);
   sets_.push_back({std::move(key), set, uses_});
@@ -161,8 +181,13 @@ void ComputePipeline::record(VkCommandBuffer cmd, std::span<const Buffer* const>
   if (buffers.size() != bindings_)
     throw InvalidArgument("gpu::ComputePipeline(" + name_ + "): " + std::to_string(buffers.size()) +
                           " buffers given, " + std::to_string(bindings_) + " bindings declared");
-  for (const Buffer* b : buffers)
+  for (std::size_t i = 0; i < buffers.size(); ++i) {
+    const Buffer* b = buffers[i];
     if (!b || !b->valid()) throw InvalidArgument("gpu::ComputePipeline(" + name_ + "): an empty buffer was bound");
+    if (texel_formats_[i] != VK_FORMAT_UNDEFINED && b->texelFormat() != texel_formats_[i])
+      throw InvalidArgument("gpu::ComputePipeline(" + name_ + "): binding " + std::to_string(i) +
+                            " needs a texel view of format " + std::to_string(static_cast<int>(texel_formats_[i])));
+  }
   const auto& lim = ctx_->properties().limits.maxComputeWorkGroupCount;
   if (gx == 0 || gy == 0 || gz == 0 || gx > lim[0] || gy > lim[1] || gz > lim[2])
     throw InvalidArgument("gpu::ComputePipeline(" + name_ + "): dispatch (" + std::to_string(gx) + ", " +

@@ -16,9 +16,11 @@ namespace rescan::gpu {
 class ComputePipeline {
  public:
   ComputePipeline() = default;
-  // Throws GpuError (naming `name`) when the module or pipeline cannot be created.
+  // Throws GpuError (naming `name`) when the module or pipeline cannot be created. `texel_formats`, where
+  // given, has one entry per binding: VK_FORMAT_UNDEFINED for a storage buffer, else the binding is a
+  // uniform texel buffer of that format and its buffer must carry a view of it (Buffer::makeTexelView).
   ComputePipeline(Context& ctx, std::span<const std::uint32_t> spirv, std::uint32_t bindings,
-                  std::uint32_t push_bytes, std::string name);
+                  std::uint32_t push_bytes, std::string name, std::span<const VkFormat> texel_formats = {});
   ~ComputePipeline();
   ComputePipeline(ComputePipeline&& o) noexcept;
   ComputePipeline& operator=(ComputePipeline&& o) noexcept;
@@ -42,6 +44,7 @@ class ComputePipeline {
   std::string name_;
   std::uint32_t bindings_ = 0;
   std::uint32_t push_bytes_ = 0;
+  std::vector<VkFormat> texel_formats_;  // per binding; VK_FORMAT_UNDEFINED: storage buffer
   VkShaderModule module_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;

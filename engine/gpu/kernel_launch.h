@@ -23,6 +23,10 @@ struct KernelSpec {
   std::uint32_t bindings = 0;
   std::uint32_t push_bytes = 0;
   const char* name = "";
+  // Empty: every binding is a storage buffer. Else one per binding: VK_FORMAT_UNDEFINED for a storage
+  // buffer, or the format of a uniform texel buffer (a resident buffer must carry that view,
+  // Buffer::makeTexelView; the launcher gives its scratch buffers one).
+  std::span<const VkFormat> texel_formats = {};
 };
 
 // One buffer of a launch at `binding`: a resident buffer bound as it is, host data uploaded into a
