@@ -12,39 +12,64 @@ layout(local_size_x = SCORE_WORKGROUP) in;
 // The field: block_table, leaf_voxels, scan and fieldLookup.
 #include "nearest_field_lookup.h"
 
-layout(std430, binding = SCORE_BINDING_OBJECT) readonly buffer ObjectPoints { PointNormal object[]; };
+layout(binding = SCORE_BINDING_OBJECT) uniform samplerBuffer object;  // PointNormal: texel 2i position, 2i + 1 normal
 layout(std430, binding = SCORE_BINDING_POSES) readonly buffer Poses { PoseRows poses[]; };
 layout(std430, binding = SCORE_BINDING_OUT) writeonly buffer Out { uint out_sum[]; };
 
 layout(push_constant) uniform Push { ScorePush pc; };
 
+// The loads of object point i at pose P: posed point p, turned normal n, the field's point index q (-1:
+// none) with its scan point qp and normal qn (scan point 0 where q < 0, discarded by the caller).
+struct Gathered {
+  vec3 p, n, qp, qn;
+  int q;
+};
+Gathered gatherPoint(PoseRows P, int i) {
+  Gathered g;
+  vec3 o = texelFetch(object, 2 * i).xyz;
+  vec3 on = texelFetch(object, 2 * i + 1).xyz;
+  g.p = vec3(dot(P.r0.xyz, o) + P.r0.w, dot(P.r1.xyz, o) + P.r1.w, dot(P.r2.xyz, o) + P.r2.w);
+  g.n = vec3(dot(P.r0.xyz, on), dot(P.r1.xyz, on), dot(P.r2.xyz, on));
+  g.q = fieldLookup(pc.field, g.p);
+  int qs = max(g.q, 0);
+  g.qp = scanPoint(qs);
+  g.qn = scanNormal(qs);
+  return g;
+}
+
+// The point's score in 1/SCORE_FIXED_SCALE units (0 without a correspondence), the CPU reference's arithmetic.
+uint pointScore(Gathered g, float max_d2) {
+  vec3 dv = g.p - g.qp;
+  float d2 = dot(dv, dv);
+  float c = dot(g.n, g.qn);
+  if (pc.params1.w > 0.5) c = abs(c);  // normals compared up to sign
+  uint r = 0u;
+  if (g.q >= 0 && !(d2 > max_d2) && !(c < pc.params0.y)) {
+    float theta = acos(clamp(c, -1.0, 1.0));
+    float dd = pc.params1.z > 0.5 ? abs(dot(g.qn, dv)) : sqrt(d2);
+    float s = pc.params1.x * exp(-theta * theta * pc.params0.w) + pc.params1.y * exp(-dd * dd * pc.params0.z);
+    r = uint(clamp(s, 0.0, 1.0) * SCORE_FIXED_SCALE + 0.5);
+  }
+  return r;
+}
+
 void main() {
   // One invocation per pose: the object points are read in the same order by every invocation of a
-  // subgroup (coherent loads), and the pose's sum is one integer accumulator (exact, order-free).
+  // subgroup, and the pose's sum is one integer accumulator (exact, order-free).
   uint pose = gl_GlobalInvocationID.x + gl_WorkGroupID.y * pc.groups_x * SCORE_WORKGROUP;
   if (pose >= pc.pose_count) return;
   PoseRows P = poses[pose];
   float max_d2 = pc.params0.x * pc.params0.x;
   uint acc = 0u;
-  for (uint i = 0u; i < pc.point_count; ++i) {
-    vec3 o = object[i].p.xyz;
-    vec3 on = object[i].n.xyz;
-    vec3 p = vec3(dot(P.r0.xyz, o) + P.r0.w, dot(P.r1.xyz, o) + P.r1.w, dot(P.r2.xyz, o) + P.r2.w);
-    int q = fieldLookup(pc.field, p);
-    if (q < 0) continue;
-    vec3 qp = scan[q].p.xyz;
-    vec3 qn = scan[q].n.xyz;
-    vec3 dv = p - qp;
-    float d2 = dot(dv, dv);
-    if (d2 > max_d2) continue;
-    vec3 n = vec3(dot(P.r0.xyz, on), dot(P.r1.xyz, on), dot(P.r2.xyz, on));
-    float c = dot(n, qn);
-    if (pc.params1.w > 0.5) c = abs(c);  // normals compared up to sign
-    if (c < pc.params0.y) continue;
-    float theta = acos(clamp(c, -1.0, 1.0));
-    float dd = pc.params1.z > 0.5 ? abs(dot(qn, dv)) : sqrt(d2);
-    float s = pc.params1.x * exp(-theta * theta * pc.params0.w) + pc.params1.y * exp(-dd * dd * pc.params0.z);
-    acc += uint(clamp(s, 0.0, 1.0) * SCORE_FIXED_SCALE + 0.5);
+  int n = int(pc.point_count);
+  // Four points at a time, all their loads first, unconditionally: llvmpipe runs the lanes of a SIMD
+  // group through every branch anyway, and four independent chains of dependent gathers (block, voxel,
+  // scan point) overlap where one chain would wait on each (docs/propose.md, "Kernels").
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    Gathered g0 = gatherPoint(P, i), g1 = gatherPoint(P, i + 1), g2 = gatherPoint(P, i + 2), g3 = gatherPoint(P, i + 3);
+    acc += pointScore(g0, max_d2) + pointScore(g1, max_d2) + pointScore(g2, max_d2) + pointScore(g3, max_d2);
   }
+  for (; i < n; ++i) acc += pointScore(gatherPoint(P, i), max_d2);
   out_sum[pose] = acc;
 }

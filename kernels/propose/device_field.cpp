@@ -23,6 +23,9 @@ DeviceField::DeviceField(gpu::Context* ctx, const NearestField& field) : ctx_(ct
     pts[i] = {{p[0], p[1], p[2], 0.f}, {n[0], n[1], n[2], 0.f}};
   }
   g->scan = gpu::Buffer::fromSpan(*ctx, std::span<const shaders::PointNormal>(pts));
+  g->block_table.makeTexelView(FIELD_TEXEL_FORMAT_INT);
+  g->leaf_voxels.makeTexelView(FIELD_TEXEL_FORMAT_INT);
+  g->scan.makeTexelView(FIELD_TEXEL_FORMAT_VEC4);
   g->header.origin_inv = {field.origin.x(), field.origin.y(), field.origin.z(), 1.0f / field.voxel};
   g->header.dims = {field.dims[0], field.dims[1], field.dims[2], 0};
   gpu_ = std::move(g);

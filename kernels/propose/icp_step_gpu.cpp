@@ -9,7 +9,10 @@
 namespace rescan::kernels {
 
 namespace {
-const gpu::KernelSpec kIcpKernel{kIcpStepCompSpv, ICP_BINDING_COUNT, sizeof(shaders::IcpPush), "icp_step"};
+// The field and the object are texel buffers (shaders/shared/nearest_field_lookup.h), poses and sums storage buffers.
+constexpr VkFormat kIcpFormats[ICP_BINDING_COUNT] = {FIELD_TEXEL_FORMAT_INT, FIELD_TEXEL_FORMAT_INT, FIELD_TEXEL_FORMAT_VEC4,
+                                                     FIELD_TEXEL_FORMAT_VEC4, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED};
+const gpu::KernelSpec kIcpKernel{kIcpStepCompSpv, ICP_BINDING_COUNT, sizeof(shaders::IcpPush), "icp_step", kIcpFormats};
 }
 
 std::vector<IcpSystem> icpSystemsGpu(const DeviceField& dfield, const PointCloud& object, std::span<const Pose> poses,

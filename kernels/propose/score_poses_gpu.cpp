@@ -9,7 +9,11 @@
 namespace rescan::kernels {
 
 namespace {
-const gpu::KernelSpec kScoreKernel{kScorePosesCompSpv, SCORE_BINDING_COUNT, sizeof(shaders::ScorePush), "score_poses"};
+// The field and the object are texel buffers (shaders/shared/nearest_field_lookup.h), poses and sums storage buffers.
+constexpr VkFormat kScoreFormats[SCORE_BINDING_COUNT] = {FIELD_TEXEL_FORMAT_INT, FIELD_TEXEL_FORMAT_INT, FIELD_TEXEL_FORMAT_VEC4,
+                                                         FIELD_TEXEL_FORMAT_VEC4, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED};
+const gpu::KernelSpec kScoreKernel{kScorePosesCompSpv, SCORE_BINDING_COUNT, sizeof(shaders::ScorePush), "score_poses",
+                                   kScoreFormats};
 }
 
 std::vector<double> scorePosesGpu(const DeviceField& dfield, const PointCloud& object, std::span<const Pose> poses,

@@ -11,6 +11,12 @@
 #define FIELD_BINDING_LEAF_VOXELS 1  // int[]: NearestField::leaf_voxels
 #define FIELD_BINDING_SCAN 2         // PointNormal[]: NearestField::points and normals
 #define FIELD_BINDING_FIRST_FREE 3   // the first binding a kernel uses for its own buffers
+// The field's arrays are uniform texel buffers (GLSL isamplerBuffer / samplerBuffer) of these formats:
+// VK_FORMAT_R32_SINT for the two int arrays, VK_FORMAT_R32G32B32A32_SFLOAT for PointNormal (two texels).
+#ifdef __cplusplus
+#define FIELD_TEXEL_FORMAT_INT VK_FORMAT_R32_SINT
+#define FIELD_TEXEL_FORMAT_VEC4 VK_FORMAT_R32G32B32A32_SFLOAT
+#endif
 
 RESCAN_SHARED_BEGIN
 
