@@ -18,23 +18,24 @@ layout(std430, binding = ICP_BINDING_OUT) writeonly buffer Out { IcpPartial out_
 
 layout(push_constant) uniform Push { IcpPush pc; };
 
-// The loads of object point i at pose P: posed point p, turned normal n0, the field's point index qi (-1:
-// none) with its scan point q and normal n (scan point 0 where qi < 0, discarded by the caller).
+// Object point i at pose P (p, n0), then the field's point index qi for p (-1: none) and its scan point
+// q with normal n (scan point 0 where qi < 0, discarded by addPoint), in steps.
 struct Gathered {
   vec3 p, n0, q, n;
   int qi;
 };
-Gathered gatherPoint(PoseRows P, int i) {
+Gathered posePoint(PoseRows P, int i) {
   Gathered g;
   vec3 o = texelFetch(object, 2 * i).xyz;
   vec3 on = texelFetch(object, 2 * i + 1).xyz;
   g.p = vec3(dot(P.r0.xyz, o) + P.r0.w, dot(P.r1.xyz, o) + P.r1.w, dot(P.r2.xyz, o) + P.r2.w);
   g.n0 = vec3(dot(P.r0.xyz, on), dot(P.r1.xyz, on), dot(P.r2.xyz, on));
-  g.qi = fieldLookup(pc.field, g.p);
+  return g;
+}
+void fetchScan(inout Gathered g) {
   int qs = max(g.qi, 0);
   g.q = scanPoint(qs);
   g.n = scanNormal(qs);
-  return g;
 }
 
 // Adds the point's correspondence, if it has one, to the system v (the CPU reference's tests).
@@ -56,6 +57,9 @@ void addPoint(Gathered g, vec3 pivot, float max_d2, inout float v[16]) {
   v[15] += r * r;
 }
 
+// Points whose loads are issued together (4 and 16 measured no faster on lavapipe, docs/propose.md).
+#define ICP_BATCH 8
+
 void main() {
   // One invocation per pose, points in order: a fixed summation order, so the same result on every run.
   uint pose = gl_GlobalInvocationID.x + gl_WorkGroupID.y * pc.groups_x * ICP_WORKGROUP;
@@ -66,17 +70,27 @@ void main() {
   vec3 pivot = P.pivot.xyz;
   float max_d2 = pc.params0.x * pc.params0.x;
   int n = int(pc.point_count);
-  // Four points at a time, all their loads first, unconditionally, then added in point order: llvmpipe
-  // runs the lanes of a SIMD group through every branch anyway, and four independent chains of dependent
-  // gathers (block, voxel, scan point) overlap where one chain would wait on each (docs/propose.md, "Kernels").
+  // ICP_BATCH points at a time, each step of the lookup for all of them before the next step, added in point order: the
+  // gathers of one step are independent and overlap, where one point's chain (block, voxel, scan point)
+  // would wait on each in turn. The loads are unconditional: llvmpipe runs the lanes of a SIMD group
+  // through every branch anyway (docs/propose.md, "Kernels").
   int i = 0;
-  for (; i + 4 <= n; i += 4) {
-    Gathered g0 = gatherPoint(P, i), g1 = gatherPoint(P, i + 1), g2 = gatherPoint(P, i + 2), g3 = gatherPoint(P, i + 3);
-    addPoint(g0, pivot, max_d2, v);
-    addPoint(g1, pivot, max_d2, v);
-    addPoint(g2, pivot, max_d2, v);
-    addPoint(g3, pivot, max_d2, v);
+  for (; i + ICP_BATCH <= n; i += ICP_BATCH) {
+    Gathered g[ICP_BATCH];
+    FieldCell c[ICP_BATCH];
+    int l[ICP_BATCH];
+    for (int k = 0; k < ICP_BATCH; ++k) g[k] = posePoint(P, i + k);
+    for (int k = 0; k < ICP_BATCH; ++k) c[k] = fieldCell(pc.field, g[k].p);
+    for (int k = 0; k < ICP_BATCH; ++k) l[k] = fieldLeaf(c[k]);
+    for (int k = 0; k < ICP_BATCH; ++k) g[k].qi = fieldVoxel(c[k], l[k]);
+    for (int k = 0; k < ICP_BATCH; ++k) fetchScan(g[k]);
+    for (int k = 0; k < ICP_BATCH; ++k) addPoint(g[k], pivot, max_d2, v);
   }
-  for (; i < n; ++i) addPoint(gatherPoint(P, i), pivot, max_d2, v);
+  for (; i < n; ++i) {
+    Gathered g = posePoint(P, i);
+    g.qi = fieldLookup(pc.field, g.p);
+    fetchScan(g);
+    addPoint(g, pivot, max_d2, v);
+  }
   for (int a = 0; a < 4; ++a) out_sys[pose].a[a] = vec4(v[4 * a], v[4 * a + 1], v[4 * a + 2], v[4 * a + 3]);
 }

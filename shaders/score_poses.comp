@@ -18,23 +18,24 @@ layout(std430, binding = SCORE_BINDING_OUT) writeonly buffer Out { uint out_sum[
 
 layout(push_constant) uniform Push { ScorePush pc; };
 
-// The loads of object point i at pose P: posed point p, turned normal n, the field's point index q (-1:
-// none) with its scan point qp and normal qn (scan point 0 where q < 0, discarded by the caller).
+// Object point i at pose P (p, n), then the field's point index q for p (-1: none) and its scan point
+// qp with normal qn (scan point 0 where q < 0, discarded by pointScore), in steps.
 struct Gathered {
   vec3 p, n, qp, qn;
   int q;
 };
-Gathered gatherPoint(PoseRows P, int i) {
+Gathered posePoint(PoseRows P, int i) {
   Gathered g;
   vec3 o = texelFetch(object, 2 * i).xyz;
   vec3 on = texelFetch(object, 2 * i + 1).xyz;
   g.p = vec3(dot(P.r0.xyz, o) + P.r0.w, dot(P.r1.xyz, o) + P.r1.w, dot(P.r2.xyz, o) + P.r2.w);
   g.n = vec3(dot(P.r0.xyz, on), dot(P.r1.xyz, on), dot(P.r2.xyz, on));
-  g.q = fieldLookup(pc.field, g.p);
+  return g;
+}
+void fetchScan(inout Gathered g) {
   int qs = max(g.q, 0);
   g.qp = scanPoint(qs);
   g.qn = scanNormal(qs);
-  return g;
 }
 
 // The point's score in 1/SCORE_FIXED_SCALE units (0 without a correspondence), the CPU reference's arithmetic.
@@ -53,6 +54,9 @@ uint pointScore(Gathered g, float max_d2) {
   return r;
 }
 
+// Points whose loads are issued together (4 and 16 measured no faster on lavapipe, docs/propose.md).
+#define SCORE_BATCH 8
+
 void main() {
   // One invocation per pose: the object points are read in the same order by every invocation of a
   // subgroup, and the pose's sum is one integer accumulator (exact, order-free).
@@ -62,14 +66,27 @@ void main() {
   float max_d2 = pc.params0.x * pc.params0.x;
   uint acc = 0u;
   int n = int(pc.point_count);
-  // Four points at a time, all their loads first, unconditionally: llvmpipe runs the lanes of a SIMD
-  // group through every branch anyway, and four independent chains of dependent gathers (block, voxel,
-  // scan point) overlap where one chain would wait on each (docs/propose.md, "Kernels").
+  // SCORE_BATCH points at a time, each step of the lookup for all of them before the next step: the
+  // gathers of one step are independent and overlap, where one point's chain (block, voxel, scan point)
+  // would wait on each in turn. The loads are unconditional: llvmpipe runs the lanes of a SIMD group
+  // through every branch anyway (docs/propose.md, "Kernels").
   int i = 0;
-  for (; i + 4 <= n; i += 4) {
-    Gathered g0 = gatherPoint(P, i), g1 = gatherPoint(P, i + 1), g2 = gatherPoint(P, i + 2), g3 = gatherPoint(P, i + 3);
-    acc += pointScore(g0, max_d2) + pointScore(g1, max_d2) + pointScore(g2, max_d2) + pointScore(g3, max_d2);
+  for (; i + SCORE_BATCH <= n; i += SCORE_BATCH) {
+    Gathered g[SCORE_BATCH];
+    FieldCell c[SCORE_BATCH];
+    int l[SCORE_BATCH];
+    for (int k = 0; k < SCORE_BATCH; ++k) g[k] = posePoint(P, i + k);
+    for (int k = 0; k < SCORE_BATCH; ++k) c[k] = fieldCell(pc.field, g[k].p);
+    for (int k = 0; k < SCORE_BATCH; ++k) l[k] = fieldLeaf(c[k]);
+    for (int k = 0; k < SCORE_BATCH; ++k) g[k].q = fieldVoxel(c[k], l[k]);
+    for (int k = 0; k < SCORE_BATCH; ++k) fetchScan(g[k]);
+    for (int k = 0; k < SCORE_BATCH; ++k) acc += pointScore(g[k], max_d2);
   }
-  for (; i < n; ++i) acc += pointScore(gatherPoint(P, i), max_d2);
+  for (; i < n; ++i) {
+    Gathered g = posePoint(P, i);
+    g.q = fieldLookup(pc.field, g.p);
+    fetchScan(g);
+    acc += pointScore(g, max_d2);
+  }
   out_sum[pose] = acc;
 }

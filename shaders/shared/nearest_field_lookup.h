@@ -16,21 +16,39 @@ layout(binding = FIELD_BINDING_SCAN) uniform samplerBuffer scan;  // PointNormal
 vec3 scanPoint(int q) { return texelFetch(scan, 2 * q).xyz; }
 vec3 scanNormal(int q) { return texelFetch(scan, 2 * q + 1).xyz; }
 
-// Branch-free, as NearestField::lookup: an outside point reads block 0 and a missing leaf reads leaf 0,
-// and the result is selected afterwards. llvmpipe runs an invocation group as SIMD lanes, where a branch
-// only masks lanes, so the early returns bought nothing and cost the mask bookkeeping.
-int fieldLookup(FieldHeader h, vec3 p) {
+// Branch-free, as NearestField::lookup, in three steps so that a kernel can issue the same step of
+// several points back to back (their gathers then overlap): fieldCell (arithmetic), fieldLeaf (a
+// block_table gather), fieldVoxel (a leaf_voxels gather). Outside the grid or in a missing block the
+// gathers read entry 0 and the result is selected afterwards: llvmpipe runs a SIMD group of invocations
+// through every branch anyway.
+struct FieldCell {
+  ivec3 c;    // voxel coordinates (0 on an axis outside the grid)
+  int block;  // index into block_table, -1 outside the grid
+};
+FieldCell fieldCell(FieldHeader h, vec3 p) {
   vec3 g = (p - h.origin_inv.xyz) * h.origin_inv.w;
   vec3 lim = vec3(h.dims.xyz * NEAREST_FIELD_LEAF_DIM);
   bvec3 ok = bvec3(uvec3(greaterThanEqual(g, vec3(0.0))) & uvec3(lessThan(g, lim)));
-  bool in_grid = all(ok);
-  ivec3 c = ivec3(mix(vec3(0.0), g, ok));
-  ivec3 b = c >> NEAREST_FIELD_LEAF_LOG2;
-  int leaf = texelFetch(block_table, in_grid ? (b.x * h.dims.y + b.y) * h.dims.z + b.z : 0).x;
-  bool hit = in_grid && leaf >= 0;
-  ivec3 l = c & (NEAREST_FIELD_LEAF_DIM - 1);
-  int v = texelFetch(leaf_voxels, (hit ? leaf : 0) * NEAREST_FIELD_LEAF_VOXELS + (l.x * NEAREST_FIELD_LEAF_DIM + l.y) * NEAREST_FIELD_LEAF_DIM + l.z).x;
-  return hit ? v : -1;
+  FieldCell cell;
+  cell.c = ivec3(mix(vec3(0.0), g, ok));
+  ivec3 b = cell.c >> NEAREST_FIELD_LEAF_LOG2;
+  cell.block = all(ok) ? (b.x * h.dims.y + b.y) * h.dims.z + b.z : -1;
+  return cell;
+}
+// The leaf number of the cell's block, -1 where there is none.
+int fieldLeaf(FieldCell cell) {
+  int leaf = texelFetch(block_table, max(cell.block, 0)).x;
+  return cell.block >= 0 ? leaf : -1;
+}
+// The scan point stored at the cell's voxel, -1 where there is none.
+int fieldVoxel(FieldCell cell, int leaf) {
+  ivec3 l = cell.c & (NEAREST_FIELD_LEAF_DIM - 1);
+  int v = texelFetch(leaf_voxels, max(leaf, 0) * NEAREST_FIELD_LEAF_VOXELS + (l.x * NEAREST_FIELD_LEAF_DIM + l.y) * NEAREST_FIELD_LEAF_DIM + l.z).x;
+  return leaf >= 0 ? v : -1;
+}
+int fieldLookup(FieldHeader h, vec3 p) {
+  FieldCell cell = fieldCell(h, p);
+  return fieldVoxel(cell, fieldLeaf(cell));
 }
 
 #endif
