@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include "engine/core/error.h"
@@ -75,6 +76,24 @@ TEST(GpuBuffer, OutOfRangeIsRejected) {
   EXPECT_THROW(b.upload(x, 32), InvalidArgument);
   EXPECT_THROW(b.download(x, 4, 16), InvalidArgument);
   EXPECT_THROW(Buffer(ctx, 0), InvalidArgument);
+}
+
+TEST(GpuBuffer, TexelViewIsMadeOnceAndChecked) {
+  REQUIRE_DEVICE();
+  Buffer b(ctx, 64);
+  EXPECT_EQ(b.texelView(), VK_NULL_HANDLE);
+  b.makeTexelView(VK_FORMAT_R32_SINT);
+  EXPECT_NE(b.texelView(), VK_NULL_HANDLE);
+  EXPECT_EQ(b.texelFormat(), VK_FORMAT_R32_SINT);
+  EXPECT_THROW(b.makeTexelView(VK_FORMAT_R32G32B32A32_SFLOAT), InvalidArgument);  // descriptor sets cache by id
+  Buffer small(ctx, 8);
+  EXPECT_THROW(small.makeTexelView(VK_FORMAT_R32G32B32A32_SFLOAT), GpuError);  // not one texel
+  EXPECT_THROW(small.makeTexelView(VK_FORMAT_R8_UNORM), InvalidArgument);
+  Buffer moved = std::move(b);
+  EXPECT_EQ(moved.texelFormat(), VK_FORMAT_R32_SINT);
+  const VkFormat one_format[] = {VK_FORMAT_R32_SINT};
+  EXPECT_THROW(ComputePipeline(ctx, kGpuSelftestCompSpv, SELFTEST_BINDING_COUNT, 16, "gpu_selftest", one_format),
+               InvalidArgument);  // one format per binding
 }
 
 using Push = shaders::SelftestPush;
