@@ -9,7 +9,7 @@
 #include "glsl_shim.h"
 #include "nearest_field_layout.h"
 
-#define ICP_BINDING_OBJECT 3  // PointNormal[]: the object's points (object frame)
+#define ICP_BINDING_OBJECT 3  // PointNormal[] as a texel buffer (FIELD_TEXEL_FORMAT_VEC4): the object's points (object frame)
 #define ICP_BINDING_POSES 4   // PoseRows[]: one per pose, with its pivot
 #define ICP_BINDING_OUT 5     // IcpPartial[]: one per pose
 #define ICP_BINDING_COUNT 6

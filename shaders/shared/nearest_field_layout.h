@@ -1,6 +1,7 @@
 // The NearestField (engine/core/nearest_field.h) as the field kernels (score_poses.comp, icp_step.comp)
-// see it: SSBO element types (std430, vec4-padded), the field header passed in push constants, and the
-// bindings of the three arrays a DeviceField keeps resident (kernels/propose/device_field_gpu.h). Every
+// see it: buffer element types (std430, vec4-padded), the field header passed in push constants, and the
+// bindings of the three arrays a DeviceField keeps resident (kernels/propose/device_field_gpu.h), read as
+// uniform texel buffers of the FIELD_TEXEL_FORMAT_* below. Every
 // field kernel binds them at these numbers; its own buffers follow from FIELD_BINDING_FIRST_FREE.
 #ifndef RESCAN_NEAREST_FIELD_LAYOUT_H
 #define RESCAN_NEAREST_FIELD_LAYOUT_H

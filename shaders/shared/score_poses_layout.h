@@ -7,7 +7,7 @@
 #include "glsl_shim.h"
 #include "nearest_field_layout.h"
 
-#define SCORE_BINDING_OBJECT 3  // PointNormal[]: the object's points (object frame)
+#define SCORE_BINDING_OBJECT 3  // PointNormal[] as a texel buffer (FIELD_TEXEL_FORMAT_VEC4): the object's points (object frame)
 #define SCORE_BINDING_POSES 4   // PoseRows[]: one per pose (pivot unused)
 #define SCORE_BINDING_OUT 5     // uint[]: per pose, the sum of per-point scores in 1/SCORE_FIXED_SCALE units
 #define SCORE_BINDING_COUNT 6
