@@ -1,5 +1,6 @@
 #include "kernels/propose/device_field.h"
 
+#include <algorithm>
 #include <span>
 #include <vector>
 
@@ -14,10 +15,14 @@ DeviceField::DeviceField(gpu::Context* ctx, const NearestField& field) : ctx_(ct
   if (!ctx) return;
   auto g = std::make_unique<DeviceFieldGpu>();
   g->ctx = ctx;
-  g->block_table = gpu::Buffer::fromSpan(*ctx, std::span<const std::int32_t>(field.block_table));
-  g->leaf_voxels = gpu::Buffer::fromSpan(*ctx, std::span<const std::int32_t>(field.leaf_voxels));
-  std::vector<shaders::PointNormal> pts(field.points.size());
-  for (std::size_t i = 0; i < pts.size(); ++i) {
+  // The kernels read block 0, leaf 0 and scan point 0 unconditionally and discard them where the lookup
+  // misses (shaders/shared/nearest_field_lookup.h), so each array holds at least that entry: an empty
+  // field gets a missing block, a leaf of missing voxels and a zero point.
+  const std::vector<std::int32_t> no_block{-1}, no_leaf(kNearestFieldLeafVoxels, -1);
+  g->block_table = gpu::Buffer::fromSpan(*ctx, std::span<const std::int32_t>(field.block_table.empty() ? no_block : field.block_table));
+  g->leaf_voxels = gpu::Buffer::fromSpan(*ctx, std::span<const std::int32_t>(field.leaf_voxels.empty() ? no_leaf : field.leaf_voxels));
+  std::vector<shaders::PointNormal> pts(std::max<std::size_t>(field.points.size(), 1));
+  for (std::size_t i = 0; i < field.points.size(); ++i) {
     const auto& p = field.points[i];
     const auto& n = field.normals[i];
     pts[i] = {{p[0], p[1], p[2], 0.f}, {n[0], n[1], n[2], 0.f}};

@@ -187,5 +187,17 @@ TEST(ScorePosesGpu, ManyPosesUseTwoDimensionalDispatch) {
   EXPECT_GT(g.back(), 0.8);
 }
 
+// The kernels read block 0, leaf 0 and scan point 0 of every lookup and discard them on a miss, so an
+// empty field must still have them on the device (kernels/propose/device_field.cpp).
+TEST(ScorePosesGpu, EmptyFieldScoresZero) {
+  gpu::Context* ctx = fixtures::sharedContext();
+  RESCAN_SKIP_UNLESS_VULKAN(ctx, "no Vulkan device");
+  const NearestField empty;
+  const kernels::DeviceField fg(ctx, empty);
+  const Scene s = makeScene(Pose::floor(0.1, 0.2, 0.3));
+  const std::vector<Pose> poses = randomPoses(100, 3);
+  EXPECT_EQ(kernels::scorePosesGpu(fg, s.object, poses), std::vector<double>(poses.size(), 0.0));
+}
+
 }  // namespace
 }  // namespace rescan
