@@ -1,9 +1,12 @@
 // Appearance evidence for identity; see appearance.h.
 #include "engine/arrange/appearance.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "engine/core/error.h"
 
@@ -82,14 +85,20 @@ ProposalSet weighByColour(const ProposalSet& proposals, const TemporalModel& mod
     throw InvalidArgument("weighByColour: noise and weight must be finite and >= 0");
   ProposalSet out = proposals;
   if (!params.enabled) return out;
-  for (ObjectProposals& op : out.objects) {
-    const ObjectModel* o = model.find(op.uid);
-    if (!o) throw InvalidArgument("weighByColour: a proposal of uid " + std::to_string(op.uid) + ", which the model lacks");
+  std::vector<const ObjectModel*> objects;
+  for (const ObjectProposals& op : out.objects) {
+    objects.push_back(model.find(op.uid));
+    if (!objects.back()) throw InvalidArgument("weighByColour: a proposal of uid " + std::to_string(op.uid) + ", which the model lacks");
+  }
+  // Each object's candidates on their own: in parallel, the same result on any schedule.
+  tbb::parallel_for(std::size_t{0}, out.objects.size(), [&](std::size_t k) {
+    ObjectProposals& op = out.objects[k];
+    const ObjectModel* o = objects[k];
     for (PoseCandidate& c : op.candidates)
       if (const std::optional<double> off = appearance.off(*o, c.pose); off && *off > params.noise)
         c.score *= std::max(0.0, 1.0 - params.weight * (*off - params.noise));
     std::stable_sort(op.candidates.begin(), op.candidates.end(), [](const PoseCandidate& a, const PoseCandidate& b) { return a.score > b.score; });
-  }
+  });
   return out;
 }
 
