@@ -203,15 +203,19 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
       }
       const Explained e = explainedWithColour(fine, piece, o->geometry.colors, at, p.match_distance);
       const double explained = double(e.n) / double(piece.size());
-      if (explained > best_explained) best_explained = explained, best_colour = (e.piece_colour - e.model_colour).norm();
-      if (coloured && (e.piece_colour - e.model_colour).norm() > p.max_colour_difference) continue;
-      // A model that saw fewer sides than the piece shows explains less of it, but lies on it whole, and the
-      // rest of the piece stands within its footprint (not beside it: another object in the same piece).
-      const bool whole_on_piece = explained >= p.min_explained_whole &&
-                                  inFootprint(piece, box, at, p.extent_slack) >= p.min_explained &&
-                                  (piece_index ? *piece_index : piece_index.emplace(piece.positions, p.match_distance),
-                                   points::shareNear(*piece_index, o->geometry.positions, at, p.match_distance) >= p.min_on_piece);
-      if ((explained >= p.min_explained || whole_on_piece) && (!best || explained > best->explained)) best = Reidentified{uid, at, explained};
+      const double colour_off = (e.piece_colour - e.model_colour).norm();
+      if (explained > best_explained) best_explained = explained, best_colour = colour_off;
+      if (coloured && colour_off > p.max_colour_difference) continue;
+      if (best && explained <= best->explained) continue;
+      // Below min_explained: a model that saw fewer sides than the piece shows explains less of it, but lies
+      // on it whole, and the rest of the piece stands within its footprint (not beside it: another object in
+      // the same piece).
+      if (explained < p.min_explained) {
+        if (explained < p.min_explained_whole || inFootprint(piece, box, at, p.extent_slack) < p.min_explained) continue;
+        if (!piece_index) piece_index.emplace(piece.positions, p.match_distance);
+        if (points::shareNear(*piece_index, o->geometry.positions, at, p.match_distance) < p.min_on_piece) continue;
+      }
+      best = Reidentified{uid, at, explained};
     }
     log::debug("reidentifyPiece: uid ", uid, " on a piece of ", piece.size(), " points: explains ", best_explained,
                " of it, colour ", best_colour, " off there");
