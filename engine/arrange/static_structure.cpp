@@ -238,7 +238,7 @@ std::vector<std::uint32_t> bigComponents(const Context& ctx, const std::vector<s
 float estimateSpacing(const PointCloud& scan) {
   const std::size_t n = scan.size();
   if (n < 2) return 0.f;
-  const points::GridIndex index(scan.positions, 0.05f);
+  const auto index = points::GridIndex::forRadius(scan.positions, 0.05f);
   const std::size_t samples = std::min<std::size_t>(n, 2000);
   std::vector<float> d;
   d.reserve(samples);

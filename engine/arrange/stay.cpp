@@ -38,7 +38,7 @@ double shareNear(const ObjectModel& o, const Pose& pose, const points::GridIndex
 // poses put the object's surface in the same place.
 double coincidence(const ObjectModel& o, const Pose& a, const Pose& b, double distance) {
   const PointCloud at_a = transformed(o.geometry, a);
-  return shareNear(o, b, points::GridIndex(at_a.positions, static_cast<float>(distance)), distance);
+  return shareNear(o, b, points::GridIndex::forRadius(at_a.positions, static_cast<float>(distance)), distance);
 }
 
 // Cells of a `cell`-metre grid over the box's floor footprint holding a point of `cloud` inside the box.

@@ -26,7 +26,7 @@ PointLabels staticBaseline(const PointCloud& prev, const PointCloud& next, const
   if (prev.empty() || next.empty()) return out;
 
   // Cells of max_dist: a nearest query within max_dist touches at most 27 cells.
-  const points::GridIndex index(prev.positions, params.max_dist);
+  const auto index = points::GridIndex::forRadius(prev.positions, params.max_dist);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, next.size(), 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
                       points::Neighbor nb;

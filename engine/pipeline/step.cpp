@@ -227,6 +227,7 @@ StepParams atSpacing(const StepParams& given, double spacing) {
   // The smoothing graph's k-NN search on a grid of three spacings (the neighbours are the same for any
   // cell; at 0.43 cm spacing its default 5 cm cell made every query visit hundreds of points).
   if (spacing > 0.0) p.smooth.index_cell = static_cast<float>(3.0 * spacing);
+  p.update.fusion.scan_spacing = static_cast<float>(spacing);
   for (std::size_t* count : {&p.update.min_new_points, &p.update.reidentify_min_points, &p.update.stack_min_points,
                              &p.update.fusion.min_segment_points, &p.transfer.static_fill_min_points, &p.fill.grow_max_points,
                              &p.vanish.min_points})

@@ -41,6 +41,16 @@ GridIndex::GridIndex(std::span<const Vec3f> points, float cell) {
   hash_.build(keys_);
 }
 
+GridIndex GridIndex::forRadius(std::span<const Vec3f> points, float radius, double occupancy) {
+  if (!(occupancy > 0.0) || !std::isfinite(occupancy))
+    throw InvalidArgument("GridIndex::forRadius: occupancy must be positive and finite, got " + std::to_string(occupancy));
+  GridIndex coarse(points, radius);
+  const double occ = coarse.cellCount() > 0 ? static_cast<double>(coarse.size()) / static_cast<double>(coarse.cellCount()) : 0.0;
+  if (occ <= 2.0 * occupancy) return coarse;
+  const float cell = std::max(0.25f * radius, radius * static_cast<float>(std::sqrt(occupancy / occ)));
+  return GridIndex(points, cell);
+}
+
 std::size_t GridIndex::size() const { return points_.size(); }
 float GridIndex::cell() const { return cell_; }
 std::size_t GridIndex::cellCount() const { return keys_.size(); }

@@ -29,6 +29,12 @@ class GridIndex {
   // coordinate or an extent wider than 2^21 cells on an axis (rather than overflow the cell keys).
   // Duplicate points are kept (each is its own neighbour). An empty point set answers every query empty.
   GridIndex(std::span<const Vec3f> points, float cell);
+  // An index for queries up to `radius`: the cell is `radius`, made finer (down to radius / 4) where the
+  // points are so dense that a non-empty cell would hold more than about `occupancy` of them on average
+  // (a surface's occupancy grows with the square of the cell). Answers are those of any cell; only the
+  // cost changes, so a query's cost stays about the same however dense the scan (docs/stages.md,
+  // "Scan density"). Throws as the constructor does, and for a non-positive occupancy.
+  static GridIndex forRadius(std::span<const Vec3f> points, float radius, double occupancy = 8.0);
 
   std::size_t size() const;
   float cell() const;

@@ -23,7 +23,7 @@ double medianSpacing(std::span<const Vec3f> points, std::size_t stride, float ma
   if (stride == 0) throw InvalidArgument("medianSpacing: stride must be >= 1");
   if (!(max_dist > 0.f)) throw InvalidArgument("medianSpacing: max_dist must be > 0");
   if (points.size() < 2) return 0.0;
-  const GridIndex index(points, 0.05f);
+  const auto index = GridIndex::forRadius(points, 0.05f);
   // The queries in parallel, each into its own slot (-1: no neighbour within max_dist), then gathered in
   // order: the same list, and so the same median, on any thread count.
   const std::size_t queries = (points.size() + stride - 1) / stride;

@@ -15,6 +15,7 @@
 #include "engine/core/error.h"
 #include "engine/points/grid_index.h"
 #include "engine/points/normals.h"
+#include "engine/points/sampling.h"
 
 namespace rescan::transfer {
 namespace {
@@ -89,7 +90,7 @@ IcpSystem accumulate(const std::vector<Vec3f>& src, const std::vector<Vec3f>& sr
 
 IcpOutcome runIcp(const std::vector<Vec3f>& src, const std::vector<Vec3f>& src_n, const PointCloud& tgt, const FusionParams& p) {
   IcpOutcome out;
-  const points::GridIndex index(tgt.positions, p.icp_max_dist);
+  const auto index = points::GridIndex::forRadius(tgt.positions, p.icp_max_dist);
   const Aabb box = boundsOf(tgt.positions);
   IcpSolveParams solve = p.solve;
   solve.rotation_scale = std::max(0.1, 0.5 * static_cast<double>(box.size().norm()));
@@ -142,11 +143,14 @@ FusionResult fuseObject(const PointCloud& geometry, const PointCloud& segment, c
 
   // The segment in the object frame.
   PointCloud seg = orientedCopy(transformed(segment, pose.inverse()));
+  const bool big_enough = seg.size() >= p.min_segment_points || model.empty();
+  if (big_enough && p.scan_spacing > 0.f && p.scan_spacing < 0.5f * p.surface.spacing && !seg.empty())
+    seg = points::poissonDisk(seg, {p.surface.spacing, p.surface.seed});
   const bool seg_had_normals = seg.hasNormals();
   ensureNormals(seg);
 
   PointCloud merged = model;
-  if (seg.size() >= p.min_segment_points || model.empty()) {
+  if (big_enough) {
     if (!model.empty() && !seg.empty() && p.icp_iterations > 0) {
       const IcpOutcome icp = runIcp(seg.positions, seg_had_normals ? seg.normals : std::vector<Vec3f>{}, model, p);
       res.icp_ok = icp.ok;
@@ -164,7 +168,7 @@ FusionResult fuseObject(const PointCloud& geometry, const PointCloud& segment, c
       res.icp_reason += "; segment not merged (" + std::to_string(res.icp_inliers) + " inliers)";
     }
   } else {
-    res.icp_reason = "segment too small (" + std::to_string(seg.size()) + " points)";
+    res.icp_reason = "segment too small (" + std::to_string(segment.size()) + " points)";
   }
   res.refined_pose = pose * res.correction.inverse();
 

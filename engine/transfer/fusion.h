@@ -27,6 +27,11 @@ struct FusionParams {
   // segment cannot double the model's surface.
   double min_merge_inliers = 0.2;
   vdb::SurfaceParams surface{};                // mean surface and resampling (spacing 1 cm, cap in max_points)
+  // The scan's measured point spacing, metres (0: not known). A segment from a scan more than twice as
+  // dense as surface.spacing is thinned to that spacing (Poisson disk) after the min_segment_points test
+  // and before ICP and the merge: the model is resampled at that spacing anyway, and fusion's cost then
+  // follows the object's area rather than the scan's density.
+  float scan_spacing = 0.f;
 };
 
 struct FusionResult {

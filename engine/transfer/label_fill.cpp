@@ -74,7 +74,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         lab.push_back(before[i]);
       }
     if (!pts.empty()) {
-      const points::GridIndex index(pts, p.static_radius);
+      const auto index = points::GridIndex::forRadius(pts, p.static_radius);
       std::vector<std::int32_t> fill(n, kNoInstance);
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
         points::Neighbor nb;

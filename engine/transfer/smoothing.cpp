@@ -61,7 +61,9 @@ std::vector<Edge> buildEdges(const PointCloud& scan, const SmoothParams& p) {
   // index_cell within [radius / 8, radius]: a degenerate spacing cannot make the grid absurdly fine.
   const float cell = p.index_cell > 0.f ? std::clamp(p.index_cell, 0.125f * p.radius, p.radius) : p.radius;
   const points::GridIndex index(scan.positions, cell);
-  std::vector<std::vector<std::uint32_t>> nbrs(n);
+  // Each point's up to k neighbours in a flat table (k slots a point, `count` of them used).
+  std::vector<std::uint32_t> nbrs(n * p.k);
+  std::vector<std::uint8_t> count(n, 0);
   // Queries in the index's cell order (spatially coherent: several times faster than input order); each
   // point's answer lands in its own slot, so the order does not change the result.
   const auto order = index.cellOrder();
@@ -70,27 +72,63 @@ std::vector<Edge> buildEdges(const PointCloud& scan, const SmoothParams& p) {
     for (std::size_t t = r.begin(); t != r.end(); ++t) {
       const std::size_t i = order[t];
       index.knn(scan.positions[i], p.k + 1, p.radius, nb);
-      auto& out = nbrs[i];
+      std::uint32_t* out = &nbrs[i * p.k];
+      std::size_t c = 0;
       for (const auto& q : nb)
-        if (q.index != i && out.size() < p.k) out.push_back(q.index);
+        if (q.index != i && c < p.k) out[c++] = q.index;
+      count[i] = static_cast<std::uint8_t>(c);
     }
   });
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
-  pairs.reserve(n * p.k);
-  for (std::size_t i = 0; i < n; ++i)
-    for (const std::uint32_t j : nbrs[i]) pairs.emplace_back(std::min<std::uint32_t>(static_cast<std::uint32_t>(i), j), std::max<std::uint32_t>(static_cast<std::uint32_t>(i), j));
-  std::sort(pairs.begin(), pairs.end());
-  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-  std::vector<Edge> edges(pairs.size());
-  const bool normals = scan.hasNormals();
-  for (std::size_t e = 0; e < pairs.size(); ++e) {
-    double w = p.potts_weight;
-    if (normals) {
-      const double d = std::max(0.0, static_cast<double>(scan.normals[pairs[e].first].dot(scan.normals[pairs[e].second])));
-      w *= std::pow(std::min(1.0, d), p.normal_exponent);
-    }
-    edges[e] = Edge{pairs[e].first, pairs[e].second, w};
+  // The symmetrised edges sorted by (a, b), each pair once: point a's edges go to its neighbours above it
+  // and to the points above it that have a as a neighbour. The latter are gathered per point (the
+  // reversed lists, CSR), then each point's few candidates sorted and made unique: no sort over all n k
+  // pairs.
+  std::vector<std::uint32_t> rev_start(n + 1, 0);
+  for (std::size_t j = 0; j < n; ++j)
+    for (std::size_t c = 0; c < count[j]; ++c)
+      if (nbrs[j * p.k + c] < j) ++rev_start[nbrs[j * p.k + c] + 1];
+  for (std::size_t i = 0; i < n; ++i) rev_start[i + 1] += rev_start[i];
+  std::vector<std::uint32_t> rev(rev_start[n]);
+  {
+    std::vector<std::uint32_t> fill(rev_start.begin(), rev_start.end() - 1);
+    for (std::size_t j = 0; j < n; ++j)  // ascending j: each point's reversed list comes out sorted
+      for (std::size_t c = 0; c < count[j]; ++c)
+        if (const std::uint32_t a = nbrs[j * p.k + c]; a < j) rev[fill[a]++] = static_cast<std::uint32_t>(j);
   }
+  // Per point: its edges to higher points, sorted and unique; counted, then written at their offsets.
+  const auto upper = [&](std::size_t a, std::vector<std::uint32_t>& out) {
+    out.assign(rev.begin() + rev_start[a], rev.begin() + rev_start[a + 1]);
+    for (std::size_t c = 0; c < count[a]; ++c)
+      if (nbrs[a * p.k + c] > a) out.push_back(nbrs[a * p.k + c]);
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  };
+  std::vector<std::uint32_t> edge_start(n + 1, 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<std::uint32_t> up;
+    for (std::size_t a = r.begin(); a != r.end(); ++a) {
+      upper(a, up);
+      edge_start[a + 1] = static_cast<std::uint32_t>(up.size());
+    }
+  });
+  for (std::size_t i = 0; i < n; ++i) edge_start[i + 1] += edge_start[i];
+  std::vector<Edge> edges(edge_start[n]);
+  const bool normals = scan.hasNormals();
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    std::vector<std::uint32_t> up;
+    for (std::size_t a = r.begin(); a != r.end(); ++a) {
+      upper(a, up);
+      for (std::size_t c = 0; c < up.size(); ++c) {
+        const std::uint32_t b = up[c];
+        double w = p.potts_weight;
+        if (normals) {
+          const double d = std::max(0.0, static_cast<double>(scan.normals[a].dot(scan.normals[b])));
+          w *= std::pow(std::min(1.0, d), p.normal_exponent);
+        }
+        edges[edge_start[a] + c] = Edge{static_cast<std::uint32_t>(a), b, w};
+      }
+    }
+  });
   return edges;
 }
 

@@ -95,6 +95,37 @@ TEST(GridIndex, KnnAndNearestMatchBruteForce) {
   expectSame(got, bruteKnn(cloud.positions, Vec3f(50.f, -30.f, 10.f), 7, kInf), "far knn");
 }
 
+// forRadius on a dense surface (a 2 mm grid on a plane: a 5 cm cell would hold ~600 points) picks a finer
+// cell and answers exactly as the plain index does; on a sparse cloud it keeps the radius as the cell.
+TEST(GridIndex, ForRadiusRefinesTheCellOfADenseSurfaceAndAnswersTheSame) {
+  std::vector<Vec3f> plane;
+  for (int i = 0; i < 150; ++i)
+    for (int j = 0; j < 150; ++j) plane.emplace_back(0.002f * float(i), 0.0005f * float((i * 7 + j * 3) % 5), 0.002f * float(j));
+  const GridIndex plain(plane, 0.05f);
+  const GridIndex fine = GridIndex::forRadius(plane, 0.05f);
+  EXPECT_FLOAT_EQ(fine.cell(), 0.0125f);  // the finest allowed, a quarter of the radius
+  const auto occupancy = [](const GridIndex& g) { return double(g.size()) / double(g.cellCount()); };
+  EXPECT_LT(occupancy(fine), occupancy(plain) / 10.0);
+  std::vector<Neighbor> a, b;
+  for (const auto& q : queries(200, 31, -0.05f, 0.35f)) {
+    for (float d : {0.003f, 0.02f, 0.05f}) {
+      plain.radius(q, d, a);
+      fine.radius(q, d, b);
+      expectSame(b, a, "radius");
+      plain.knn(q, 9, d, a);
+      fine.knn(q, 9, d, b);
+      expectSame(b, a, "knn");
+      Neighbor na, nb;
+      ASSERT_EQ(plain.nearest(q, d, na), fine.nearest(q, d, nb));
+      EXPECT_EQ(na.index, nb.index);
+    }
+  }
+  const auto sparse = fixtures::randomCloud(500, 3, -1.f, 1.f);
+  EXPECT_EQ(GridIndex::forRadius(sparse.positions, 0.05f).cell(), 0.05f);
+  EXPECT_THROW(GridIndex::forRadius(sparse.positions, 0.05f, 0.0), InvalidArgument);
+  EXPECT_THROW(GridIndex::forRadius(sparse.positions, -1.f), InvalidArgument);
+}
+
 TEST(GridIndex, TiesAndDuplicatesBreakByIndex) {
   // Six points at distance 1 from the origin on the axes, each duplicated, plus the origin twice.
   std::vector<Vec3f> pts;

@@ -89,6 +89,33 @@ TEST(FuseObject, TwoPartialViewsOfABoxAreMoreCompleteThanEither) {
   EXPECT_GT(r.geometry.size(), 6000u);
 }
 
+// A segment from a scan three times denser than the model's 1 cm spacing is thinned before ICP and the
+// merge: the fused model is as complete and as close to the box as from the full segment, ICP finds the
+// same pose, and the counts report the segment as given.
+TEST(FuseObject, ASegmentFromADenseScanIsThinnedToTheModelsSpacing) {
+  const PointCloud model = view({0, 2, 4, 1}, 0.01f, 0.002f, 1);
+  const Pose truth = Pose::floor(2.0, 1.0, 0.7);
+  const Pose placed = Pose::floor(2.02, 0.985, 0.7 + 0.035);
+  const PointCloud segment = transformed(view({0, 2, 4, 5}, 0.0033f, 0.002f, 2), truth);
+  FusionParams p;
+  const FusionResult full = fuseObject(model, segment, placed, p);
+  p.scan_spacing = 0.0033f;
+  const FusionResult thin = fuseObject(model, segment, placed, p);
+  ASSERT_TRUE(full.icp_ok && thin.icp_ok) << full.icp_reason << " / " << thin.icp_reason;
+  EXPECT_TRUE(thin.merged && thin.surface_ok);
+  EXPECT_LT(thin.refined_pose.distanceTo(truth), 0.004);
+  EXPECT_LT(thin.refined_pose.distanceTo(full.refined_pose), 0.002);
+  EXPECT_EQ(thin.points_segment, segment.size());
+  EXPECT_NE(thin.geometry.positions, full.geometry.positions);  // fused from the thinned points
+  EXPECT_GT(coverage(thin.geometry), 0.97);
+  EXPECT_NEAR(coverage(thin.geometry), coverage(full.geometry), 0.01);
+  EXPECT_LT(meanDistanceToBox(thin.geometry), 0.0015);
+  // A scan no denser than half the model's spacing is fused as given.
+  p.scan_spacing = 0.006f;
+  const FusionResult as_given = fuseObject(model, segment, placed, p);
+  EXPECT_EQ(as_given.geometry.positions, full.geometry.positions);
+}
+
 TEST(FuseObject, ColoursOfModelAndSegmentAreKeptGeometryUnchanged) {
   const PointCloud model = view({0, 2, 4, 1}, 0.01f, 0.002f, 1);
   const Pose truth = Pose::floor(2.0, 1.0, 0.7);
