@@ -7,8 +7,8 @@
 //     static: the `objects` counter is the dynamic ones the step proposes). The room grows beyond 60, so
 //     the points do too (a counter as well).
 // Second argument: 0 CPU reference kernels, 1 Vulkan (lavapipe here; skipped without a device).
-// Counters: seconds of each stage and of the step, scan points, dynamic objects, the step's peak resident
-// memory above what was resident before it (freed heap returned first; the model, the scans and the
+// Counters: seconds of each stage and of the step, scan points, dynamic objects, each stage's and the
+// step's peak resident memory above what was resident before the step (freed heap returned first; the model, the scans and the
 // synthesis are resident already: bytes_per_point is that peak over the scan's points). Each room is synthesised once (two steps, a mover,
 // seed 1) and kept in memory for both devices.
 // After the benchmarks the same numbers are written as a PNG of log10 seconds against log10 size, one
@@ -125,11 +125,26 @@ void runStep(benchmark::State& state, const Room& r, const char* sweep, double s
   in.scan_name = "cost_curve_1";
   Row row{sweep, ctx != nullptr, size, {}};
   long before = 0, peak = 0;
+  // Each stage's own peak above the step's start: VmHWM read and reset as the next stage starts.
+  std::map<std::string, long> stage_peak;
+  std::string current;
+  const auto closeStage = [&] {
+    if (!current.empty()) stage_peak[current] = std::max(stage_peak[current], statusKb("VmHWM") - before);
+    std::ofstream("/proc/self/clear_refs") << "5";
+  };
+  in.on_stage = [&](std::string_view stage) {
+    closeStage();
+    current = std::string(stage);
+  };
   for (auto _ : state) {
     resetPeak();
     before = statusKb("VmRSS");
+    current.clear();
     const pipeline::StepResult res = pipeline::runStep(in, ctx.get(), pipeline::StepParams{});
-    peak = statusKb("VmHWM");
+    closeStage();
+    peak = before;
+    for (const auto& [stage, kb] : stage_peak) peak = std::max(peak, before + kb);
+    for (const auto& [stage, kb] : stage_peak) state.counters["peak_" + stage + "_MiB"] = static_cast<double>(kb) / 1024.0;
     for (const pipeline::StageTime& t : res.times) {
       state.counters[t.stage + "_s"] = t.seconds;
       row.seconds[t.stage] = t.seconds;

@@ -291,7 +291,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   const std::int32_t step = previous.step + 1;
 
   auto t0 = stage("propose");
-  const propose::ProposeResult proposals = propose::proposePoses(model, scan, ctx, params.propose);
+  propose::ProposeResult proposals = propose::proposePoses(model, scan, ctx, params.propose);
   out.times.push_back({"propose", since(t0)});
 
   t0 = stage("static");
@@ -312,6 +312,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   // passes after it compare, and in the stay, rescue and lookalike passes' own tests.
   const arrange::Appearance appearance(scan, previous_scan, {}, &model);
   const ProposalSet scored = arrange::weighByColour(proposals.proposals, model, appearance, params.colour_score);
+  proposals.proposals = {};  // every later pass reads the weighed copy
   ain.proposals = &scored;
   ain.previous = &previous;
   ain.step = step;
@@ -361,6 +362,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     arranged.arrangement = std::move(carried.arrangement);
     out.carried = std::move(carried.decisions);
   }
+  proposals.field.reset();  // no stage after the carry pass reads the scan's field: its memory goes back now
   arranged.arrangement.step = step;
   arranged.arrangement.scan = input.scan_name;
   out.times.push_back({"arrange", since(t0)});

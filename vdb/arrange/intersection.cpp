@@ -2,8 +2,10 @@
 // and compiles fast.
 #include <algorithm>
 #include <sstream>
-#include <unordered_map>
 #include <utility>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include "engine/core/error.h"
 #include "vdb/arrange/occupancy.h"
@@ -42,38 +44,50 @@ std::vector<PairOverlap> pairwiseOverlaps(std::span<const VoxelSet> sets, std::s
   std::sort(inc.begin(), inc.end());
 
   const std::size_t n = sets.size();
-  const bool dense = n <= 2048;  // a dense n x n count matrix of at most 16 MiB
-  std::vector<std::uint32_t> matrix(dense ? n * n : 0, 0u);
-  std::unordered_map<std::uint64_t, std::uint32_t> sparse;
-  for (std::size_t i = 0; i < inc.size();) {
-    std::size_t j = i;
-    while (j < inc.size() && inc[j].first == inc[i].first) ++j;
-    for (std::size_t p = i; p < j; ++p)
-      for (std::size_t q = p + 1; q < j; ++q) {
-        const std::uint32_t a = inc[p].second, b = inc[q].second;
-        if (groups[a] == groups[b]) continue;
-        if (!sides.empty() && sides[a] == sides[b]) continue;
-        if (dense)
-          ++matrix[static_cast<std::size_t>(a) * n + b];
-        else
-          ++sparse[(static_cast<std::uint64_t>(a) << 32) | b];
+  // The runs of one key (the sets sharing a voxel), and each set's runs (CSR, ascending): every set then
+  // counts its overlaps with the sets above it in a scratch row of its own. Memory stays linear in the
+  // incidences (an n x n count matrix was 12 MiB for 1 800 candidate poses).
+  std::vector<std::uint32_t> run_start;
+  std::vector<std::uint32_t> set_start(n + 1, 0), set_runs(inc.size());
+  for (std::size_t p = 0; p < inc.size(); ++p) {
+    if (p == 0 || inc[p].first != inc[p - 1].first) run_start.push_back(static_cast<std::uint32_t>(p));
+    ++set_start[inc[p].second + 1];
+  }
+  run_start.push_back(static_cast<std::uint32_t>(inc.size()));
+  for (std::size_t a = 0; a < n; ++a) set_start[a + 1] += set_start[a];
+  {
+    std::vector<std::uint32_t> fill(set_start.begin(), set_start.end() - 1);
+    for (std::uint32_t r = 0; r + 1 < run_start.size(); ++r)
+      for (std::uint32_t p = run_start[r]; p < run_start[r + 1]; ++p) set_runs[fill[inc[p].second]++] = r;
+  }
+  // Each set's row in parallel, into its own slot; concatenated in set order.
+  std::vector<std::vector<PairOverlap>> rows(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16), [&](const tbb::blocked_range<std::size_t>& range) {
+    std::vector<std::uint32_t> count(n, 0u), touched;
+    for (std::size_t a = range.begin(); a != range.end(); ++a) {
+      touched.clear();
+      for (std::uint32_t k = set_start[a]; k < set_start[a + 1]; ++k) {
+        const std::uint32_t r = set_runs[k];
+        for (std::uint32_t p = run_start[r]; p < run_start[r + 1]; ++p) {
+          const std::uint32_t b = inc[p].second;
+          if (b <= a || groups[a] == groups[b]) continue;
+          if (!sides.empty() && sides[a] == sides[b]) continue;
+          if (count[b]++ == 0) touched.push_back(b);
+        }
       }
-    i = j;
-  }
+      std::sort(touched.begin(), touched.end());
+      rows[a].reserve(touched.size());
+      for (const std::uint32_t b : touched) {
+        rows[a].push_back({static_cast<std::uint32_t>(a), b, count[b]});
+        count[b] = 0;
+      }
+    }
+  });
+  std::size_t pairs = 0;
+  for (const auto& r : rows) pairs += r.size();
   std::vector<PairOverlap> out;
-  if (dense) {
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = a + 1; b < n; ++b)
-        if (const std::uint32_t c = matrix[a * n + b]; c > 0)
-          out.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), c});
-  } else {
-    out.reserve(sparse.size());
-    for (const auto& [key, c] : sparse)
-      out.push_back({static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key & 0xFFFFFFFFu), c});
-    std::sort(out.begin(), out.end(), [](const PairOverlap& x, const PairOverlap& y) {
-      return x.a != y.a ? x.a < y.a : x.b < y.b;
-    });
-  }
+  out.reserve(pairs);
+  for (const auto& r : rows) out.insert(out.end(), r.begin(), r.end());
   return out;
 }
 

@@ -86,7 +86,7 @@ class VoxelSet {
 // candidate poses of one object never coexist) and, when `sides` is given (one entry per set), on
 // different sides only (e.g. solids against eroded solids). Returns (a < b, count > 0) sorted by (a, b).
 // All sets must share one voxel size (InvalidArgument otherwise); groups.size() == sets.size().
-// Time: O(total voxels log) plus the number of (voxel, pair) incidences.
+// Time: O(total voxels log) plus the number of (voxel, pair) incidences; memory linear in the voxels.
 struct PairOverlap {
   std::uint32_t a = 0, b = 0;
   std::uint32_t count = 0;  // voxels in both
