@@ -48,6 +48,10 @@ GridIndex GridIndex::forRadius(std::span<const Vec3f> points, float radius, doub
   const double occ = coarse.cellCount() > 0 ? static_cast<double>(coarse.size()) / static_cast<double>(coarse.cellCount()) : 0.0;
   if (occ <= 2.0 * occupancy) return coarse;
   const float cell = std::max(0.25f * radius, radius * static_cast<float>(std::sqrt(occupancy / occ)));
+  // A finer grid must still fit the cell keys (2^21 cells an axis); dense points with a far outlier keep
+  // the coarse one rather than throw where it did not.
+  const Vec3f extent = coarse.box_.max - coarse.box_.min;
+  if (static_cast<double>(extent.maxCoeff()) / static_cast<double>(cell) >= static_cast<double>(1u << 20)) return coarse;
   return GridIndex(points, cell);
 }
 

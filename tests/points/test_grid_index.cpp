@@ -120,6 +120,15 @@ TEST(GridIndex, ForRadiusRefinesTheCellOfADenseSurfaceAndAnswersTheSame) {
       EXPECT_EQ(na.index, nb.index);
     }
   }
+  // The same dense plane with one point 30 km away: a finer grid would exceed the cell keys, so the
+  // coarse one is kept (no throw), with the same answers.
+  std::vector<Vec3f> far = plane;
+  far.emplace_back(30000.f, 0.f, 0.f);
+  const GridIndex far_index = GridIndex::forRadius(far, 0.05f);
+  EXPECT_EQ(far_index.cell(), 0.05f);
+  far_index.knn(Vec3f(0.1f, 0.f, 0.1f), 9, 0.05f, b);
+  GridIndex(far, 0.05f).knn(Vec3f(0.1f, 0.f, 0.1f), 9, 0.05f, a);
+  expectSame(b, a, "knn beside a far outlier");
   const auto sparse = fixtures::randomCloud(500, 3, -1.f, 1.f);
   EXPECT_EQ(GridIndex::forRadius(sparse.positions, 0.05f).cell(), 0.05f);
   EXPECT_THROW(GridIndex::forRadius(sparse.positions, 0.05f, 0.0), InvalidArgument);
