@@ -5,13 +5,13 @@
 // anything but the geometry at the pose (docs/reference.md, "Labels of unmoved objects").
 #include "engine/transfer/transfer.h"
 
-#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <string>
 
 #include "engine/core/error.h"
+#include "engine/points/plane_fit.h"
 #include "engine/spatial/nearest_index.h"
 
 namespace rescan::transfer {
@@ -133,25 +133,13 @@ TransferResult transferLabels(const PointCloud& scan, const TemporalModel& model
       while (end < stat.positions.size() && stat.uid[end] == stat.uid[begin]) ++end;
       const std::size_t count = end - begin;
       if (count >= params.static_fill_min_points) {
-        Vec3d c = Vec3d::Zero();
-        for (std::size_t j = begin; j < end; ++j) c += stat.positions[j].cast<double>();
-        c /= double(count);
-        Mat3d cov = Mat3d::Zero();
-        Vec3d nsum = Vec3d::Zero();
-        for (std::size_t j = begin; j < end; ++j) {
-          const Vec3d d = stat.positions[j].cast<double>() - c;
-          cov += d * d.transpose();
-          nsum += stat.normals[j].cast<double>();
-        }
-        cov /= double(count);
-        const Eigen::SelfAdjointEigenSolver<Mat3d> eig(cov);
-        const double rms = std::sqrt(std::max(0.0, eig.eigenvalues()(0)));
-        if (rms <= params.static_fill_max_rms) {
+        const auto fit = points::fitPlane(std::span<const Vec3f>(stat.positions).subspan(begin, count),
+                                          std::span<const Vec3f>(stat.normals).subspan(begin, count));
+        if (fit && fit->rms <= params.static_fill_max_rms) {
           Plane pl;
-          pl.n = eig.eigenvectors().col(0).normalized();
-          if (pl.n.dot(nsum) < 0.0) pl.n = -pl.n;  // the side the object's normals face
-          pl.d = pl.n.dot(c);
-          for (std::size_t j = begin; j < end; ++j) pl.box.extend(stat.positions[j]);
+          pl.n = fit->normal;
+          pl.d = fit->offset;
+          pl.box = fit->box;
           pl.box.min.array() -= params.static_fill_margin;
           pl.box.max.array() += params.static_fill_margin;
           pl.uid = stat.uid[begin];
