@@ -229,7 +229,7 @@ StepParams atSpacing(const StepParams& given, double spacing) {
   if (spacing > 0.0) p.smooth.index_cell = static_cast<float>(3.0 * spacing);
   p.update.fusion.scan_spacing = static_cast<float>(spacing);
   for (std::size_t* count : {&p.update.min_new_points, &p.update.reidentify_min_points, &p.update.stack_min_points,
-                             &p.update.fusion.min_segment_points, &p.transfer.static_fill_min_points, &p.fill.grow_max_points,
+                             &p.update.fusion.min_segment_points, &p.transfer.static_fill_min_points, &p.fill.grow_max_points, &p.fill.skin_min_points,
                              &p.vanish.min_points})
     *count = points::countAtSpacing(*count, given.count_spacing, spacing);
   return p;

@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <unordered_map>
 
 #include "engine/core/error.h"
 #include "engine/points/grid_index.h"
+#include "engine/points/plane_fit.h"
 #include "engine/transfer/reidentify.h"
 
 namespace rescan::transfer {
@@ -91,6 +93,41 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
     }
   }
 
+  // Planes of the planar static objects, from their points labelled in this scan (skin; uid order), and
+  // those points, which a piece must touch.
+  struct SkinPlane {
+    std::int32_t uid = 0;
+    points::FittedPlane plane;
+    Aabb box;  // the points' bounds grown by grow_margin
+  };
+  std::vector<SkinPlane> planes;
+  std::vector<Vec3f> skin_pts;
+  std::vector<std::int32_t> skin_lab;
+  if (p.grow && p.skin && scan.hasNormals()) {
+    std::map<std::int32_t, std::pair<std::vector<Vec3f>, std::vector<Vec3f>>> of_uid;  // positions, normals
+    for (std::size_t i = 0; i < n; ++i)
+      if (before[i] != kNoInstance && isStaticUid(before[i]) && std::isfinite(scan.positions[i].x())) {
+        auto& [pos, nrm] = of_uid[before[i]];
+        pos.push_back(scan.positions[i]);
+        nrm.push_back(scan.normals[i]);
+      }
+    for (const auto& [uid, pn] : of_uid) {
+      if (pn.first.size() < p.skin_min_points) continue;
+      const auto fit = points::fitPlane(pn.first, pn.second);
+      if (!fit || !(fit->rms <= p.skin_max_rms)) continue;
+      SkinPlane sp{.uid = uid, .plane = *fit, .box = fit->box};
+      sp.box.min.array() -= p.grow_margin;
+      sp.box.max.array() += p.grow_margin;
+      planes.push_back(sp);
+    }
+    for (std::size_t i = 0; i < n && !planes.empty(); ++i)
+      if (before[i] != kNoInstance && std::isfinite(scan.positions[i].x()) &&
+          std::any_of(planes.begin(), planes.end(), [&](const SkinPlane& sp) { return sp.uid == before[i]; })) {
+        skin_pts.push_back(scan.positions[i]);
+        skin_lab.push_back(before[i]);
+      }
+  }
+
   if (p.grow) {
     // Pieces of unlabelled, non-static points.
     std::vector<std::uint32_t> free_idx;
@@ -106,7 +143,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         dyn_pts.push_back(scan.positions[i]);
         dyn_lab.push_back(before[i]);
       }
-    if (!free_pts.empty() && !dyn_pts.empty()) {
+    if (!free_pts.empty() && (!dyn_pts.empty() || !planes.empty())) {
       const points::GridIndex free_index(free_pts, p.grow_link);
       std::vector<std::uint32_t> parent(free_pts.size());
       std::iota(parent.begin(), parent.end(), 0u);
@@ -124,6 +161,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
       for (const auto& [r, v] : pieces) roots.push_back(r);
       std::sort(roots.begin(), roots.end());
       const points::GridIndex dyn_index(dyn_pts, p.grow_link);
+      const points::GridIndex skin_index(skin_pts, p.grow_link);
       std::unordered_map<std::int32_t, Aabb> box_of;
       std::unordered_map<std::int32_t, Pose> inverse_of;  // scan frame -> object frame
       for (const auto& [uid, o] : placed)
@@ -151,9 +189,9 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         for (const std::uint32_t j : piece) all.push_back(free_pts[j]);
         return (yawInvariantExtents(all).array() <= cs->second.array() + p.grow_class_slack).all();
       };
-      for (const std::uint32_t r : roots) {
-        const auto& piece = pieces[r];
-        if (piece.size() > p.grow_max_points) continue;
+      // Grows the piece, or parts of it, into the dynamic objects (and static furniture) it touches; false
+      // when no part grew.
+      const auto growPiece = [&](const std::vector<std::uint32_t>& piece) {
         std::vector<std::int32_t> touching;
         points::Neighbor nb;
         for (const std::uint32_t j : piece)
@@ -191,9 +229,9 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
           }
         if (touched != kNoInstance && !several) {
           grow(piece, touched);
-          continue;
+          return true;
         }
-        if (touching.size() < 2 || several) continue;
+        if (touching.size() < 2 || several) return false;
         // Several objects touch the piece and it fits none whole (the parts of a bag and of the desk under
         // it that their models lack, joined): each point goes to the touching object whose posed model box
         // is nearest (signed distance: inside, the depth below the nearest face counts negative; ties by the
@@ -214,12 +252,63 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
             }
           }
         }
+        bool any = false;
         for (const std::int32_t uid : touching) {
           std::vector<std::uint32_t> part;
           for (const std::uint32_t j : piece)
             if (const auto o = owner.find(j); o != owner.end() && o->second == uid) part.push_back(j);
-          if (!part.empty() && fits(uid, part)) grow(part, uid);
+          if (!part.empty() && fits(uid, part)) {
+            grow(part, uid);
+            any = true;
+          }
         }
+        return any;
+      };
+      // Labels the piece as the surface noise of the planar static objects it touches (FillParams::skin):
+      // each of its points within skin_depth goes to the nearest plane that takes the piece.
+      const auto skinPiece = [&](const std::vector<std::uint32_t>& piece) {
+        if (planes.empty()) return;
+        std::vector<std::int32_t> touching;
+        points::Neighbor nb;
+        for (const std::uint32_t j : piece)
+          if (skin_index.nearest(free_pts[j], p.grow_link, nb) &&
+              std::find(touching.begin(), touching.end(), skin_lab[nb.index]) == touching.end())
+            touching.push_back(skin_lab[nb.index]);
+        std::vector<const SkinPlane*> taking;
+        const double size = static_cast<double>(piece.size());
+        for (const SkinPlane& sp : planes) {
+          if (std::find(touching.begin(), touching.end(), sp.uid) == touching.end()) continue;
+          std::size_t band = 0, behind = 0, inside = 0;
+          for (const std::uint32_t j : piece) {
+            const double d = sp.plane.signedDistance(free_pts[j]);
+            band += std::abs(d) <= p.skin_depth;
+            behind += d < 0.0;
+            inside += sp.box.contains(free_pts[j]);
+          }
+          if (double(band) >= p.grow_inside * size && double(inside) >= p.grow_inside * size &&
+              double(behind) >= p.skin_behind * size)
+            taking.push_back(&sp);
+        }
+        if (taking.empty()) return;
+        for (const std::uint32_t j : piece) {
+          const SkinPlane* best = nullptr;
+          double best_d = p.skin_depth;
+          for (const SkinPlane* sp : taking) {
+            const double d = std::abs(sp->plane.signedDistance(free_pts[j]));
+            if (d < best_d || (!best && d <= best_d)) {  // ties: the lower uid
+              best = sp;
+              best_d = d;
+            }
+          }
+          if (!best) continue;
+          instance[free_idx[j]] = best->uid;
+          ++out.skin;
+        }
+      };
+      for (const std::uint32_t r : roots) {
+        const auto& piece = pieces[r];
+        if (piece.size() > p.grow_max_points) continue;
+        if (!growPiece(piece)) skinPiece(piece);
       }
     }
   }

@@ -7,6 +7,8 @@
 //     (or static furniture: see grow_static_min_extent)
 //     and lies mostly inside its posed bounding box (grown by `grow_margin`, and by `grow_below` downwards),
 //     or that with the object's posed model is no larger than the largest model of its class, takes its label.
+//   skin: a piece no object takes that touches a planar static object (a wall, the floor) and scatters about its
+//     plane, part of it behind the plane where nothing can stand, is noise on that surface and takes its label.
 // Deterministic: every decision reads the labels as they were before the pass.
 #include <cstdint>
 #include <span>
@@ -37,12 +39,24 @@ struct FillParams {
   // bookshelf, whose far side a new viewpoint shows; a wall, the floor, a picture or a window on a wall is
   // thinner, and the static fill covers planes). 0: static objects never grow.
   float grow_static_min_extent = 0.10f;  // metres
+  // Skin: depth noise of a wall or the floor (at range, at grazing angles) scatters a few centimetres to both
+  // sides of the surface, beyond the static-structure pass's inlier band and the transfer radius. A piece
+  // that touches a planar static object (its points labelled in this scan, at least skin_min_points of
+  // them, fit a plane within skin_max_rms), lies at least grow_inside of it within skin_depth of that plane
+  // and inside its points' bounds grown by grow_margin, and at least skin_behind of it behind the plane,
+  // takes its label. An object standing against a wall or on the floor lies in front of it.
+  bool skin = true;
+  float skin_depth = 0.10f;           // metres from the plane, either side
+  float skin_behind = 0.25f;          // fraction of the piece's points behind the plane
+  float skin_max_rms = 0.02f;         // metres
+  std::size_t skin_min_points = 100;  // labelled points of the object in this scan
 };
 
 struct FillResult {
   std::size_t static_filled = 0;    // points labelled by the static fill
   std::size_t grown = 0;            // points labelled by growth
   std::size_t pieces_grown = 0;
+  std::size_t skin = 0;             // points labelled as a planar static object's surface noise
 };
 
 // `instance`: per scan point uid or kNoInstance, updated in place. `is_static`: per scan point (empty: no

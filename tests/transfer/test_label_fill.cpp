@@ -243,5 +243,75 @@ TEST(LabelFill, APieceTouchingTwoObjectsIsSplitBetweenThem) {
   EXPECT_EQ(wrong, 0u);
 }
 
+
+// A wall (uid 1) in the plane z = 0, facing +z, labelled except for a patch where the scan's depth noise
+// scatters its points up to 5 cm to both sides (a wavy sheet crossing the plane); beside it a thin flat
+// thing 2-5 cm in front of the wall, touching it. No point is static to
+// the static-structure pass (the noise is beyond its band).
+TEST(LabelFill, NoiseScatteredAboutAWallJoinsItAndAThinThingInFrontOfItDoesNot) {
+  PointCloud scan;
+  std::vector<std::int32_t> labels;
+  std::vector<int> kind;  // 0 wall, 1 noise, 2 thin thing
+  const auto add = [&](Vec3f p, std::int32_t label, int k) {
+    scan.positions.push_back(p);
+    scan.normals.push_back({0.f, 0.f, 1.f});
+    labels.push_back(label);
+    kind.push_back(k);
+  };
+  for (int i = 0; i <= 66; ++i)
+    for (int j = 0; j <= 66; ++j) {
+      const float x = -1.f + 0.03f * i, y = 0.03f * j;
+      if (x > 0.35f && x < 0.95f && y > 1.45f && y < 1.95f) continue;  // the noisy patch
+      add({x, y, 0.f}, 1, 0);
+    }
+  for (int i = 0; i <= 62; ++i)
+    for (int j = 0; j <= 52; ++j) {
+      const float x = 0.33f + 0.01f * i, y = 1.44f + 0.01f * j;
+      add({x, y, 0.05f * std::sin(40.f * x)}, kNoInstance, 1);
+    }
+  for (int i = 0; i <= 30; ++i)
+    for (int j = 0; j <= 30; ++j)
+      for (const float z : {0.02f, 0.035f, 0.05f}) add({-0.8f + 0.01f * i, 0.2f + 0.01f * j, z}, kNoInstance, 2);
+  const std::vector<std::uint8_t> is_static(scan.size(), 0);
+  TemporalModel model;
+  model.objects = {{.uid = 1, .class_id = 1, .geometry = {}}};
+  model.objects[0].geometry.positions = {{-1.f, 0.f, 0.f}, {1.f, 2.f, 0.f}};
+  ASSERT_TRUE(model.isStatic(model.objects[0]));
+  Arrangement arrangement;
+  arrangement.placements = {{.uid = 1, .pose = Pose::identity(), .score = 1}};
+
+  const auto count = [&](const std::vector<std::int32_t>& l, int k) {
+    std::size_t all = 0, wall = 0;
+    for (std::size_t i = 0; i < l.size(); ++i)
+      if (kind[i] == k) {
+        ++all;
+        wall += l[i] == 1;
+      }
+    return std::pair{wall, all};
+  };
+  std::vector<std::int32_t> filled = labels;
+  const FillResult r = fillLabels(scan, is_static, model, arrangement, filled);
+  const auto [noise_wall, noise_all] = count(filled, 1);
+  EXPECT_EQ(noise_wall, noise_all);
+  EXPECT_EQ(r.skin, noise_all);
+  EXPECT_EQ(count(filled, 2).first, 0u);  // in front of the wall only: an object, not noise
+  EXPECT_EQ(count(filled, 0).first, count(filled, 0).second);
+
+  // Off, or a behind share above what the noise has: the patch stays unlabelled.
+  for (const float behind : {-1.f, 0.8f}) {
+    FillParams p;
+    p.skin = behind >= 0.f;
+    if (behind >= 0.f) p.skin_behind = behind;
+    filled = labels;
+    EXPECT_EQ(fillLabels(scan, is_static, model, arrangement, filled, p).skin, 0u) << behind;
+    EXPECT_EQ(count(filled, 1).first, 0u) << behind;
+  }
+  // A scan without normals gives no side to the plane: no skin.
+  PointCloud bare = scan;
+  bare.normals.clear();
+  filled = labels;
+  EXPECT_EQ(fillLabels(bare, is_static, model, arrangement, filled).skin, 0u);
+}
+
 }  // namespace
 }  // namespace rescan::transfer
