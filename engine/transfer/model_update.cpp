@@ -14,6 +14,7 @@
 #include <string>
 
 #include "engine/core/error.h"
+#include "engine/core/log.h"
 #include "engine/points/grid_index.h"
 #include "engine/transfer/reidentify.h"
 #include "engine/transfer/transfer.h"
@@ -172,10 +173,21 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
   }
   std::vector<FusionResult> fused(jobs.size());
   std::vector<double> seconds(jobs.size(), 0.0);
+  const auto isUnmoved = [&](std::int32_t uid) {
+    return std::find(context.unmoved_uids.begin(), context.unmoved_uids.end(), uid) != context.unmoved_uids.end();
+  };
+  FusionParams unmoved_fusion = p.fusion;
+  unmoved_fusion.min_merge_inliers = std::min(p.fusion.min_merge_inliers, p.unmoved_min_merge_inliers);
   tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t j) {
     if (!jobs[j].seg) return;
     const auto t0 = std::chrono::steady_clock::now();
-    fused[j] = fuseObject(jobs[j].o->geometry, orientedSubset(scan, *jobs[j].seg), jobs[j].pl->pose, p.fusion);
+    const PointCloud seg = orientedSubset(scan, *jobs[j].seg);
+    bool lenient = isUnmoved(jobs[j].o->uid);
+    if (lenient) {
+      const auto model_colour = meanColour(jobs[j].o->geometry), seg_colour = meanColour(seg);
+      lenient = model_colour && seg_colour && (*model_colour - *seg_colour).norm() <= p.unmoved_merge_colour;
+    }
+    fused[j] = fuseObject(jobs[j].o->geometry, seg, jobs[j].pl->pose, lenient ? unmoved_fusion : p.fusion);
     seconds[j] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   });
   for (std::size_t j = 0; j < jobs.size(); ++j) {
@@ -192,7 +204,7 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     const FusionResult& fr = fused[j];
     o.geometry = fr.geometry;
     setLabels(o.geometry, o);
-    const bool unmoved = std::find(context.unmoved_uids.begin(), context.unmoved_uids.end(), o.uid) != context.unmoved_uids.end();
+    const bool unmoved = isUnmoved(o.uid);
     if (p.refine_poses && fr.icp_ok && !unmoved) pl.pose = fr.refined_pose;
     st.points_segment = jobs[j].seg->size();
     st.points_after = o.geometry.size();
@@ -201,6 +213,9 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     st.surface_ok = fr.surface_ok;
     st.note = fr.icp_reason.empty() ? fr.surface_reason : fr.icp_reason + (fr.surface_reason.empty() ? "" : "; " + fr.surface_reason);
     st.seconds = seconds[j];
+    log::debug("updateModel: uid ", o.uid, unmoved ? " (unmoved)" : "", ": segment of ", st.points_segment, " points, model ",
+               st.points_before, " -> ", st.points_after, " points, ICP ", fr.icp_ok ? "ok" : "refused", " (inliers ",
+               fr.icp_inliers, "), ", fr.merged ? "merged" : "not merged", st.note.empty() ? "" : ": ", st.note);
     res.objects.push_back(st);
   }
 

@@ -17,6 +17,16 @@ struct UpdateParams {
   FusionParams fusion{};            // per-object ICP + mean surface (cap: fusion.surface.max_points)
   bool fuse = true;                 // false: geometry kept as it was (arrangement and new objects only)
   bool refine_poses = true;         // the appended placement takes fusion's ICP-refined pose when ICP succeeded
+  // An object that stayed (UpdateContext::unmoved_uids) is fused at its kept pose when ICP finds fewer
+  // correspondences than fusion.min_merge_inliers asks, from unmoved_min_merge_inliers up, when its segment's
+  // mean colour lies within unmoved_merge_colour (RGB in [0, 1]) of its model's: a view of sides its model
+  // lacks (a first scan that saw it from one side) has few points on the model, and without this the model
+  // never learns them. Another colour means the points at the kept place are something else (an object
+  // kept where its place was hardly seen, with another standing there now), which must not enter the
+  // model; so does a segment or model without colours. unmoved_min_merge_inliers at or above
+  // fusion.min_merge_inliers: off.
+  double unmoved_min_merge_inliers = 0.0;
+  double unmoved_merge_colour = 0.10;
   bool carry_static = true;         // static objects the arrangement omits are placed at their latest pose
   // New objects: connected components of scan points without an instance (kNoInstance).
   bool detect_new = true;

@@ -14,14 +14,6 @@
 namespace rescan::transfer {
 namespace {
 
-// Mean colour in [0, 1], or nothing without colours.
-std::optional<Eigen::Vector3d> meanColour(const PointCloud& c) {
-  if (!c.hasColors() || c.colors.empty()) return std::nullopt;
-  Eigen::Vector3d s = Eigen::Vector3d::Zero();
-  for (const Rgb& q : c.colors) s += Eigen::Vector3d(q[0], q[1], q[2]);
-  return s / (255.0 * double(c.colors.size()));
-}
-
 // Height of the object's latest placement (0 without one).
 double latestHeight(const TemporalModel& model, std::int32_t uid) {
   for (auto a = model.arrangements.rbegin(); a != model.arrangements.rend(); ++a)
@@ -89,6 +81,13 @@ struct Scored {
 };
 
 }  // namespace
+
+std::optional<Eigen::Vector3d> meanColour(const PointCloud& c) {
+  if (!c.hasColors() || c.colors.empty()) return std::nullopt;
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (const Rgb& q : c.colors) s += Eigen::Vector3d(q[0], q[1], q[2]);
+  return s / (255.0 * double(c.colors.size()));
+}
 
 Vec3f yawInvariantExtents(std::span<const Vec3f> pts) {
   if (pts.empty()) return Vec3f::Zero();

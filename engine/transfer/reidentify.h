@@ -46,6 +46,9 @@ struct Reidentified {
   double explained = 0.0;   // fraction of the piece's points within match_distance of the posed model
 };
 
+// Mean colour of a cloud, RGB in [0, 1]; nothing without colours.
+std::optional<Eigen::Vector3d> meanColour(const PointCloud& c);
+
 // Yaw-invariant extents of points: the footprint's sides along its principal axes (long, short) and the
 // height, metres. A rectangle's principal axes are its sides, so a turned copy measures the same.
 Vec3f yawInvariantExtents(std::span<const Vec3f> pts);

@@ -257,6 +257,58 @@ TEST(UpdateModel, AnUnmovedObjectKeepsItsPoseExactly) {
               kept.objects.end());
 }
 
+// The table's model holds its top alone (a first scan that saw it from above); the new scan shows its sides
+// alone, which have few points on the model. Moved, such a segment is left out (it might not be the
+// table); kept at its pose and in its colour, the table's model takes its sides.
+TEST(UpdateModel, AnUnmovedObjectLearnsTheSidesItsModelLacks) {
+  Fixture f = makeFixture();
+  PointCloud top;
+  for (std::size_t i = 0; i < f.model.objects[2].geometry.size(); ++i)
+    if (f.model.objects[2].geometry.normals[i].y() > 0.5f) top.appendFrom(f.model.objects[2].geometry, i);
+  top.class_id.assign(top.size(), 7);
+  top.instance_id.assign(top.size(), 2);
+  const Rgb brown{120, 80, 40}, grey{128, 128, 128};
+  top.colors.assign(top.size(), brown);
+  f.model.objects[2].geometry = top;
+  for (ObjectModel& o : f.model.objects)
+    if (!o.geometry.hasColors()) o.geometry.colors.assign(o.geometry.size(), grey);
+  PointCloud scan;
+  for (std::size_t i = 0; i < f.scan.size(); ++i)
+    if (f.scan.instance_id[i] != 2 || std::abs(f.scan.normals[i].y()) < 0.5f) scan.appendFrom(f.scan, i);
+  scan.colors.resize(scan.size());
+  for (std::size_t i = 0; i < scan.size(); ++i) scan.colors[i] = scan.instance_id[i] == 2 ? brown : grey;
+  const auto statsOf = [](const UpdateResult& r) {
+    return *std::find_if(r.objects.begin(), r.objects.end(), [](const ObjectFusionStats& s) { return s.uid == 2; });
+  };
+  const auto heightOf = [](const UpdateResult& r) {
+    const Aabb b = boundsOf(r.model.find(2)->geometry.positions);
+    return b.max.y() - b.min.y();
+  };
+  const UpdateResult moved = updateModel(f.model, scan, f.arrangement);
+  EXPECT_FALSE(statsOf(moved).merged);
+  EXPECT_LT(heightOf(moved), 0.1f);
+  UpdateContext ctx;
+  ctx.unmoved_uids = {2};
+  const UpdateResult kept = updateModel(f.model, scan, f.arrangement, {}, ctx);
+  EXPECT_TRUE(statsOf(kept).merged);
+  EXPECT_GT(statsOf(kept).points_after, statsOf(kept).points_before);
+  EXPECT_GT(heightOf(kept), 0.6f);
+  EXPECT_TRUE(kept.model.arrangements.back().find(2)->pose.isApprox(f.arrangement.placements[1].pose));
+  // Asking the moved objects' overlap of the unmoved ones too: left out again.
+  UpdateParams strict;
+  strict.unmoved_min_merge_inliers = strict.fusion.min_merge_inliers;
+  EXPECT_FALSE(statsOf(updateModel(f.model, scan, f.arrangement, strict, ctx)).merged);
+  // Points of another colour at the kept place are something else: left out.
+  PointCloud other = scan;
+  for (std::size_t i = 0; i < other.size(); ++i)
+    if (other.instance_id[i] == 2) other.colors[i] = Rgb{40, 90, 160};
+  EXPECT_FALSE(statsOf(updateModel(f.model, other, f.arrangement, {}, ctx)).merged);
+  // And without colours there is no such evidence: left out too.
+  PointCloud bare = scan;
+  bare.colors.clear();
+  EXPECT_FALSE(statsOf(updateModel(f.model, bare, f.arrangement, {}, ctx)).merged);
+}
+
 TEST(UpdateModel, OptionsAndBadInput) {
   const Fixture f = makeFixture();
   UpdateParams p;
