@@ -189,15 +189,21 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         for (const std::uint32_t j : piece) all.push_back(free_pts[j]);
         return (yawInvariantExtents(all).array() <= cs->second.array() + p.grow_class_slack).all();
       };
-      // Grows the piece, or parts of it, into the dynamic objects (and static furniture) it touches; false
-      // when no part grew.
-      const auto growPiece = [&](const std::vector<std::uint32_t>& piece) {
+      // The labels of the indexed points the piece touches (one of its points within grow_link), each once.
+      const auto touchedBy = [&](const points::GridIndex& index, const std::vector<std::int32_t>& labels,
+                                 const std::vector<std::uint32_t>& piece) {
         std::vector<std::int32_t> touching;
         points::Neighbor nb;
         for (const std::uint32_t j : piece)
-          if (dyn_index.nearest(free_pts[j], p.grow_link, nb) &&
-              std::find(touching.begin(), touching.end(), dyn_lab[nb.index]) == touching.end())
-            touching.push_back(dyn_lab[nb.index]);
+          if (index.nearest(free_pts[j], p.grow_link, nb) &&
+              std::find(touching.begin(), touching.end(), labels[nb.index]) == touching.end())
+            touching.push_back(labels[nb.index]);
+        return touching;
+      };
+      // Grows the piece, or parts of it, into the dynamic objects (and static furniture) it touches; false
+      // when no part grew.
+      const auto growPiece = [&](const std::vector<std::uint32_t>& piece) {
+        std::vector<std::int32_t> touching = touchedBy(dyn_index, dyn_lab, piece);
         std::sort(touching.begin(), touching.end());
         // The piece is part of the one touched object it fits: inside its grown box, or with it no larger
         // than its class (a bag on a desk touches the desk too, but does not fit it).
@@ -268,12 +274,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
       // each of its points within skin_depth goes to the nearest plane that takes the piece.
       const auto skinPiece = [&](const std::vector<std::uint32_t>& piece) {
         if (planes.empty()) return;
-        std::vector<std::int32_t> touching;
-        points::Neighbor nb;
-        for (const std::uint32_t j : piece)
-          if (skin_index.nearest(free_pts[j], p.grow_link, nb) &&
-              std::find(touching.begin(), touching.end(), skin_lab[nb.index]) == touching.end())
-            touching.push_back(skin_lab[nb.index]);
+        const std::vector<std::int32_t> touching = touchedBy(skin_index, skin_lab, piece);
         std::vector<const SkinPlane*> taking;
         const double size = static_cast<double>(piece.size());
         for (const SkinPlane& sp : planes) {
