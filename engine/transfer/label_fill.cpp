@@ -39,8 +39,10 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
     throw InvalidArgument("transfer::fillLabels: static mask of " + std::to_string(is_static.size()) + " for " +
                           std::to_string(n) + " points");
   if (!(p.static_radius > 0.f) || !(p.grow_link > 0.f) || !(p.grow_margin >= 0.f) || !(p.grow_below >= 0.f) ||
-      !(p.grow_inside >= 0.f && p.grow_inside <= 1.f))
-    throw InvalidArgument("transfer::fillLabels: radii must be positive, margins >= 0, grow_inside in [0, 1]");
+      !(p.grow_inside >= 0.f && p.grow_inside <= 1.f) || !(p.skin_depth >= 0.f) || !(p.skin_max_rms >= 0.f) ||
+      !(p.skin_behind >= 0.f && p.skin_behind <= 1.f))
+    throw InvalidArgument("transfer::fillLabels: radii must be positive, margins, skin_depth and skin_max_rms >= 0, "
+                          "grow_inside and skin_behind in [0, 1]");
   FillResult out;
   std::unordered_map<std::int32_t, const ObjectModel*> placed;
   std::unordered_map<std::int32_t, Pose> pose_of;

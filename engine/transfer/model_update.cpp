@@ -139,6 +139,8 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
   if (!previous.arrangements.empty() && arrangement.step <= previous.arrangements.back().step)
     throw InvalidArgument("updateModel: arrangement step " + std::to_string(arrangement.step) + " is not after the model's last step " +
                           std::to_string(previous.arrangements.back().step));
+  if (!(p.unmoved_min_merge_inliers >= 0.0) || !(p.unmoved_merge_colour >= 0.0))
+    throw InvalidArgument("updateModel: unmoved_min_merge_inliers and unmoved_merge_colour must be >= 0");
   if (!(p.component_radius > 0.f) || !std::isfinite(p.component_radius))
     throw InvalidArgument("updateModel: component_radius must be finite and > 0, got " + std::to_string(p.component_radius));
 

@@ -126,6 +126,12 @@ TEST(LabelFill, RejectsMismatchedSizes) {
   EXPECT_THROW(fillLabels(s.scan, s.is_static, s.model, s.arrangement, short_labels), InvalidArgument);
   std::vector<std::uint8_t> short_mask(3, 0);
   EXPECT_THROW(fillLabels(s.scan, short_mask, s.model, s.arrangement, s.labels), InvalidArgument);
+  FillParams bad_behind;
+  bad_behind.skin_behind = 1.5f;
+  EXPECT_THROW(fillLabels(s.scan, s.is_static, s.model, s.arrangement, s.labels, bad_behind), InvalidArgument);
+  FillParams bad_depth;
+  bad_depth.skin_depth = -0.1f;
+  EXPECT_THROW(fillLabels(s.scan, s.is_static, s.model, s.arrangement, s.labels, bad_depth), InvalidArgument);
 }
 
 // A re-identified chair whose model (cut from a view that hid its legs) holds only the seat and back: the

@@ -331,6 +331,9 @@ TEST(UpdateModel, OptionsAndBadInput) {
   Arrangement bad_uid = f.arrangement;
   bad_uid.placements.push_back({99, Pose(), 1.0});
   EXPECT_THROW(updateModel(f.model, f.scan, bad_uid), InvalidArgument);
+  UpdateParams bad_colour;
+  bad_colour.unmoved_merge_colour = std::nan("");
+  EXPECT_THROW(updateModel(f.model, f.scan, f.arrangement, bad_colour), InvalidArgument);
 }
 
 TEST(UpdateModel, InterruptedStoreWriteLeavesTheOldStoreIntact) {
