@@ -294,16 +294,14 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         }
         if (taking.empty()) return;
         for (const std::uint32_t j : piece) {
-          const SkinPlane* best = nullptr;
-          double best_d = p.skin_depth;
-          for (const SkinPlane* sp : taking) {
-            const double d = std::abs(sp->plane.signedDistance(free_pts[j]));
-            if (d < best_d || (!best && d <= best_d)) {  // ties: the lower uid
+          const SkinPlane* best = nullptr;  // the nearest plane; ties: the lower uid
+          double best_d = std::numeric_limits<double>::infinity();
+          for (const SkinPlane* sp : taking)
+            if (const double d = std::abs(sp->plane.signedDistance(free_pts[j])); d < best_d) {
               best = sp;
               best_d = d;
             }
-          }
-          if (!best) continue;
+          if (best_d > p.skin_depth) continue;
           instance[free_idx[j]] = best->uid;
           ++out.skin;
         }
