@@ -128,6 +128,25 @@ void BM_GridIndexNearest(benchmark::State& state) {
 }
 BENCHMARK(BM_GridIndexNearest)->Arg(1'000'000);
 
+// Nearest queries up to 4 cm (the colour evidence's, fusion's ICP's) against grids of several cell sizes:
+// the answer is the same for every cell; range(1) is the cell in quarters of the query distance (0: the
+// grid GridIndex::forNearest picks). Queries 1 cm off surface points, in a coherent order.
+void BM_GridIndexNearestCell(benchmark::State& state) {
+  const auto& cloud = roomCloud(static_cast<std::size_t>(state.range(0)));
+  constexpr float kDist = 0.04f;
+  const auto grid = state.range(1) == 0 ? rescan::points::GridIndex::forNearest(cloud.positions, kDist)
+                                        : rescan::points::GridIndex(cloud.positions, kDist * static_cast<float>(state.range(1)) / 4.0f);
+  rescan::points::Neighbor nb;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(grid.nearest(cloud.positions[i] + rescan::Vec3f(0.01f, 0.0f, 0.0f), kDist, nb));
+    i = (i + 7919) % cloud.size();
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["cell_cm"] = 100.0 * grid.cell();
+}
+BENCHMARK(BM_GridIndexNearestCell)->ArgsProduct({{160'000, 1'000'000}, {0, 2, 4, 6, 8, 12}});
+
 void BM_SampleMesh(benchmark::State& state) {
   const auto mesh = roomMesh();
   const double density = static_cast<double>(state.range(0)) / mesh.area();

@@ -26,7 +26,7 @@ Appearance::Appearance(const PointCloud& scan, const PointCloud* previous_segmen
   if (!scan.hasColors() || !previous_segmented || !previous_segmented->hasColors() || !previous_segmented->hasInstances())
     return;
   scan_ = &scan;
-  index_ = std::make_unique<points::GridIndex>(scan.positions, std::max(params.radius, 1e-3f));
+  index_ = std::make_unique<points::GridIndex>(points::GridIndex::forNearest(scan.positions, std::max(params.radius, 1e-3f)));
   std::map<std::int32_t, std::pair<Vec3d, std::size_t>> sums;
   for (std::size_t i = 0; i < previous_segmented->size(); ++i) {
     const std::int32_t uid = previous_segmented->instance_id[i];

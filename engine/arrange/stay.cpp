@@ -38,7 +38,7 @@ double shareNear(const ObjectModel& o, const Pose& pose, const points::GridIndex
 // poses put the object's surface in the same place.
 double coincidence(const ObjectModel& o, const Pose& a, const Pose& b, double distance) {
   const PointCloud at_a = transformed(o.geometry, a);
-  return shareNear(o, b, points::GridIndex::forRadius(at_a.positions, static_cast<float>(distance)), distance);
+  return shareNear(o, b, points::GridIndex::forNearest(at_a.positions, static_cast<float>(distance)), distance);
 }
 
 // Cells of a `cell`-metre grid over the box's floor footprint holding a point of `cloud` inside the box.
@@ -120,7 +120,7 @@ StayResult keepStayers(const TemporalModel& model, const Arrangement& previous, 
   std::optional<points::GridIndex> scan_index;
   const auto scanIndex = [&]() -> const points::GridIndex* {
     if (!scan || scan->empty()) return nullptr;
-    if (!scan_index) scan_index.emplace(scan->positions, static_cast<float>(params.still_distance));
+    if (!scan_index) scan_index.emplace(points::GridIndex::forNearest(scan->positions, static_cast<float>(params.still_distance)));
     return &*scan_index;
   };
   // Round 1, pose noise: a placement within the unmoved tolerance, or one putting the object's surface where

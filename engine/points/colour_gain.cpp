@@ -28,7 +28,7 @@ ColourGain estimateColourGain(const PointCloud& scan, const PointCloud& referenc
     sample.push_back(scan.positions[i]);
     sample_colours.push_back(scan.colors[i]);
   }
-  const GridIndex index(sample, p.radius);
+  const auto index = GridIndex::forNearest(sample, p.radius);
   std::array<std::vector<float>, 3> ratios;
   const std::size_t stride = std::max<std::size_t>(1, reference.size() / p.max_samples);
   // The lookups in parallel, each into its own slot (-1: none within the radius); the pairs are then

@@ -55,6 +55,10 @@ GridIndex GridIndex::forRadius(std::span<const Vec3f> points, float radius, doub
   return GridIndex(points, cell);
 }
 
+GridIndex GridIndex::forNearest(std::span<const Vec3f> points, float max_dist, double occupancy) {
+  return forRadius(points, 2.0f * max_dist, occupancy);
+}
+
 std::size_t GridIndex::size() const { return points_.size(); }
 float GridIndex::cell() const { return cell_; }
 std::size_t GridIndex::cellCount() const { return keys_.size(); }

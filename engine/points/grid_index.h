@@ -35,6 +35,11 @@ class GridIndex {
   // cost changes, so a query's cost stays about the same however dense the scan (docs/stages.md,
   // "Scan density"). Throws as the constructor does, and for a non-positive occupancy.
   static GridIndex forRadius(std::span<const Vec3f> points, float radius, double occupancy = 8.0);
+  // An index for nearest() queries up to `max_dist` (and knn(), radius() that sort their answer): cells
+  // of twice max_dist, so that a query's box meets 8 cells rather than 27 (bench_points,
+  // BM_GridIndexNearestCell), made finer where dense as forRadius does. Not for radiusUnsorted(), whose
+  // order follows the cells.
+  static GridIndex forNearest(std::span<const Vec3f> points, float max_dist, double occupancy = 8.0);
 
   std::size_t size() const;
   float cell() const;

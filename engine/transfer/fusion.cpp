@@ -90,7 +90,7 @@ IcpSystem accumulate(const std::vector<Vec3f>& src, const std::vector<Vec3f>& sr
 
 IcpOutcome runIcp(const std::vector<Vec3f>& src, const std::vector<Vec3f>& src_n, const PointCloud& tgt, const FusionParams& p) {
   IcpOutcome out;
-  const auto index = points::GridIndex::forRadius(tgt.positions, p.icp_max_dist);
+  const auto index = points::GridIndex::forNearest(tgt.positions, p.icp_max_dist);
   const Aabb box = boundsOf(tgt.positions);
   IcpSolveParams solve = p.solve;
   solve.rotation_scale = std::max(0.1, 0.5 * static_cast<double>(box.size().norm()));

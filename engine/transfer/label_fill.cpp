@@ -78,7 +78,7 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
         lab.push_back(before[i]);
       }
     if (!pts.empty()) {
-      const auto index = points::GridIndex::forRadius(pts, p.static_radius);
+      const auto index = points::GridIndex::forNearest(pts, p.static_radius);
       std::vector<std::int32_t> fill(n, kNoInstance);
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
         points::Neighbor nb;
@@ -162,8 +162,8 @@ FillResult fillLabels(const PointCloud& scan, std::span<const std::uint8_t> is_s
       std::vector<std::uint32_t> roots;
       for (const auto& [r, v] : pieces) roots.push_back(r);
       std::sort(roots.begin(), roots.end());
-      const points::GridIndex dyn_index(dyn_pts, p.grow_link);
-      const points::GridIndex skin_index(skin_pts, p.grow_link);
+      const auto dyn_index = points::GridIndex::forNearest(dyn_pts, p.grow_link);
+      const auto skin_index = points::GridIndex::forNearest(skin_pts, p.grow_link);
       std::unordered_map<std::int32_t, Aabb> box_of;
       std::unordered_map<std::int32_t, Pose> inverse_of;  // scan frame -> object frame
       for (const auto& [uid, o] : placed)

@@ -232,7 +232,7 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     if (p.skip_persistent && previous_segmented && previous_segmented->hasInstances())
       for (std::size_t i = 0; i < previous_segmented->size(); ++i)
         if (previous_segmented->instance_id[i] == kNoInstance) lasting.push_back(previous_segmented->positions[i]);
-    const points::GridIndex lasting_index(lasting, std::max(p.persistent_radius, 1e-3f));
+    const auto lasting_index = points::GridIndex::forNearest(lasting, std::max(p.persistent_radius, 1e-3f));
     const auto persistent = [&](const std::vector<std::uint32_t>& comp) {
       if (lasting.empty()) return false;
       std::size_t hit = 0;

@@ -159,7 +159,7 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
     const Aabb box = bounds(o->geometry);
     const double y = latestHeight(model, uid);
     // Coarse: the piece's centre at every grid point of the model's footprint, at every yaw.
-    const points::GridIndex coarse(o->geometry.positions, p.grid_step);
+    const auto coarse = points::GridIndex::forNearest(o->geometry.positions, p.grid_step);
     std::vector<Scored> scored;
     for (int k = 0; k < p.yaw_steps; ++k) {
       const double yaw = 2.0 * std::numbers::pi * k / p.yaw_steps;
@@ -174,7 +174,7 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
     std::stable_sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.hits > b.hits; });
     double best_explained = 0.0, best_colour = 0.0;
     // Local refinement of the best few: a finer grid of shifts and turns, then the score on every point.
-    const points::GridIndex fine(o->geometry.positions, p.match_distance);
+    const auto fine = points::GridIndex::forNearest(o->geometry.positions, p.match_distance);
     const double dyaw = 2.0 * std::numbers::pi / p.yaw_steps;
     for (std::size_t r = 0; r < std::min(p.refine_poses, scored.size()); ++r) {
       Pose at = scored[r].pose;
@@ -211,7 +211,7 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
       // the same piece).
       if (explained < p.min_explained) {
         if (explained < p.min_explained_whole || inFootprint(piece, box, at, p.extent_slack) < p.min_explained) continue;
-        if (!piece_index) piece_index.emplace(piece.positions, p.match_distance);
+        if (!piece_index) piece_index.emplace(points::GridIndex::forNearest(piece.positions, p.match_distance));
         if (points::shareNear(*piece_index, o->geometry.positions, at, p.match_distance) < p.min_on_piece) continue;
       }
       best = Reidentified{uid, at, explained};

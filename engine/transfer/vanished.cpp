@@ -56,7 +56,7 @@ VanishResult findVanished(const TemporalModel& model, const Arrangement& arrange
       continue;
     // Its place: within `shell` of its model at the chosen pose.
     const PointCloud posed = transformed(obj->geometry, pl.pose);
-    const auto index = points::GridIndex::forRadius(posed.positions, params.shell);
+    const auto index = points::GridIndex::forNearest(posed.positions, params.shell);
     Aabb box = bounds(posed);
     box.min.array() -= params.shell;
     box.max.array() += params.shell;

@@ -135,6 +135,41 @@ TEST(GridIndex, ForRadiusRefinesTheCellOfADenseSurfaceAndAnswersTheSame) {
   EXPECT_THROW(GridIndex::forRadius(sparse.positions, -1.f), InvalidArgument);
 }
 
+// forNearest: on a sparse cloud the cell is twice the query distance (a query's box then meets 8 cells, not
+// 27), on a dense surface it is refined as forRadius does; nearest, knn and the sorted radius answer
+// exactly as a plain index at the query distance does, ties included.
+TEST(GridIndex, ForNearestHasCellsOfTwiceTheDistanceAndAnswersTheSame) {
+  auto sparse = fixtures::randomCloud(2000, 5, -1.f, 1.f).positions;
+  for (int i = 0; i < 50; ++i) sparse.push_back(sparse[static_cast<std::size_t>(i) * 7]);  // duplicates: ties by index
+  const GridIndex wide = GridIndex::forNearest(sparse, 0.05f);
+  EXPECT_FLOAT_EQ(wide.cell(), 0.10f);
+  std::vector<Vec3f> plane;
+  for (int i = 0; i < 150; ++i)
+    for (int j = 0; j < 150; ++j) plane.emplace_back(0.002f * float(i), 0.0005f * float((i * 7 + j * 3) % 5), 0.002f * float(j));
+  EXPECT_LT(GridIndex::forNearest(plane, 0.05f).cell(), 0.05f);
+  const struct { const std::vector<Vec3f>* pts; float lo, hi; } cases[] = {{&sparse, -1.05f, 1.05f}, {&plane, -0.05f, 0.35f}};
+  for (const auto& c : cases) {
+    const GridIndex plain(*c.pts, 0.05f);
+    const GridIndex near = GridIndex::forNearest(*c.pts, 0.05f);
+    std::vector<Neighbor> a, b;
+    for (const auto& q : queries(300, 37, c.lo, c.hi)) {
+      for (float d : {0.004f, 0.02f, 0.05f}) {
+        Neighbor na, nb;
+        ASSERT_EQ(plain.nearest(q, d, na), near.nearest(q, d, nb));
+        EXPECT_EQ(na.index, nb.index);
+        EXPECT_EQ(na.dist2, nb.dist2);
+        plain.knn(q, 5, d, a);
+        near.knn(q, 5, d, b);
+        expectSame(b, a, "knn");
+        plain.radius(q, d, a);
+        near.radius(q, d, b);
+        expectSame(b, a, "radius");
+      }
+    }
+  }
+  EXPECT_THROW(GridIndex::forNearest(sparse, -1.f), InvalidArgument);
+}
+
 TEST(GridIndex, TiesAndDuplicatesBreakByIndex) {
   // Six points at distance 1 from the origin on the axes, each duplicated, plus the origin twice.
   std::vector<Vec3f> pts;

@@ -67,7 +67,7 @@ double coverageOf(const PointCloud& input, const PointCloud& surface, const Surf
   PointCloud probe;
   probe.positions = input.positions;
   probe = points::poissonDisk(probe, {p.spacing, p.seed});
-  const auto index = points::GridIndex::forRadius(surface.positions, p.coverage_distance);
+  const auto index = points::GridIndex::forNearest(surface.positions, p.coverage_distance);
   std::size_t covered = 0;
   points::Neighbor nb;
   for (const auto& q : probe.positions) covered += index.nearest(q, p.coverage_distance, nb) ? 1 : 0;
