@@ -82,10 +82,19 @@ void GridIndex::forEachCell(const std::int64_t lo[3], const std::int64_t hi[3], 
   const double rows = static_cast<double>(hi[1] - lo[1] + 1) * static_cast<double>(hi[2] - lo[2] + 1);
   const double cells = static_cast<double>(keys_.size());
   if (nx * rows <= 256.0) {
+    // A row's cells have consecutive keys, and the cells are numbered in key order: once one cell of the
+    // row is found, the next non-empty one is the next cell number if its key is the next key, and the
+    // hash is asked only after a gap.
     for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
-      for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
-        for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
-          if (const std::int64_t c = hash_.find(layout_.key(x, y, z)); c >= 0) visit(static_cast<std::size_t>(c));
+      for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
+        std::int64_t c = -1;
+        for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+          const std::uint64_t key = layout_.key(x, y, z);
+          if (c >= 0 && static_cast<std::size_t>(c) + 1 < keys_.size() && keys_[static_cast<std::size_t>(c) + 1] == key) ++c;
+          else c = hash_.find(key);
+          if (c >= 0) visit(static_cast<std::size_t>(c));
+        }
+      }
   } else if (rows * (std::log2(cells) + 1.0) < cells) {
     for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
       for (std::int64_t y = lo[1]; y <= hi[1]; ++y) {
