@@ -593,7 +593,8 @@ ArrangeResult optimizeArrangement(const ArrangeInput& in, const ArrangeParams& p
   log::debug("optimizeArrangement: step ", in.step, ": ", fin.placed, " dynamic objects of ", pb.objects.size(), ", ",
              pb.cands.size(), " candidates, ", pb.scan_voxels, " dynamic voxels, objective ", res.objective,
              " (coverage ", res.terms.coverage, ", geometry ", res.terms.geometry, ", intersection ", res.terms.intersection,
-             ", hysteresis ", res.terms.hysteresis, "), ", res.accepted, "/", res.iterations, " accepted");
+             ", hysteresis ", res.terms.hysteresis, "), ", res.accepted, "/", res.iterations, " accepted; ",
+             res.seconds_setup, " s setup, ", res.seconds_greedy, " s greedy, ", res.seconds_anneal, " s annealing");
   return res;
 }
 
