@@ -127,7 +127,9 @@ SurfaceResult fitSurface(const PointCloud& in, const SurfaceParams& p) {
   voxels.reserve(static_cast<std::size_t>(active));
   for (auto it = slots->tree().cbeginValueOn(); it; ++it)
     if (it.isVoxelValue()) voxels.push_back(it.getCoord());
-  std::sort(voxels.begin(), voxels.end());  // a fixed order whatever the tree's iteration order
+  // The tree's own order (leaf by leaf, each in index order): fixed for a given topology, and each voxel
+  // below writes only its own slot, so no result depends on it; leaf by leaf, neighbouring voxels query
+  // neighbouring points one after the other.
   {
     auto acc = slots->getAccessor();
     for (std::size_t v = 0; v < voxels.size(); ++v) acc.setValueOn(voxels[v], static_cast<std::int32_t>(v));
