@@ -25,7 +25,7 @@ PointLabels staticBaseline(const PointCloud& prev, const PointCloud& next, const
   out.instance_id.assign(next.size(), kNoInstance);
   if (prev.empty() || next.empty()) return out;
 
-  // A grid for nearest queries within max_dist (cells of max_dist, finer on a dense scan).
+  // A grid for nearest queries within max_dist (cells of twice max_dist, finer on a dense scan).
   const auto index = points::GridIndex::forNearest(prev.positions, params.max_dist);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, next.size(), 4096),
                     [&](const tbb::blocked_range<std::size_t>& r) {
