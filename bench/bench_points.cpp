@@ -130,7 +130,7 @@ BENCHMARK(BM_GridIndexNearest)->Arg(1'000'000);
 
 // Nearest queries up to 4 cm (the colour evidence's, fusion's ICP's) against grids of several cell sizes:
 // the answer is the same for every cell; range(1) is the cell in quarters of the query distance (0: the
-// grid GridIndex::forNearest picks). Queries 1 cm off surface points, in a coherent order.
+// grid GridIndex::forNearest picks). Queries 1 cm off surface points, every 7919th point (a scattered order).
 void BM_GridIndexNearestCell(benchmark::State& state) {
   const auto& cloud = roomCloud(static_cast<std::size_t>(state.range(0)));
   constexpr float kDist = 0.04f;

@@ -1,7 +1,8 @@
 // GridIndex: points bucketed into cubic cells; a query visits the cells its bounding box meets and tests
-// every point in them, so answers are exact. Cell lookup is an open-addressing hash for small boxes and a
-// binary search per x-row (rows are contiguous key runs) or a linear sweep over the cells for large ones,
-// so a query never costs more than a pass over the non-empty cells, however far apart the points are.
+// every point in them, so answers are exact. Cell lookup is an open-addressing hash for small boxes (asked
+// once per run of consecutive non-empty cells of a row) and a binary search per x-row (rows are contiguous
+// key runs) or a linear sweep over the cells for large ones, so a query never costs more than a pass over
+// the non-empty cells, however far apart the points are.
 #include "engine/points/grid_index.h"
 
 #include <algorithm>
