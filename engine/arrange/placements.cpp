@@ -52,11 +52,15 @@ double boxVolume(const Aabb& b) {
 
 }  // namespace
 
-// The volume two boxes share, as a fraction of the smaller one's.
-double boxOverlap(const Aabb& a, const Aabb& b) {
+// The volume two boxes share, as a fraction of b's.
+double boxCover(const Aabb& a, const Aabb& b) {
   const double v = boxVolume({a.min.cwiseMax(b.min), a.max.cwiseMin(b.max)});
-  const double m = std::min(boxVolume(a), boxVolume(b));
-  return m > 0.0 ? v / m : (v > 0.0 ? 1.0 : 0.0);
+  const double vb = boxVolume(b);
+  return vb > 0.0 ? v / vb : 0.0;
 }
+
+// The volume two boxes share, as a fraction of the smaller one's: the larger of the two covers (a box of no
+// volume shares none).
+double boxOverlap(const Aabb& a, const Aabb& b) { return std::max(boxCover(a, b), boxCover(b, a)); }
 
 }  // namespace rescan::arrange

@@ -26,8 +26,9 @@ void place(Arrangement& a, std::int32_t uid, const Pose& pose, double score);
 // touch, a lamp on a night stand, do not overlap).
 Aabb posedBox(const ObjectModel& o, const Pose& pose, double contact);
 
-// The volume two boxes share, as a fraction of the smaller one's (1 when the smaller is empty and they share
-// volume, 0 when they share none).
+// The volume two boxes share, as a fraction of the smaller one's (0 when they share none).
 double boxOverlap(const Aabb& a, const Aabb& b);
+// The volume two boxes share, as a fraction of b's (0 when b has no volume).
+double boxCover(const Aabb& a, const Aabb& b);
 
 }  // namespace rescan::arrange

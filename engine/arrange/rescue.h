@@ -4,7 +4,9 @@
 // or of the previous one: gone at an earlier step and seen again), takes
 // its own best proposal instead when that scores above `min_score`, at least `min_gain` above the chosen
 // pose, no other placed dynamic object occupies it (posed boxes overlapping by more than `max_overlap`), and,
-// with colour evidence, the scan there shows the object's colour.
+// with colour evidence, the scan there shows the object's colour. An object placed on another colour takes
+// any better proposal showing its own. Occupants that the scan hardly supports give way to an object that
+// fits their place far better (`displace_gain`), and are then looked at again.
 #include <cstdint>
 #include <vector>
 
@@ -29,6 +31,14 @@ struct RescueParams {
   // cluttered rooms 17 of the 18 rescues beyond 0.2 took the wrong object, 28 of the 33 within 0.06 the
   // right one. 3 or more: off.
   double max_colour_off = 0.20;
+  // score: an object placed well (at least `poor_score`) takes a proposal scoring at least this above its
+  // placement when objects occupy it and every one of them is placed there below `poor_score`, scores at
+  // least `min_gain` below the proposal, and has at least the share of its posed box that its score says
+  // covered by the proposal's: the one that fits a place far better holds it (a hidden object's model laid
+  // over another of its class, whose own model fits there), while a prop fitting on a table does not
+  // displace the table. Objects placed poorly, or left out, displace such occupants too (with `min_gain`).
+  // The displaced objects are then looked at once more as left out. Above 1: off (no one is displaced).
+  double displace_gain = 0.10;
 };
 
 struct RescueDecision {
@@ -41,7 +51,8 @@ struct RescueDecision {
 
 struct RescueResult {
   Arrangement arrangement;      // `chosen` with the rescued placements, sorted by uid
-  std::vector<RescueDecision> rescued;  // by uid
+  std::vector<RescueDecision> rescued;  // in the order taken
+  std::vector<std::int32_t> displaced;  // uids that gave way to a rescued object (then rescued themselves, or left out)
 };
 
 // `previous`: A_{i-1}; `chosen`: the arrangement's A_i; `proposals`: the step's proposal set (scores as the
