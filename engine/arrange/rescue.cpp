@@ -73,6 +73,9 @@ RescueResult rescuePoorPlacements(const TemporalModel& model, const Arrangement&
     if (!op) return;
     const Placement* now = res.arrangement.find(uid);
     const double chosen_score = now ? now->score : 0.0;
+    // Candidates come best first, and none is taken unless it beats min_score and the placement: when the
+    // best does not, nothing below needs asking (the colour test costs a scan lookup per placement).
+    if (op->candidates.empty() || op->candidates.front().score <= std::max(params.min_score, chosen_score)) return;
     const bool poor = !now || chosen_score < params.poor_score;
     // A placement showing another object's colour is taken for another object: any better proposal showing
     // the object's own colour replaces it.
