@@ -36,7 +36,8 @@ struct RescueParams {
   // least `min_gain` below the proposal, and has at least the share of its posed box that its score says
   // covered by the proposal's: the one that fits a place far better holds it (a hidden object's model laid
   // over another of its class, whose own model fits there), while a prop fitting on a table does not
-  // displace the table. Objects placed poorly, or left out, displace such occupants too (with `min_gain`).
+  // displace the table. Objects placed poorly, or left out, displace such occupants too (with `min_gain`),
+  // except occupants of their own class (the lookalike and carry passes decide between two of a kind).
   // The displaced objects are then looked at once more as left out. Above 1: off (no one is displaced).
   double displace_gain = 0.10;
 };
