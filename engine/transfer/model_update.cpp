@@ -159,6 +159,104 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
   res.instance_id = scan.instance_id;
   std::vector<Placement> placements = effectivePlacements(previous, arrangement, p.carry_static);
 
+  // Unexplained pieces and the lost objects found again in them, before the fusion (below): an object found
+  // again elsewhere must not fuse its points at the place it left.
+  const auto placedAt = [&](std::int32_t uid) {
+    return std::find_if(placements.begin(), placements.end(), [&](const Placement& pl) { return pl.uid == uid; });
+  };
+  std::vector<std::vector<std::uint32_t>> found;
+  std::vector<PointCloud> pieces;                   // found[k]'s points
+  std::vector<std::optional<Reidentified>> again;   // the lost object found in found[k], if any
+  std::vector<std::pair<Vec3f, std::int32_t>> refs;  // extents and class of the dynamic objects, for new ones' class
+  if (p.detect_new) {
+    std::vector<std::uint32_t> unl;
+    for (std::uint32_t i = 0; i < scan.size(); ++i)
+      if (scan.instance_id[i] == kNoInstance) unl.push_back(i);
+    std::vector<Vec3f> pts(unl.size());
+    for (std::size_t k = 0; k < unl.size(); ++k) pts[k] = scan.positions[unl[k]];
+    // Where the previous segmented scan had points without an instance.
+    std::vector<Vec3f> lasting;
+    if (p.skip_persistent && previous_segmented && previous_segmented->hasInstances())
+      for (std::size_t i = 0; i < previous_segmented->size(); ++i)
+        if (previous_segmented->instance_id[i] == kNoInstance) lasting.push_back(previous_segmented->positions[i]);
+    const auto lasting_index = points::GridIndex::forNearest(lasting, std::max(p.persistent_radius, 1e-3f));
+    const auto persistent = [&](const std::vector<std::uint32_t>& comp) {
+      if (lasting.empty()) return false;
+      std::size_t hit = 0;
+      points::Neighbor nb;
+      for (const auto i : comp) hit += lasting_index.nearest(scan.positions[i], p.persistent_radius, nb);
+      return double(hit) >= p.persistent_fraction * double(comp.size());
+    };
+    const std::size_t min_points =
+        p.reidentify.enabled ? std::min(p.min_new_points, p.reidentify_min_points) : p.min_new_points;
+    for (auto& comp : stacked(components(pts, p.component_radius), pts, p)) {
+      if (comp.size() < min_points) continue;
+      for (auto& k : comp) k = unl[k];  // scan indices
+      std::vector<Vec3f> cp(comp.size());
+      for (std::size_t k = 0; k < comp.size(); ++k) cp[k] = scan.positions[comp[k]];
+      const Vec3f ext = yawInvariantExtents(cp);
+      if (ext.x() < p.min_new_size || ext.x() > p.max_new_size || ext.z() < p.min_new_height) continue;
+      if (persistent(comp)) {
+        ++res.persistent_components;
+        continue;
+      }
+      found.push_back(std::move(comp));
+    }
+    // The largest first when there are too many, then uids in order of the smallest scan index.
+    std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+    if (found.size() > p.max_new_objects) found.resize(p.max_new_objects);
+    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
+
+    // Reference extents of the existing dynamic objects, for the class of a new one.
+    for (const auto& o : previous.objects)
+      if (!previous.isStatic(o) && !o.geometry.empty()) refs.emplace_back(yawInvariantExtents(o.geometry.positions), o.class_id);
+
+    // Lost objects: the dynamic objects with geometry that the step does not place, and (with
+    // reidentify_unexplained) those it places where no scan point is theirs: kept where the scan shows
+    // nothing of them, they may be the unexplained piece elsewhere. After them (reidentify_poor_score),
+    // those it places on a poor score where their model does not explain their points, laid on clutter or
+    // on another object of a like shape: an object without a place is the likelier owner of a piece.
+    const auto misplaced = [&](const ObjectModel& o, const Placement& pl, const std::vector<std::uint32_t>& seg) {
+      if (!(pl.score < p.reidentify_poor_score)) return false;
+      const PieceFit fit = explainsAt(o, orientedSubset(scan, seg), pl.pose, p.reidentify);
+      const bool poor = fit.explained < p.reidentify.min_explained || (fit.colour_off && *fit.colour_off > p.reidentify.max_colour_difference);
+      log::debug("updateModel: uid ", o.uid, " placed on score ", pl.score, " explains ", fit.explained, " of its ", seg.size(),
+                 " points there, colour ", fit.colour_off ? std::to_string(*fit.colour_off) : std::string("-"), " off",
+                 poor ? ": tried on the unexplained pieces" : "");
+      return poor;
+    };
+    std::vector<std::int32_t> lost, poorly_placed;
+    if (p.reidentify.enabled && !found.empty())
+      for (const auto& o : previous.objects) {
+        if (previous.isStatic(o) || o.geometry.empty()) continue;
+        const auto at = placedAt(o.uid);
+        const auto seg = segments.find(o.uid);
+        if (at == placements.end() || (p.reidentify_unexplained && seg == segments.end()))
+          lost.push_back(o.uid);
+        else if (seg != segments.end() && misplaced(o, *at, seg->second))
+          poorly_placed.push_back(o.uid);
+      }
+    // Each piece tried in turn on the lost objects, then on the poorly placed ones (one that takes a piece is
+    // not tried on the next).
+    for (const auto& comp : found) {
+      pieces.push_back(orientedSubset(scan, comp));
+      again.push_back(reidentifyPiece(previous, lost, pieces.back(), p.reidentify));
+      if (!again.back()) again.back() = reidentifyPiece(previous, poorly_placed, pieces.back(), p.reidentify);
+      if (again.back()) std::erase(lost, again.back()->uid), std::erase(poorly_placed, again.back()->uid);
+    }
+    // A placed object found again elsewhere moved there: its points at the old place are not its (they do not
+    // enter its model) and stay without an instance.
+    for (const auto& a : again) {
+      const auto seg = a ? segments.find(a->uid) : segments.end();
+      if (seg == segments.end()) continue;
+      for (const auto i : seg->second) {
+        res.class_id[i] = 0;
+        res.instance_id[i] = kNoInstance;
+      }
+      segments.erase(seg);
+    }
+  }
+
   // Each object's fusion is independent: all of them in parallel into their own slots, then applied in
   // placement order (the same model and statistics on any schedule).
   struct Job {
@@ -221,73 +319,17 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     res.objects.push_back(st);
   }
 
-  if (p.detect_new) {
-    std::vector<std::uint32_t> unl;
-    for (std::uint32_t i = 0; i < scan.size(); ++i)
-      if (scan.instance_id[i] == kNoInstance) unl.push_back(i);
-    std::vector<Vec3f> pts(unl.size());
-    for (std::size_t k = 0; k < unl.size(); ++k) pts[k] = scan.positions[unl[k]];
-    // Where the previous segmented scan had points without an instance.
-    std::vector<Vec3f> lasting;
-    if (p.skip_persistent && previous_segmented && previous_segmented->hasInstances())
-      for (std::size_t i = 0; i < previous_segmented->size(); ++i)
-        if (previous_segmented->instance_id[i] == kNoInstance) lasting.push_back(previous_segmented->positions[i]);
-    const auto lasting_index = points::GridIndex::forNearest(lasting, std::max(p.persistent_radius, 1e-3f));
-    const auto persistent = [&](const std::vector<std::uint32_t>& comp) {
-      if (lasting.empty()) return false;
-      std::size_t hit = 0;
-      points::Neighbor nb;
-      for (const auto i : comp) hit += lasting_index.nearest(scan.positions[i], p.persistent_radius, nb);
-      return double(hit) >= p.persistent_fraction * double(comp.size());
-    };
-    std::vector<std::vector<std::uint32_t>> found;
-    const std::size_t min_points =
-        p.reidentify.enabled ? std::min(p.min_new_points, p.reidentify_min_points) : p.min_new_points;
-    for (auto& comp : stacked(components(pts, p.component_radius), pts, p)) {
-      if (comp.size() < min_points) continue;
-      for (auto& k : comp) k = unl[k];  // scan indices
-      std::vector<Vec3f> cp(comp.size());
-      for (std::size_t k = 0; k < comp.size(); ++k) cp[k] = scan.positions[comp[k]];
-      const Vec3f ext = yawInvariantExtents(cp);
-      if (ext.x() < p.min_new_size || ext.x() > p.max_new_size || ext.z() < p.min_new_height) continue;
-      if (persistent(comp)) {
-        ++res.persistent_components;
-        continue;
-      }
-      found.push_back(std::move(comp));
-    }
-    // The largest first when there are too many, then uids in order of the smallest scan index.
-    std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
-    if (found.size() > p.max_new_objects) found.resize(p.max_new_objects);
-    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
-
-    // Reference extents of the existing dynamic objects, for the class of a new one.
-    std::vector<std::pair<Vec3f, std::int32_t>> refs;
-    for (const auto& o : previous.objects)
-      if (!previous.isStatic(o) && !o.geometry.empty()) refs.emplace_back(yawInvariantExtents(o.geometry.positions), o.class_id);
-
-    // Lost objects: the dynamic objects with geometry that the step does not place, and (with
-    // reidentify_unexplained) those it places where no scan point is theirs: kept where the scan shows
-    // nothing of them, they may be the unexplained piece elsewhere.
-    const auto placedAt = [&](std::int32_t uid) {
-      return std::find_if(placements.begin(), placements.end(), [&](const Placement& pl) { return pl.uid == uid; });
-    };
-    std::vector<std::int32_t> lost;
-    if (p.reidentify.enabled)
-      for (const auto& o : previous.objects)
-        if (!previous.isStatic(o) && !o.geometry.empty() &&
-            (placedAt(o.uid) == placements.end() || (p.reidentify_unexplained && !segments.count(o.uid))))
-          lost.push_back(o.uid);
-
-    for (const auto& comp : found) {
+  {
+    for (std::size_t k = 0; k < found.size(); ++k) {
+      const auto& comp = found[k];
       ObjectFusionStats st;
       const auto t0 = std::chrono::steady_clock::now();
-      const PointCloud seg = orientedSubset(scan, comp);
-      if (const auto again = reidentifyPiece(previous, lost, seg, p.reidentify)) {
-        ObjectModel& o = *std::find_if(res.model.objects.begin(), res.model.objects.end(), [&](const ObjectModel& m) { return m.uid == again->uid; });
+      const PointCloud& seg = pieces[k];
+      if (const auto& found_again = again[k]) {
+        ObjectModel& o = *std::find_if(res.model.objects.begin(), res.model.objects.end(), [&](const ObjectModel& m) { return m.uid == found_again->uid; });
         st.uid = o.uid;
         st.points_before = o.geometry.size();
-        Pose pose = again->pose;
+        Pose pose = found_again->pose;
         if (p.fuse) {
           const FusionResult fr = fuseObject(o.geometry, seg, pose, p.fusion);
           o.geometry = fr.geometry;
@@ -301,7 +343,6 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
         if (const auto was = placedAt(o.uid); was != placements.end()) placements.erase(was);
         placements.push_back(Placement{o.uid, pose, p.new_object_score});
         res.reidentified_uids.push_back(o.uid);
-        std::erase(lost, o.uid);
         for (const auto i : comp) {
           res.class_id[i] = o.class_id;
           res.instance_id[i] = o.uid;

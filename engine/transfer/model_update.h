@@ -62,6 +62,12 @@ struct UpdateParams {
   // ... and so are the dynamic objects it places where no scan point is labelled theirs (kept at a place
   // the scan does not show, or placed on nothing): one that explains a piece elsewhere moved there.
   bool reidentify_unexplained = true;
+  // ... and so are those it places scoring below this whose model does not explain their own scan points
+  // there (fewer than reidentify.min_explained of them within reidentify.match_distance, or their colour
+  // more than reidentify.max_colour_difference from the model's): laid on clutter, or on another object of
+  // a like shape. One that explains a piece elsewhere moved there; its points at the place it left do not
+  // enter its model and stay without an instance. 0: off.
+  double reidentify_poor_score = 0.6;
 };
 
 struct ObjectFusionStats {

@@ -82,6 +82,17 @@ struct Scored {
 
 }  // namespace
 
+PieceFit explainsAt(const ObjectModel& object, const PointCloud& piece, const Pose& pose, const ReidentifyParams& p) {
+  if (!(p.match_distance > 0.f)) throw InvalidArgument("explainsAt: match_distance must be > 0");
+  PieceFit fit;
+  if (piece.empty() || object.geometry.empty()) return fit;
+  const auto index = points::GridIndex::forNearest(object.geometry.positions, p.match_distance);
+  const Explained e = explainedWithColour(index, piece, object.geometry.colors, pose, p.match_distance);
+  fit.explained = double(e.n) / double(piece.size());
+  if (e.n > 0 && piece.hasColors() && !object.geometry.colors.empty()) fit.colour_off = (e.piece_colour - e.model_colour).norm();
+  return fit;
+}
+
 std::optional<Eigen::Vector3d> meanColour(const PointCloud& c) {
   if (!c.hasColors() || c.colors.empty()) return std::nullopt;
   Eigen::Vector3d s = Eigen::Vector3d::Zero();

@@ -1,7 +1,8 @@
 #pragma once
 // Re-identification of lost objects (docs/transfer.md, "New objects"): a connected piece of the scan that no
 // placed object explains is matched against the model's dynamic objects that the step does not place (moved
-// out of sight of the proposals, left out, or found vanished) before it may become a new object. The pose
+// out of sight of the proposals, left out, or found vanished), or places where its model does not explain
+// what the scan shows (UpdateParams), before it may become a new object. The pose
 // search runs the other way round from the proposals: it asks how much of the piece the object's model
 // explains, not how much of the model the scan shows, so a sofa seen from one side (a fifth of its model)
 // is found as well as a fully seen one.
@@ -45,6 +46,17 @@ struct Reidentified {
   Pose pose;                // the object's pose in the scan (object frame -> scan)
   double explained = 0.0;   // fraction of the piece's points within match_distance of the posed model
 };
+
+// How well an object's model at a pose explains a piece of the scan, as reidentifyPiece measures it.
+struct PieceFit {
+  double explained = 0.0;              // fraction of the piece's points within match_distance of the posed model
+  std::optional<double> colour_off;    // mean colour of those points against the model points nearest them
+                                       //   (RGB in [0, 1], Euclidean); none without colours on both, or none explained
+};
+
+// `object`'s geometry at `pose` (object -> scan) against `piece` (scan frame). Only match_distance is read.
+// Throws InvalidArgument for match_distance <= 0.
+PieceFit explainsAt(const ObjectModel& object, const PointCloud& piece, const Pose& pose, const ReidentifyParams& params = {});
 
 // Mean colour of a cloud, RGB in [0, 1]; nothing without colours.
 std::optional<Eigen::Vector3d> meanColour(const PointCloud& c);

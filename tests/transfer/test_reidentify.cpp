@@ -229,5 +229,99 @@ TEST(Reidentify, AnObjectPlacedWhereTheScanShowsNothingOfItIsFoundWhereItMoved) 
   EXPECT_LT(kept.model.arrangements.back().find(kChair)->pose.floorDistanceTo(Pose::floor(-1.0, 0.5, 0.0)), 0.05);
 }
 
+// The chair's points where the step placed it on a poor score, labelled the chair's by the transfer.
+PointCloud withPoorPlace(const PointCloud& moved, PointCloud at_old) {
+  PointCloud both = moved;
+  both.class_id.assign(both.size(), 0);
+  both.instance_id.assign(both.size(), kNoInstance);
+  at_old.class_id.assign(at_old.size(), 5);
+  at_old.instance_id.assign(at_old.size(), kChair);
+  for (std::size_t i = 0; i < at_old.size(); ++i) both.appendFrom(at_old, i);
+  return both;
+}
+
+TEST(Reidentify, AnObjectPlacedPoorlyOnWhatItsModelDoesNotExplainIsFoundWhereItMoved) {
+  const TemporalModel m = lostChairModel();
+  const Pose moved_to = Pose::floor(2.0, -1.0, 1.0), old = Pose::floor(-1.0, 0.5, 0.0);
+  const PointCloud moved = sideView(moved_to);
+  Arrangement a;  // the chair kept at its old place on a poor score
+  a.step = 1;
+  a.placements = {{kFloor, Pose::identity(), 1.0}, {kChair, old, 0.3}, {kTall, Pose::floor(1.0, 1.0, 0.0), 0.9}};
+  // At its old place now: a chair of another colour (a lookalike of another paint), or clutter of the
+  // chair's colour that the chair's model does not explain (a low box).
+  PointCloud blue = sideView(old);
+  paint(blue, {40, 60, 200});
+  PointCloud clutter = fixtures::boxSurface({-1.3f, 0.f, 0.2f}, {-0.7f, 0.15f, 0.8f}, 0.01f);
+  paint(clutter, {205, 45, 38});
+  for (const PointCloud* at_old : {&blue, &clutter}) {
+    const PointCloud scan = withPoorPlace(moved, *at_old);
+    const UpdateResult r = updateModel(m, scan, a, {});
+    EXPECT_EQ(r.reidentified_uids, (std::vector<std::int32_t>{kChair}));
+    EXPECT_TRUE(r.new_uids.empty());
+    for (std::size_t i = 0; i < moved.size(); ++i) ASSERT_EQ(r.instance_id[i], kChair) << "point " << i;
+    // What stands at the place it left is not the chair's, and did not enter its model.
+    for (std::size_t i = moved.size(); i < scan.size(); ++i) ASSERT_EQ(r.instance_id[i], kNoInstance) << "point " << i;
+    const ObjectModel* chair = r.model.find(kChair);
+    ASSERT_NE(chair, nullptr);
+    const auto colour = meanColour(chair->geometry);
+    ASSERT_TRUE(colour.has_value());
+    EXPECT_NEAR(colour->z(), 40.0 / 255.0, 0.03);
+    EXPECT_LT(r.model.arrangements.back().find(kChair)->pose.floorDistanceTo(moved_to), 0.03);
+    // Placed there on a fair score, or with the rule off: it stays, and the piece is a new object.
+    Arrangement fair = a;
+    fair.placements[1].score = 0.7;
+    UpdateParams off;
+    off.reidentify_poor_score = 0.0;
+    for (const UpdateResult& n : {updateModel(m, scan, fair, {}), updateModel(m, scan, a, off)}) {
+      EXPECT_TRUE(n.reidentified_uids.empty());
+      EXPECT_EQ(n.new_uids.size(), 1u);
+      EXPECT_LT(n.model.arrangements.back().find(kChair)->pose.floorDistanceTo(old), 0.05);
+    }
+  }
+  // Its own colour and shape at the old place, seen in part: the poor score is a partial view, not a
+  // wrong place, and a lookalike's piece elsewhere does not take it away.
+  const UpdateResult own = updateModel(m, withPoorPlace(moved, sideView(old)), a, {});
+  EXPECT_TRUE(own.reidentified_uids.empty());
+  EXPECT_LT(own.model.arrangements.back().find(kChair)->pose.floorDistanceTo(old), 0.05);
+}
+
+TEST(Reidentify, AnObjectWithoutAPlaceTakesAPieceBeforeOnePlacedPoorly) {
+  // Two chairs of one model: chair 9 left out, chair 7 placed poorly on clutter. The piece is chair 9's,
+  // though chair 7's model explains it as well.
+  TemporalModel m = lostChairModel();
+  ObjectModel twin = m.objects[1];
+  twin.uid = 9;
+  m.objects.push_back(twin);
+  m.arrangements[0].placements.push_back({9, Pose::floor(-1.0, -1.5, 0.0), 0.9});
+  const Pose moved_to = Pose::floor(2.0, -1.0, 1.0);
+  PointCloud clutter = fixtures::boxSurface({-1.3f, 0.f, 0.2f}, {-0.7f, 0.15f, 0.8f}, 0.01f);
+  paint(clutter, {205, 45, 38});
+  const PointCloud scan = withPoorPlace(sideView(moved_to), clutter);
+  Arrangement a;
+  a.step = 1;
+  a.placements = {{kFloor, Pose::identity(), 1.0}, {kChair, Pose::floor(-1.0, 0.5, 0.0), 0.3}, {kTall, Pose::floor(1.0, 1.0, 0.0), 0.9}};
+  const UpdateResult r = updateModel(m, scan, a, {});
+  EXPECT_EQ(r.reidentified_uids, (std::vector<std::int32_t>{9}));
+  EXPECT_LT(r.model.arrangements.back().find(9)->pose.floorDistanceTo(moved_to), 0.03);
+  EXPECT_NE(r.model.arrangements.back().find(kChair), nullptr);
+}
+
+TEST(Reidentify, ExplainsAtMeasuresThePieceAtAPose) {
+  const TemporalModel m = lostChairModel();
+  const Pose at = Pose::floor(2.0, -1.0, 1.0);
+  const PointCloud piece = sideView(at);
+  const PieceFit there = explainsAt(m.objects[1], piece, at);
+  EXPECT_GE(there.explained, 0.95);
+  ASSERT_TRUE(there.colour_off.has_value());
+  EXPECT_LT(*there.colour_off, 0.05);
+  EXPECT_LT(explainsAt(m.objects[1], piece, Pose::floor(2.5, -1.0, 1.0)).explained, 0.5);
+  PointCloud grey = piece;
+  grey.colors.clear();
+  EXPECT_FALSE(explainsAt(m.objects[1], grey, at).colour_off.has_value());
+  ReidentifyParams bad;
+  bad.match_distance = 0.f;
+  EXPECT_THROW(explainsAt(m.objects[1], piece, at, bad), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace rescan::transfer
