@@ -147,6 +147,25 @@ void BM_GridIndexNearestCell(benchmark::State& state) {
 }
 BENCHMARK(BM_GridIndexNearestCell)->ArgsProduct({{160'000, 1'000'000}, {0, 2, 4, 6, 8, 12}});
 
+// "Any point within 10 cm?" (the re-identification's coarse search) against "the nearest within 10 cm",
+// on a dense surface (1 cm spacing: a 20 cm cell of the forNearest grid holds hundreds of points).
+// range(1): 0 nearest, 1 anyWithin. Queries 1 cm off surface points, every 7919th point.
+void BM_GridIndexAnyWithin(benchmark::State& state) {
+  const auto& cloud = roomCloud(static_cast<std::size_t>(state.range(0)));
+  constexpr float kDist = 0.10f;
+  const auto grid = rescan::points::GridIndex::forNearest(cloud.positions, kDist);
+  rescan::points::Neighbor nb;
+  std::size_t i = 0;
+  const bool any = state.range(1) == 1;
+  for (auto _ : state) {
+    const rescan::Vec3f q = cloud.positions[i] + rescan::Vec3f(0.01f, 0.0f, 0.0f);
+    benchmark::DoNotOptimize(any ? grid.anyWithin(q, kDist) : grid.nearest(q, kDist, nb));
+    i = (i + 7919) % cloud.size();
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_GridIndexAnyWithin)->ArgsProduct({{160'000}, {0, 1}});
+
 void BM_SampleMesh(benchmark::State& state) {
   const auto mesh = roomMesh();
   const double density = static_cast<double>(state.range(0)) / mesh.area();

@@ -209,11 +209,24 @@ bool GridIndex::nearest(const Vec3f& q, float max_dist, Neighbor& out) const {
   return true;
 }
 
+bool GridIndex::anyWithin(const Vec3f& q, float r) const {
+  checkQuery("anyWithin", q, r);
+  if (points_.empty()) return false;
+  const float r2 = r * r;
+  const double pad = static_cast<double>(r) * (1.0 + 1e-5) + 1e-9;  // as gather
+  std::int64_t lo[3], hi[3];
+  if (!cellBox(q, pad, lo, hi)) return false;
+  bool hit = false;
+  forEachCell(lo, hi, [&](std::size_t c) {
+    for (std::uint32_t j = cell_begin_[c], e = cell_begin_[c + 1]; j < e && !hit; ++j) hit = (points_[j] - q).squaredNorm() <= r2;
+  });
+  return hit;
+}
+
 double shareNear(const GridIndex& index, std::span<const Vec3f> pts, const Pose& pose, float distance, std::size_t max_looked) {
   const std::size_t stride = std::max<std::size_t>(1, pts.size() / std::max<std::size_t>(1, max_looked));
   std::size_t hit = 0, looked = 0;
-  Neighbor nb;
-  for (std::size_t i = 0; i < pts.size(); i += stride, ++looked) hit += index.nearest(pose.apply(pts[i]), distance, nb);
+  for (std::size_t i = 0; i < pts.size(); i += stride, ++looked) hit += index.anyWithin(pose.apply(pts[i]), distance);
   return looked ? static_cast<double>(hit) / static_cast<double>(looked) : 0.0;
 }
 

@@ -60,6 +60,9 @@ class GridIndex {
   // All queries: max_dist / radius may be +infinity; a negative or NaN one, or a non-finite q, throws
   // InvalidArgument.
   bool nearest(const Vec3f& q, float max_dist, Neighbor& out) const;
+  // Whether any point lies within `radius` of q (inclusive): nearest()'s answer without its search for the
+  // least, stopping at the first point found (a coarse test over dense cells meets hundreds per query).
+  bool anyWithin(const Vec3f& q, float radius) const;
 
  private:
   // The cells [lo, hi] (inclusive, per axis) that meet the box [q - r, q + r]; false when none do.

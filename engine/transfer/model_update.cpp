@@ -11,6 +11,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <string>
 
 #include "engine/core/error.h"
@@ -217,32 +218,48 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     // those it places on a poor score where their model does not explain their points, laid on clutter or
     // on another object of a like shape: an object without a place is the likelier owner of a piece.
     const auto misplaced = [&](const ObjectModel& o, const Placement& pl, const std::vector<std::uint32_t>& seg) {
-      if (!(pl.score < p.reidentify_poor_score)) return false;
-      const PieceFit fit = explainsAt(o, orientedSubset(scan, seg), pl.pose, p.reidentify);
+      // Every n-th point of the segment, at most 4 x search_points of them: a share, not a count.
+      const std::size_t stride = std::max<std::size_t>(1, seg.size() / (4 * p.reidentify.search_points));
+      std::vector<std::uint32_t> sample;
+      for (std::size_t i = 0; i < seg.size(); i += stride) sample.push_back(seg[i]);
+      const PieceFit fit = explainsAt(o, orientedSubset(scan, sample), pl.pose, p.reidentify);
       const bool poor = fit.explained < p.reidentify.min_explained || (fit.colour_off && *fit.colour_off > p.reidentify.max_colour_difference);
       log::debug("updateModel: uid ", o.uid, " placed on score ", pl.score, " explains ", fit.explained, " of its ", seg.size(),
                  " points there, colour ", fit.colour_off ? std::to_string(*fit.colour_off) : std::string("-"), " off",
                  poor ? ": tried on the unexplained pieces" : "");
       return poor;
     };
-    std::vector<std::int32_t> lost, poorly_placed;
-    if (p.reidentify.enabled && !found.empty())
-      for (const auto& o : previous.objects) {
-        if (previous.isStatic(o) || o.geometry.empty()) continue;
-        const auto at = placedAt(o.uid);
-        const auto seg = segments.find(o.uid);
-        if (at == placements.end() || (p.reidentify_unexplained && seg == segments.end()))
+    std::vector<std::int32_t> lost;
+    if (p.reidentify.enabled)
+      for (const auto& o : previous.objects)
+        if (!previous.isStatic(o) && !o.geometry.empty() &&
+            (placedAt(o.uid) == placements.end() || (p.reidentify_unexplained && !segments.count(o.uid))))
           lost.push_back(o.uid);
-        else if (seg != segments.end() && misplaced(o, *at, seg->second))
+    // Placed on a poor score, with points: the candidates of the second round, each admitted once the
+    // cheap gates pass (is it misplaced? asked once per step).
+    std::vector<std::int32_t> poorly_placed;
+    if (p.reidentify.enabled)
+      for (const auto& o : previous.objects)
+        if (const auto at = placedAt(o.uid); !previous.isStatic(o) && !o.geometry.empty() && at != placements.end() &&
+                                             at->score < p.reidentify_poor_score && segments.count(o.uid))
           poorly_placed.push_back(o.uid);
-      }
+    std::map<std::int32_t, bool> misplaced_of;
+    const auto admit = [&](std::int32_t uid) {
+      auto it = misplaced_of.find(uid);
+      if (it == misplaced_of.end())
+        it = misplaced_of.emplace(uid, misplaced(*previous.find(uid), *placedAt(uid), segments.at(uid))).first;
+      return it->second;
+    };
     // Each piece tried in turn on the lost objects, then on the poorly placed ones (one that takes a piece is
     // not tried on the next).
     for (const auto& comp : found) {
       pieces.push_back(orientedSubset(scan, comp));
       again.push_back(reidentifyPiece(previous, lost, pieces.back(), p.reidentify));
-      if (!again.back()) again.back() = reidentifyPiece(previous, poorly_placed, pieces.back(), p.reidentify);
-      if (again.back()) std::erase(lost, again.back()->uid), std::erase(poorly_placed, again.back()->uid);
+      if (!again.back()) again.back() = reidentifyPiece(previous, poorly_placed, pieces.back(), p.reidentify, admit);
+      if (again.back()) {
+        std::erase(lost, again.back()->uid);
+        std::erase(poorly_placed, again.back()->uid);
+      }
     }
     // A placed object found again elsewhere moved there: its points at the old place are not its (they do not
     // enter its model) and stay without an instance.

@@ -29,8 +29,9 @@ double explainedAt(const points::GridIndex& index, std::span<const Vec3f> pts, c
   points::Neighbor nb;
   const double inv2 = 1.0 / (double(dist) * dist);
   for (const Vec3f& q : pts) {
-    const Vec3d g = Rt * (q.cast<double>() - pose.t);
-    if (index.nearest(g.cast<float>(), dist, nb)) n += soft ? 1.0 - double(nb.dist2) * inv2 : 1.0;
+    const Vec3f g = (Rt * (q.cast<double>() - pose.t)).cast<float>();
+    if (!soft) n += index.anyWithin(g, dist);
+    else if (index.nearest(g, dist, nb)) n += 1.0 - double(nb.dist2) * inv2;
   }
   return n;
 }
@@ -134,7 +135,8 @@ Vec3f yawInvariantExtents(std::span<const Vec3f> pts) {
 }
 
 std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::span<const std::int32_t> candidates,
-                                            const PointCloud& piece, const ReidentifyParams& p) {
+                                            const PointCloud& piece, const ReidentifyParams& p,
+                                            const std::function<bool(std::int32_t)>& admit) {
   if (!(p.match_distance > 0.f) || !(p.grid_step > 0.f) || p.yaw_steps < 1 || p.search_points == 0 ||
       !(p.min_explained >= 0.0 && p.min_explained <= 1.0) || !(p.min_explained_whole >= 0.0 && p.min_explained_whole <= 1.0) ||
       !(p.min_on_piece >= 0.0) || !(p.extent_slack >= 0.f) || !(p.max_colour_difference >= 0.0) ||
@@ -167,6 +169,7 @@ std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::spa
                  (*model_colour - *piece_colour).norm(), " off overall)");
       continue;
     }
+    if (admit && !admit(uid)) continue;
     const Aabb box = bounds(o->geometry);
     const double y = latestHeight(model, uid);
     // Coarse: the piece's centre at every grid point of the model's footprint, at every yaw.

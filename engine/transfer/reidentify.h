@@ -7,6 +7,7 @@
 // explains, not how much of the model the scan shows, so a sofa seen from one side (a fifth of its model)
 // is found as well as a fully seen one.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 
@@ -68,7 +69,10 @@ Vec3f yawInvariantExtents(std::span<const Vec3f> pts);
 // The candidate (uids of `model`'s dynamic objects with geometry) whose model best explains `piece` (scan
 // points, scan frame), when one explains at least min_explained of it; ties by the lower uid. The object's
 // height is that of its latest placement. Deterministic. Throws InvalidArgument for an unknown uid.
+// `admit` (optional) is asked about a candidate that passes the cheap gates (extents, overall colour), before
+// its pose search; one it refuses is skipped (a costlier test of candidacy, made only where it can matter).
 std::optional<Reidentified> reidentifyPiece(const TemporalModel& model, std::span<const std::int32_t> candidates,
-                                            const PointCloud& piece, const ReidentifyParams& params = {});
+                                            const PointCloud& piece, const ReidentifyParams& params = {},
+                                            const std::function<bool(std::int32_t)>& admit = {});
 
 }  // namespace rescan::transfer

@@ -95,6 +95,24 @@ TEST(GridIndex, KnnAndNearestMatchBruteForce) {
   expectSame(got, bruteKnn(cloud.positions, Vec3f(50.f, -30.f, 10.f), 7, kInf), "far knn");
 }
 
+TEST(GridIndex, AnyWithinMatchesBruteForceAndNearest) {
+  const auto cloud = fixtures::randomCloud(3000, 9, -1.f, 1.f);
+  for (const GridIndex& grid : {GridIndex(cloud.positions, 0.05f), GridIndex::forNearest(cloud.positions, 0.1f)}) {
+    for (const auto& q : queries(300, 13, -1.5f, 1.5f)) {
+      for (float d : {0.f, 0.01f, 0.03f, 0.1f, 0.4f, kInf}) {
+        Neighbor nn;
+        const bool want = !bruteRadius(cloud.positions, q, d).empty();
+        ASSERT_EQ(grid.anyWithin(q, d), want) << "radius " << d;
+        ASSERT_EQ(grid.nearest(q, d, nn), want) << "radius " << d;
+      }
+    }
+    EXPECT_FALSE(grid.anyWithin(Vec3f(50.f, 0.f, 0.f), 1.f));
+    EXPECT_TRUE(grid.anyWithin(cloud.positions[17], 0.f));  // a point is within 0 of itself
+    EXPECT_THROW(grid.anyWithin(Vec3f(0.f, 0.f, 0.f), -1.f), InvalidArgument);
+  }
+  EXPECT_FALSE(GridIndex(std::vector<Vec3f>{}, 0.1f).anyWithin(Vec3f::Zero(), kInf));
+}
+
 // forRadius on a dense surface (a 2 mm grid on a plane: a 5 cm cell would hold ~600 points) picks a finer
 // cell and answers exactly as the plain index does; on a sparse cloud it keeps the radius as the cell.
 TEST(GridIndex, ForRadiusRefinesTheCellOfADenseSurfaceAndAnswersTheSame) {
