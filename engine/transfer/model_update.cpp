@@ -336,82 +336,81 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
     res.objects.push_back(st);
   }
 
-  {
-    for (std::size_t k = 0; k < found.size(); ++k) {
-      const auto& comp = found[k];
-      ObjectFusionStats st;
-      const auto t0 = std::chrono::steady_clock::now();
-      const PointCloud& seg = pieces[k];
-      if (const auto& found_again = again[k]) {
-        ObjectModel& o = *std::find_if(res.model.objects.begin(), res.model.objects.end(), [&](const ObjectModel& m) { return m.uid == found_again->uid; });
-        st.uid = o.uid;
-        st.points_before = o.geometry.size();
-        Pose pose = found_again->pose;
-        if (p.fuse) {
-          const FusionResult fr = fuseObject(o.geometry, seg, pose, p.fusion);
-          o.geometry = fr.geometry;
-          setLabels(o.geometry, o);
-          if (p.refine_poses && fr.icp_ok) pose = fr.refined_pose;
-          st.icp_ok = fr.icp_ok;
-          st.merged = fr.merged;
-          st.surface_ok = fr.surface_ok;
-          st.note = fr.icp_reason.empty() ? fr.surface_reason : fr.icp_reason;
-        }
-        if (const auto was = placedAt(o.uid); was != placements.end()) placements.erase(was);
-        placements.push_back(Placement{o.uid, pose, p.new_object_score});
-        res.reidentified_uids.push_back(o.uid);
-        for (const auto i : comp) {
-          res.class_id[i] = o.class_id;
-          res.instance_id[i] = o.uid;
-        }
-        st.points_segment = seg.size();
-        st.points_after = o.geometry.size();
-        st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        res.objects.push_back(st);
-        continue;
+  // The pieces: to the object found again in each, or a new object.
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    const auto& comp = found[k];
+    ObjectFusionStats st;
+    const auto t0 = std::chrono::steady_clock::now();
+    const PointCloud& seg = pieces[k];
+    if (const auto& found_again = again[k]) {
+      ObjectModel& o = *std::find_if(res.model.objects.begin(), res.model.objects.end(), [&](const ObjectModel& m) { return m.uid == found_again->uid; });
+      st.uid = o.uid;
+      st.points_before = o.geometry.size();
+      Pose pose = found_again->pose;
+      if (p.fuse) {
+        const FusionResult fr = fuseObject(o.geometry, seg, pose, p.fusion);
+        o.geometry = fr.geometry;
+        setLabels(o.geometry, o);
+        if (p.refine_poses && fr.icp_ok) pose = fr.refined_pose;
+        st.icp_ok = fr.icp_ok;
+        st.merged = fr.merged;
+        st.surface_ok = fr.surface_ok;
+        st.note = fr.icp_reason.empty() ? fr.surface_reason : fr.icp_reason;
       }
-      if (comp.size() < p.min_new_points) continue;
-      double cx = 0, cz = 0;
-      for (const auto& q : seg.positions) {
-        cx += q.x();
-        cz += q.z();
-      }
-      cx /= double(seg.size());
-      cz /= double(seg.size());
-      const Pose pose = Pose::floor(cx, cz, 0.0);
-      const FusionResult fr = fuseObject(PointCloud{}, seg, pose, p.fusion);
-
-      ObjectModel o;
-      o.uid = res.model.nextUid();
-      const Vec3f ext = yawInvariantExtents(seg.positions);
-      o.class_id = p.fallback_class;
-      float best = p.class_match_tolerance;
-      for (const auto& [e, cls] : refs) {
-        const float d = (e - ext).norm();
-        if (d < best) {
-          best = d;
-          o.class_id = cls;
-        }
-      }
-      o.geometry = fr.geometry;
-      setLabels(o.geometry, o);
-      res.model.objects.push_back(o);  // nextUid is above every uid: the list stays sorted
+      if (const auto was = placedAt(o.uid); was != placements.end()) placements.erase(was);
       placements.push_back(Placement{o.uid, pose, p.new_object_score});
-      res.new_uids.push_back(o.uid);
+      res.reidentified_uids.push_back(o.uid);
       for (const auto i : comp) {
         res.class_id[i] = o.class_id;
         res.instance_id[i] = o.uid;
       }
-      st.uid = o.uid;
-      st.is_new = true;
       st.points_segment = seg.size();
       st.points_after = o.geometry.size();
-      st.merged = fr.merged;
-      st.surface_ok = fr.surface_ok;
-      st.note = fr.surface_reason;
       st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       res.objects.push_back(st);
+      continue;
     }
+    if (comp.size() < p.min_new_points) continue;
+    double cx = 0, cz = 0;
+    for (const auto& q : seg.positions) {
+      cx += q.x();
+      cz += q.z();
+    }
+    cx /= double(seg.size());
+    cz /= double(seg.size());
+    const Pose pose = Pose::floor(cx, cz, 0.0);
+    const FusionResult fr = fuseObject(PointCloud{}, seg, pose, p.fusion);
+
+    ObjectModel o;
+    o.uid = res.model.nextUid();
+    const Vec3f ext = yawInvariantExtents(seg.positions);
+    o.class_id = p.fallback_class;
+    float best = p.class_match_tolerance;
+    for (const auto& [e, cls] : refs) {
+      const float d = (e - ext).norm();
+      if (d < best) {
+        best = d;
+        o.class_id = cls;
+      }
+    }
+    o.geometry = fr.geometry;
+    setLabels(o.geometry, o);
+    res.model.objects.push_back(o);  // nextUid is above every uid: the list stays sorted
+    placements.push_back(Placement{o.uid, pose, p.new_object_score});
+    res.new_uids.push_back(o.uid);
+    for (const auto i : comp) {
+      res.class_id[i] = o.class_id;
+      res.instance_id[i] = o.uid;
+    }
+    st.uid = o.uid;
+    st.is_new = true;
+    st.points_segment = seg.size();
+    st.points_after = o.geometry.size();
+    st.merged = fr.merged;
+    st.surface_ok = fr.surface_ok;
+    st.note = fr.surface_reason;
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    res.objects.push_back(st);
   }
 
   Arrangement next;
