@@ -13,6 +13,16 @@ Aabb boundsOf(std::span<const Vec3f> points) {
   return b;
 }
 
+Eigen::Vector2d floorCentroid(std::span<const Vec3f> points) {
+  if (points.empty()) return Eigen::Vector2d::Zero();
+  double cx = 0, cz = 0;
+  for (const auto& p : points) {
+    cx += p.x();
+    cz += p.z();
+  }
+  return {cx / double(points.size()), cz / double(points.size())};
+}
+
 Pose Pose::floor(double x, double z, double yaw, double y) {
   Pose p;
   p.R = Eigen::AngleAxisd(yaw, Vec3d::UnitY()).toRotationMatrix();

@@ -38,6 +38,8 @@ struct Aabb {
 };
 
 Aabb boundsOf(std::span<const Vec3f> points);
+// The mean x and z of points (their centroid on the floor plane: x, z), summed in double; zero for none.
+Eigen::Vector2d floorCentroid(std::span<const Vec3f> points);
 
 // Rigid transform x -> R x + t (object frame -> scan frame for placements). R is orthonormal with det +1.
 struct Pose {

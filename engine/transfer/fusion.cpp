@@ -36,13 +36,8 @@ void ensureNormals(PointCloud& c) {
   points::NormalParams np;
   np.max_radius = 0.05f;
   points::estimateNormals(c, np);
-  double cx = 0, cz = 0;
-  for (const auto& p : c.positions) {
-    cx += p.x();
-    cz += p.z();
-  }
-  cx /= double(c.size());
-  cz /= double(c.size());
+  const Eigen::Vector2d centre = floorCentroid(c.positions);
+  const double cx = centre.x(), cz = centre.y();
   for (std::size_t i = 0; i < c.size(); ++i) {
     const Vec3f out(c.positions[i].x() - float(cx), 0.f, c.positions[i].z() - float(cz));
     if (std::abs(c.normals[i].y()) < 0.8f && c.normals[i].dot(out) < 0.f) c.normals[i] = -c.normals[i];

@@ -371,14 +371,8 @@ UpdateResult updateModel(const TemporalModel& previous, const PointCloud& scan, 
       continue;
     }
     if (comp.size() < p.min_new_points) continue;
-    double cx = 0, cz = 0;
-    for (const auto& q : seg.positions) {
-      cx += q.x();
-      cz += q.z();
-    }
-    cx /= double(seg.size());
-    cz /= double(seg.size());
-    const Pose pose = Pose::floor(cx, cz, 0.0);
+    const Eigen::Vector2d centre = floorCentroid(seg.positions);
+    const Pose pose = Pose::floor(centre.x(), centre.y(), 0.0);
     const FusionResult fr = fuseObject(PointCloud{}, seg, pose, p.fusion);
 
     ObjectModel o;

@@ -103,13 +103,8 @@ std::optional<Eigen::Vector3d> meanColour(const PointCloud& c) {
 
 Vec3f yawInvariantExtents(std::span<const Vec3f> pts) {
   if (pts.empty()) return Vec3f::Zero();
-  double cx = 0, cz = 0;
-  for (const auto& q : pts) {
-    cx += q.x();
-    cz += q.z();
-  }
-  cx /= double(pts.size());
-  cz /= double(pts.size());
+  const Eigen::Vector2d centre = floorCentroid(pts);
+  const double cx = centre.x(), cz = centre.y();
   double sxx = 0, szz = 0, sxz = 0;
   for (const auto& q : pts) {
     const double dx = q.x() - cx, dz = q.z() - cz;
