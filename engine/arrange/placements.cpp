@@ -7,6 +7,7 @@
 #include <string>
 
 #include "engine/core/error.h"
+#include "engine/core/log.h"
 
 namespace rescan::arrange {
 
@@ -62,5 +63,25 @@ double boxCover(const Aabb& a, const Aabb& b) {
 // The volume two boxes share, as a fraction of the smaller one's: the larger of the two covers (a box of no
 // volume shares none).
 double boxOverlap(const Aabb& a, const Aabb& b) { return std::max(boxCover(a, b), boxCover(b, a)); }
+
+MoveEvidenceResult requireMoveEvidence(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
+                                       const MoveEvidenceParams& params) {
+  if (!(params.min_score >= 0.0 && params.min_score <= 1.0) || !(params.unmoved_distance >= 0.0) ||
+      !(params.unmoved_yaw >= 0.0) || !std::isfinite(params.unmoved_distance) || !std::isfinite(params.unmoved_yaw))
+    throw InvalidArgument("requireMoveEvidence: min_score must be in [0, 1], unmoved_distance and unmoved_yaw finite and >= 0");
+  MoveEvidenceResult res;
+  res.arrangement = chosen;
+  if (!params.enabled) return res;
+  std::erase_if(res.arrangement.placements, [&](const Placement& p) {
+    const ObjectModel& o = objectOf(model, p.uid, "requireMoveEvidence");
+    if (model.isStatic(o) || p.score >= params.min_score) return false;
+    const Placement* before = previous.find(p.uid);
+    if (before && withinMotion(before->pose, p.pose, params.unmoved_distance, params.unmoved_yaw)) return false;
+    log::debug("requireMoveEvidence: uid ", p.uid, " placed away from its previous pose on score ", p.score, ": left out");
+    res.left_out.push_back(p);
+    return true;
+  });
+  return res;
+}
 
 }  // namespace rescan::arrange

@@ -60,6 +60,7 @@ std::string stepRecordJson(const StepRecord& r, const ClassTable& classes) {
   j["stayed"] = r.stayed;
   j["stayed_unseen"] = r.stayed_unseen;
   j["found_again"] = r.found_again;
+  j["moves_refused"] = r.moves_refused;
   j["normals_estimated"] = r.normals_estimated;
   j["colour_gain"] = r.colour_gain ? json::array({r.colour_gain->x(), r.colour_gain->y(), r.colour_gain->z()}) : json(nullptr);
   j["oracle_static_mask"] = r.oracle_static_mask;
@@ -119,6 +120,7 @@ StepRecord parseStepRecord(const std::string& text, const std::string& path) {
     r.stayed = j.value("stayed", std::size_t{0});
     r.stayed_unseen = j.value("stayed_unseen", std::size_t{0});
     r.found_again = j.value("found_again", std::size_t{0});
+    r.moves_refused = j.value("moves_refused", std::size_t{0});
     r.normals_estimated = j.value("normals_estimated", false);
     if (const auto g = j.find("colour_gain"); g != j.end() && g->is_array())
       r.colour_gain = Vec3f(g->at(0).get<float>(), g->at(1).get<float>(), g->at(2).get<float>());
@@ -338,6 +340,7 @@ StepRecord makeStepRecord(const StepResult& r, const std::string& scene, int k, 
   rec.stayed = r.stayed.size();
   rec.stayed_unseen = static_cast<std::size_t>(std::count_if(r.stayed.begin(), r.stayed.end(), [](const arrange::StayDecision& d) { return d.unseen; }));
   rec.found_again = r.reidentified.size();
+  rec.moves_refused = r.moves_refused.size();
   rec.normals_estimated = r.normals_estimated;
   if (r.colour_gain.estimated) rec.colour_gain = r.colour_gain.gain;
   rec.oracle_static_mask = r.oracle_static_mask;

@@ -53,6 +53,7 @@ struct StepRecord {
   std::size_t stayed = 0;              // objects the stay pass returned to their previous pose (stay.h)
   std::size_t stayed_unseen = 0;       // ... of them, those kept because the scan did not see their place
   std::size_t found_again = 0;         // lost objects found again in unexplained components (reidentify.h)
+  std::size_t moves_refused = 0;       // moves left out for next to no score at the new place (placements.h)
   bool normals_estimated = false;      // the scan had no normals; the step estimated them
   std::optional<Vec3f> colour_gain;    // the scan's per-channel colour gain (colour_gain.h), when estimated
   bool oracle_static_mask = false;

@@ -363,6 +363,12 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
     out.carried = std::move(carried.decisions);
   }
   proposals.field.reset();  // no stage after the carry pass reads the scan's field: its memory goes back now
+  arrange::MoveEvidenceParams evidence = params.move_evidence;
+  evidence.unmoved_distance = params.unmoved_distance;
+  evidence.unmoved_yaw = params.unmoved_yaw;
+  arrange::MoveEvidenceResult supported = arrange::requireMoveEvidence(model, previous, arranged.arrangement, evidence);
+  arranged.arrangement = std::move(supported.arrangement);
+  out.moves_refused = std::move(supported.left_out);
   arranged.arrangement.step = step;
   arranged.arrangement.scan = input.scan_name;
   out.times.push_back({"arrange", since(t0)});

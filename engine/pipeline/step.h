@@ -21,6 +21,7 @@
 #include "engine/arrange/arrangement.h"
 #include "engine/arrange/carry.h"
 #include "engine/arrange/lookalikes.h"
+#include "engine/arrange/placements.h"
 #include "engine/arrange/rescue.h"
 #include "engine/arrange/static_structure.h"
 #include "engine/arrange/stay.h"
@@ -81,6 +82,9 @@ struct StepParams {
   // Lookalikes matched to the places the scan shows them by least motion (engine/arrange/lookalikes.h),
   // after the rescue.
   arrange::LookalikeParams lookalike;
+  // Moves without evidence at the new place left out (engine/arrange/placements.h), the last pass, after
+  // the carry; its unmoved_distance / unmoved_yaw are taken from unmoved_distance / unmoved_yaw.
+  arrange::MoveEvidenceParams move_evidence;
   transfer::TransferParams transfer;
   transfer::SmoothParams smooth;
   bool smooth_enabled = true;       // graph-cut smoothing of the transferred labels
@@ -175,6 +179,8 @@ struct StepResult {
                                                        //   by the model update (reidentify.h), by uid
   std::vector<arrange::LookalikeDecision> reassigned;  // lookalikes given another place or left out
   std::vector<arrange::CarryDecision> carried;         // objects on a moved support (carry.h), applied or not
+  std::vector<Placement> moves_refused;                // placements left out: a move on next to no score
+                                                       //   (placements.h, requireMoveEvidence)
   bool oracle_static_mask = false;  // true when the ORACLE static mask was used (comparison only)
 };
 
