@@ -38,6 +38,64 @@ void checkLookalike(const LookalikeParams& p) {
           "and swap_colour_gain must be finite and >= 0");
 }
 
+// A member at its previous pose (its placement there explains scan points) and how far the colour the scan
+// shows there is from its own (none without colour evidence).
+struct Home {
+  std::int32_t uid = 0;
+  Pose pose;
+  std::optional<double> off;
+};
+
+// Two homes the colours swap (LookalikeParams::swap_colour_gain): each member's best proposal at the
+// other's home scoring at least slot_score, and its colour difference there.
+struct ColourSwap {
+  double gain = 0.0;
+  std::size_t a = 0, b = 0;  // indices into the homes
+  PoseCandidate a_at_b, b_at_a;
+  double a_off = 0.0, b_off = 0.0;
+};
+
+// The pairs of `homes` (those `allowed`) that the colours swap, the strongest evidence first (ties in home
+// order), each home in one pair at most. `colourOff(uid, pose)`: the colour evidence of a pose.
+template <class ColourOff, class Allowed>
+std::vector<ColourSwap> colourSwaps(const std::vector<Home>& homes, const ProposalSet& proposals, const LookalikeParams& params,
+                                    const ColourOff& colourOff, const Allowed& allowed) {
+  std::vector<ColourSwap> chosen;
+  if (!(params.swap_colour_gain > 0.0 && params.swap_colour_gain <= 1.0)) return chosen;
+  // Home h's uid's best proposal at `at` scoring at least slot_score, and its colour difference there.
+  const auto bestAt = [&](const Home& h, const Pose& at) -> std::optional<std::pair<PoseCandidate, double>> {
+    const PoseCandidate* best = nullptr;
+    for (const PoseCandidate& pc : proposals.find(h.uid)->candidates)
+      if (pc.score >= params.slot_score && pc.pose.floorDistanceTo(at) < params.match_radius && (!best || pc.score > best->score))
+        best = &pc;
+    if (!best) return std::nullopt;
+    const std::optional<double> d = colourOff(h.uid, best->pose);
+    if (!d) return std::nullopt;
+    return std::make_pair(*best, *d);
+  };
+  std::vector<ColourSwap> found;
+  for (std::size_t a = 0; a < homes.size(); ++a) {
+    if (!homes[a].off) continue;
+    for (std::size_t b = a + 1; b < homes.size(); ++b) {
+      if (!homes[b].off || !allowed(homes[a].uid, homes[b].uid)) continue;
+      const auto a_there = bestAt(homes[a], homes[b].pose), b_there = bestAt(homes[b], homes[a].pose);
+      if (!a_there || !b_there) continue;
+      const double gain_at_b = *homes[b].off - a_there->second, gain_at_a = *homes[a].off - b_there->second;
+      const double against = -0.25 * params.swap_colour_gain;  // what one place may say against it
+      if (gain_at_b > against && gain_at_a > against && gain_at_a + gain_at_b >= params.swap_colour_gain)
+        found.push_back({gain_at_a + gain_at_b, a, b, a_there->first, b_there->first, a_there->second, b_there->second});
+    }
+  }
+  std::stable_sort(found.begin(), found.end(), [](const ColourSwap& x, const ColourSwap& y) { return x.gain > y.gain; });
+  std::vector<bool> swapped(homes.size(), false);
+  for (const ColourSwap& w : found) {
+    if (swapped[w.a] || swapped[w.b]) continue;
+    swapped[w.a] = swapped[w.b] = true;
+    chosen.push_back(w);
+  }
+  return chosen;
+}
+
 }  // namespace
 
 LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& previous, const Arrangement& chosen,
@@ -57,6 +115,50 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       if (seen.insert(o.uid).second) groups[o.class_id].push_back(o.uid);
     }
 
+  // A member's placement is a slot when it explains scan points: it scores at least slot_score, or it is
+  // at the member's previous pose scoring at least pin_score (a place seen only in part still holds it).
+  const auto holdsPlace = [&](const Placement& c) {
+    if (c.score >= params.slot_score) return true;
+    if (!params.pin_unmoved || c.score < params.pin_score) return false;
+    const Placement* before = previous.find(c.uid);
+    return before && withinMotion(before->pose, c.pose, params.unmoved_distance, params.unmoved_yaw);
+  };
+  // Colour evidence for a fill: how far the colour the scan shows where `uid` would stand at `pose` is
+  // from its previous colour (nothing without colours).
+  const auto colourOff = [&](std::int32_t uid, const Pose& pose) -> std::optional<double> {
+    if (!appearance || params.colour_weight <= 0.0) return std::nullopt;
+    return appearance->off(objectOf(model, uid, "assignLookalikes"), pose);
+  };
+  // Swaps across classes: two members of different classes, each at its previous pose, that the colours
+  // swap as they swap two lookalikes of one class below. The class of an object the first scan did not
+  // show is a guess from its extents (docs/transfer.md, "New objects"), so a bag seen first at step 1 can
+  // be a "box"; and the swap needs both shapes to fit both places and both places to show the other's
+  // colour, which two unrelated objects do not.
+  std::set<std::int32_t> swapped_across;  // pinned to the place the swap gave them, as a pair swapped below
+  {
+    std::vector<Home> homes;
+    for (const auto& [cls, members] : groups)
+      for (const std::int32_t uid : members) {
+        const Placement* c = res.arrangement.find(uid);
+        const Placement* before = previous.find(uid);
+        if (c && before && holdsPlace(*c) && withinMotion(before->pose, c->pose, params.unmoved_distance, params.unmoved_yaw))
+          homes.push_back({uid, c->pose, colourOff(uid, c->pose)});
+      }
+    std::sort(homes.begin(), homes.end(), [](const Home& x, const Home& y) { return x.uid < y.uid; });
+    const auto otherClass = [&](std::int32_t a, std::int32_t b) {
+      return objectOf(model, a, "assignLookalikes").class_id != objectOf(model, b, "assignLookalikes").class_id;
+    };
+    for (const ColourSwap& w : colourSwaps(homes, proposals, params, colourOff, otherClass)) {
+      const Home &a = homes[w.a], &b = homes[w.b];
+      place(res.arrangement, a.uid, w.a_at_b.pose, w.a_at_b.score);
+      place(res.arrangement, b.uid, w.b_at_a.pose, w.b_at_a.score);
+      swapped_across.insert({a.uid, b.uid});
+      res.changed.push_back({a.uid, true, true, w.a_at_b.pose, w.a_at_b.score, b.uid});
+      res.changed.push_back({b.uid, true, true, w.b_at_a.pose, w.b_at_a.score, a.uid});
+      log::debug("assignLookalikes: uids ", a.uid, " and ", b.uid, " of two classes swapped (colour gain ", w.gain, ")");
+    }
+  }
+
   constexpr double kFill = 1e4;        // per filled slot: fill as many as possible first
   constexpr double kInfeasible = 1e8;  // a member that cannot fill that slot
   constexpr double kSwitch = 1e-6;     // ties keep the arrangement's choice
@@ -67,14 +169,6 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
       Pose pose;
       double score = 0.0;
       std::int32_t occupant = 0;  // 0: an unoccupied proposal
-    };
-    // A member's placement is a slot when it explains scan points: it scores at least slot_score, or it is
-    // at the member's previous pose scoring at least pin_score (a place seen only in part still holds it).
-    const auto holdsPlace = [&](const Placement& c) {
-      if (c.score >= params.slot_score) return true;
-      if (!params.pin_unmoved || c.score < params.pin_score) return false;
-      const Placement* before = previous.find(c.uid);
-      return before && withinMotion(before->pose, c.pose, params.unmoved_distance, params.unmoved_yaw);
     };
     std::vector<Slot> slots;
     for (const std::int32_t uid : members)
@@ -111,12 +205,6 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     };
     const auto indexOf = [&](std::int32_t uid) {
       return static_cast<std::size_t>(std::lower_bound(members.begin(), members.end(), uid) - members.begin());
-    };
-    // Colour evidence for a fill: how far the colour the scan shows where `uid` would stand at `pose` is
-    // from its previous colour (nothing without colours).
-    const auto colourOff = [&](std::int32_t uid, const Pose& pose) -> std::optional<double> {
-      if (!appearance || params.colour_weight <= 0.0) return std::nullopt;
-      return appearance->off(objectOf(model, uid, "assignLookalikes"), pose);
     };
     const auto colourMatches = [&](std::int32_t uid, const Pose& pose) {
       const std::optional<double> d = colourOff(uid, pose);
@@ -191,61 +279,28 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     std::vector<std::size_t> pinned_slot(nm, ns);
     for (std::size_t m = 0; m < nm && params.pin_unmoved; ++m)
       if (home[m] < ns && colour[m * ns + home[m]] == 0.0) pinned_slot[m] = home[m];
+    for (std::size_t s = 0; s < ns; ++s)
+      if (slots[s].occupant && swapped_across.count(slots[s].occupant)) pinned_slot[indexOf(slots[s].occupant)] = s;
     // Swaps the colours show at both places: the pair's stay fills go, and each is pinned to the other's place.
-    if (params.swap_colour_gain > 0.0 && params.swap_colour_gain <= 1.0) {
-      // Each member's colour difference at its home slot, looked up once.
-      std::vector<std::optional<double>> home_off(nm);
-      for (std::size_t m = 0; m < nm; ++m)
-        if (home[m] < ns) home_off[m] = colourOff(members[m], slots[home[m]].pose);
-      // Member m's best proposal at slot s scoring at least slot_score, and its colour difference there.
-      const auto bestAt = [&](std::size_t m, std::size_t s) -> std::optional<std::pair<PoseCandidate, double>> {
-        const PoseCandidate* best = nullptr;
-        for (const PoseCandidate& pc : proposals.find(members[m])->candidates)
-          if (pc.score >= params.slot_score && pc.pose.floorDistanceTo(slots[s].pose) < params.match_radius &&
-              (!best || pc.score > best->score))
-            best = &pc;
-        if (!best) return std::nullopt;
-        const std::optional<double> d = colourOff(members[m], best->pose);
-        if (!d) return std::nullopt;
-        return std::make_pair(*best, *d);
-      };
-      // Every pair the colours swap, the strongest evidence first (ties in member order); a member swaps once.
-      struct Swap {
-        double gain;
-        std::size_t a, b;
-        PoseCandidate a_at_b, b_at_a;
-        double a_off, b_off;  // their colour differences there
-      };
-      std::vector<Swap> found;
-      for (std::size_t a = 0; a < nm; ++a) {
-        if (!home_off[a]) continue;
-        for (std::size_t b = a + 1; b < nm; ++b) {
-          if (!home_off[b]) continue;
-          const auto a_there = bestAt(a, home[b]), b_there = bestAt(b, home[a]);
-          if (!a_there || !b_there) continue;
-          const double gain_at_b = *home_off[b] - a_there->second, gain_at_a = *home_off[a] - b_there->second;
-          const double against = -0.25 * params.swap_colour_gain;  // what one place may say against it
-          if (gain_at_b > against && gain_at_a > against && gain_at_a + gain_at_b >= params.swap_colour_gain)
-            found.push_back({gain_at_a + gain_at_b, a, b, a_there->first, b_there->first, a_there->second, b_there->second});
-        }
+    std::vector<Home> homes;
+    std::vector<std::size_t> home_member;  // homes[i] is members[home_member[i]]'s
+    for (std::size_t m = 0; m < nm; ++m)
+      if (home[m] < ns) {
+        homes.push_back({members[m], slots[home[m]].pose, colourOff(members[m], slots[home[m]].pose)});
+        home_member.push_back(m);
       }
-      std::stable_sort(found.begin(), found.end(), [](const Swap& x, const Swap& y) { return x.gain > y.gain; });
-      std::vector<bool> swapped(nm, false);
-      for (const Swap& w : found) {
-        if (swapped[w.a] || swapped[w.b]) continue;
-        const std::size_t a = w.a, b = w.b, sa = home[a], sb = home[b];
-        swapped[a] = swapped[b] = true;
-        fill[a * ns + sa].ok = fill[b * ns + sb].ok = false;
-        fill[a * ns + sb] = {true, w.a_at_b.pose, w.a_at_b.score};
-        fill[b * ns + sa] = {true, w.b_at_a.pose, w.b_at_a.score};
-        colour[a * ns + sb] = params.colour_weight * std::max(0.0, w.a_off - params.colour_noise);
-        colour[b * ns + sa] = params.colour_weight * std::max(0.0, w.b_off - params.colour_noise);
-        motion[a * ns + sb] = motionOf(*previous.find(members[a]), w.a_at_b.pose, params);
-        motion[b * ns + sa] = motionOf(*previous.find(members[b]), w.b_at_a.pose, params);
-        pinned_slot[a] = sb;  // the colours say who stands at each place: pinned there, as an unmoved member
-        pinned_slot[b] = sa;
-        log::debug("assignLookalikes: uids ", members[a], " and ", members[b], " swapped (colour gain ", w.gain, ")");
-      }
+    for (const ColourSwap& w : colourSwaps(homes, proposals, params, colourOff, [](std::int32_t, std::int32_t) { return true; })) {
+      const std::size_t a = home_member[w.a], b = home_member[w.b], sa = home[a], sb = home[b];
+      fill[a * ns + sa].ok = fill[b * ns + sb].ok = false;
+      fill[a * ns + sb] = {true, w.a_at_b.pose, w.a_at_b.score};
+      fill[b * ns + sa] = {true, w.b_at_a.pose, w.b_at_a.score};
+      colour[a * ns + sb] = params.colour_weight * std::max(0.0, w.a_off - params.colour_noise);
+      colour[b * ns + sa] = params.colour_weight * std::max(0.0, w.b_off - params.colour_noise);
+      motion[a * ns + sb] = motionOf(*previous.find(members[a]), w.a_at_b.pose, params);
+      motion[b * ns + sa] = motionOf(*previous.find(members[b]), w.b_at_a.pose, params);
+      pinned_slot[a] = sb;  // the colours say who stands at each place: pinned there, as an unmoved member
+      pinned_slot[b] = sa;
+      log::debug("assignLookalikes: uids ", members[a], " and ", members[b], " swapped (colour gain ", w.gain, ")");
     }
     const auto pinnedBySomeoneElse = [&](std::size_t m, std::size_t s) {
       for (std::size_t o = 0; o < nm; ++o)
@@ -314,7 +369,14 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     std::sort(res.arrangement.placements.begin(), res.arrangement.placements.end(),
               [](const Placement& x, const Placement& y) { return x.uid < y.uid; });
   }
-  std::sort(res.changed.begin(), res.changed.end(), [](const LookalikeDecision& a, const LookalikeDecision& b) { return a.uid < b.uid; });
+  // One decision per uid, the last (a member swapped across classes may be matched again in its class).
+  std::stable_sort(res.changed.begin(), res.changed.end(), [](const LookalikeDecision& a, const LookalikeDecision& b) { return a.uid < b.uid; });
+  std::vector<LookalikeDecision> last;
+  for (const LookalikeDecision& d : res.changed) {
+    if (!last.empty() && last.back().uid == d.uid) last.back() = d;
+    else last.push_back(d);
+  }
+  res.changed = std::move(last);
   return res;
 }
 

@@ -54,7 +54,8 @@ struct LookalikeParams {
   // differences, as colour_noise), and neither place says the opposite by more than a quarter of that.
   // Paints of one kind closer than colour_noise then still tell the two apart, where each place alone would
   // not; a lookalike that stayed shows its own colour best at its own place, so two unmoved objects do not
-  // pass. 0 or above 1: off.
+  // pass. The same test runs across classes first (a new object's class is a guess from its extents); a
+  // pair swapped there is pinned to the places it took in its own class's matching. 0 or above 1: off.
   double swap_colour_gain = 0.08;
   double pin_score = 0.25;          // score: a member at its previous pose scoring at least this (below
                                     //   slot_score: a place the scan sees only in part) still holds it

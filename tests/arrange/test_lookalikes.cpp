@@ -377,6 +377,47 @@ TEST(Lookalikes, LookalikesOfCloserPaintsThatSwappedFollowTheColoursAtBothPlaces
   EXPECT_THROW(assignLookalikes(c.model, c.previous, c.chosen, c.proposals, bad, &appearance), InvalidArgument);
 }
 
+TEST(Lookalikes, ObjectsOfTwoClassesThatSwappedFollowTheirColoursAndKeepThePlacesTheyTook) {
+  // The blue night stand's class is a guess ("box": an object the first scan did not show is classed by its
+  // extents), so the two are no lookalikes of one class; the colours at both places still say they swapped.
+  SwapCase c;
+  c.model.objects[2].class_id = 29;
+  c.proposals.objects[1].class_id = 29;
+  c.fitOthersPlaces(0.6);
+  // A third night stand (red, as uid 20) stood 0.5 m from Q and is gone from its place; its proposal at Q
+  // scores 0.9. By least motion it would take Q from uid 20, whose swap the colours showed.
+  const PointCloud stand = c.model.find(20)->geometry;
+  const Pose R = Pose::floor(1.5, 1.0, 0.0);
+  c.model.objects.push_back({.uid = 22, .class_id = 32, .geometry = stand});
+  c.previous.placements.push_back({22, R, 0.9});
+  c.model.arrangements = {c.previous};
+  c.proposals.objects.push_back({.uid = 22, .class_id = 32, .candidates = {{c.Q, 0.9, false}}});
+  addPainted(c.before, stand, R, SwapCase::kRed, 32, 22);
+  const Appearance appearance(c.now, &c.before);
+  const LookalikeResult r = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, {}, &appearance);
+  ASSERT_NE(r.arrangement.find(20), nullptr);
+  ASSERT_NE(r.arrangement.find(21), nullptr);
+  EXPECT_TRUE(r.arrangement.find(20)->pose.isApprox(c.Q));
+  EXPECT_DOUBLE_EQ(r.arrangement.find(20)->score, 0.6);
+  EXPECT_TRUE(r.arrangement.find(21)->pose.isApprox(c.P));
+  EXPECT_EQ(r.arrangement.find(22), nullptr);
+  ASSERT_EQ(r.changed.size(), 2u);  // one decision per uid
+  EXPECT_EQ(r.changed[0].uid, 20);
+  EXPECT_EQ(r.changed[0].slot_of, 21);
+  EXPECT_EQ(r.changed[1].uid, 21);
+  // Without the two-place rule, or not swapped: each stays.
+  LookalikeParams off;
+  off.swap_colour_gain = 0.0;
+  const LookalikeResult kept = assignLookalikes(c.model, c.previous, c.chosen, c.proposals, off, &appearance);
+  EXPECT_TRUE(kept.arrangement.find(20)->pose.isApprox(c.P));
+  EXPECT_TRUE(kept.arrangement.find(21)->pose.isApprox(c.Q));
+  const SwapCase same = c.unswapped();
+  const Appearance own(same.now, &same.before);
+  const LookalikeResult unswapped = assignLookalikes(same.model, same.previous, same.chosen, same.proposals, {}, &own);
+  EXPECT_TRUE(unswapped.arrangement.find(20)->pose.isApprox(c.P));
+  EXPECT_TRUE(unswapped.arrangement.find(21)->pose.isApprox(c.Q));
+}
+
 TEST(Lookalikes, ALookalikeThePreviousScanDidNotShowTakesItsModelsColour) {
   // As in the swap above, but the previous scan did not show the red night stand (hidden behind the bed):
   // without a reference colour it was pinned at its old place, where the blue one stands now, and the
