@@ -124,10 +124,17 @@ LookalikeResult assignLookalikes(const TemporalModel& model, const Arrangement& 
     return before && withinMotion(before->pose, c.pose, params.unmoved_distance, params.unmoved_yaw);
   };
   // Colour evidence for a fill: how far the colour the scan shows where `uid` would stand at `pose` is
-  // from its previous colour (nothing without colours).
+  // from its previous colour (nothing without colours). Asked again for the same poses (a home in the swaps
+  // across classes and in its class, a fill's test and its cost), so each answer is kept.
+  std::map<std::int32_t, std::vector<std::pair<Pose, std::optional<double>>>> colour_seen;
   const auto colourOff = [&](std::int32_t uid, const Pose& pose) -> std::optional<double> {
     if (!appearance || params.colour_weight <= 0.0) return std::nullopt;
-    return appearance->off(objectOf(model, uid, "assignLookalikes"), pose);
+    auto& seen_poses = colour_seen[uid];
+    for (const auto& [at, off] : seen_poses)
+      if (at.R == pose.R && at.t == pose.t) return off;
+    const std::optional<double> off = appearance->off(objectOf(model, uid, "assignLookalikes"), pose);
+    seen_poses.emplace_back(pose, off);
+    return off;
   };
   // Swaps across classes: two members of different classes, each at its previous pose, that the colours
   // swap as they swap two lookalikes of one class below. The class of an object the first scan did not

@@ -459,7 +459,7 @@ StepResult runStep(const StepInput& input, gpu::Context* ctx, const StepParams& 
   log::info("step ", step, ": ", out.changes.size(), " dynamic objects (", out.stayed.size(), " kept at their previous pose, ",
             out.rescued.size(), " re-identified, ", out.reidentified.size(), " found again, ", out.vanished.size(), " vanished, ",
             out.reassigned.size(), " matched among lookalikes, ", carried_n,
-            " carried on a moved support), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",
+            " carried on a moved support, ", out.moves_refused.size(), " moves refused), ", out.kept_points, " of ", scan.size(), " points kept from the previous scan, ",
             out.seconds, " s");
   return out;
 }
