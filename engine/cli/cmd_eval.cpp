@@ -24,6 +24,7 @@ struct EvalOptions {
   std::uint64_t min_points = 100;
   bool no_truth = false;
   bool per_step = true;
+  std::string equivalences = "step";
 };
 
 std::string fmt(double v) { return fmt3(v); }
@@ -95,6 +96,8 @@ std::string renderReport(const eval::EvalReport& r, const EvalOptions& o) {
   os << "\nIoU and AP: higher is better, '-' = undefined. SL = Semantic Label, AP50 = Semantic Instance, IT =\n"
         "Instance Transfer. GT instances and predicted masks under "
      << r.min_region_size << " points are not counted in AP.\n";
+  if (r.sequence_equivalences)
+    os << "Equivalences: every step's lines of a scene united (--equivalences sequence), not the paper's metric.\n";
   return os.str();
 }
 
@@ -104,6 +107,7 @@ void runEval(const EvalOptions& o) {
   p.metrics.min_region_size = o.min_points;
   p.scenes = o.scenes;
   p.use_truth = !o.no_truth;
+  p.sequence_equivalences = o.equivalences == "sequence";
   p.progress = progressToStderr();
   const eval::EvalReport report = eval::evaluateDataset(o.dataset, o.predictions, p);
   if (!o.json.empty()) fs::writeFileAtomic(o.json, eval::toJson(report) + "\n");
@@ -131,6 +135,11 @@ void addEvalCommand(CLI::App& app) {
   cmd->add_option("--min-points", o->min_points, "Minimum instance / mask size for AP (ScanNet: 100)")
       ->capture_default_str();
   cmd->add_flag("--no-truth", o->no_truth, "Ignore truth.json (no moved-object metric)");
+  cmd->add_option("--equivalences", o->equivalences,
+                  "step: each step's equivalence file (the paper's metric); sequence: every step's lines of the "
+                  "scene united, so an interchangeable copy keeps its credit after the other left (a diagnostic)")
+      ->check(CLI::IsMember({"step", "sequence"}))
+      ->capture_default_str();
   cmd->add_flag("!--no-steps", o->per_step, "Leave the per-step table out");
   cmd->callback([o] { runEval(*o); });
 }

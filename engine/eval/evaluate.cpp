@@ -147,14 +147,27 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
     std::optional<std::map<int, TruthChanges>> truth_changes;  // read once the first step record turns up
     std::optional<std::map<std::int32_t, std::int32_t>> prev_map;  // uid -> GT instance in the previous scan
     int prev_k = 0;
+    // With sequence_equivalences: every step's lines united (base -> the ids listed for it at any step).
+    std::optional<store::Equivalences> united;
+    if (params.sequence_equivalences) {
+      united.emplace();
+      for (const store::Step& step : scene->steps) {
+        if (!step.equivalences) continue;
+        for (const auto& [base, eq] : store::loadEquivalences(*step.equivalences).groups) {
+          std::vector<std::int32_t>& to = united->groups[base];
+          for (const std::int32_t e : eq)
+            if (e != base && std::find(to.begin(), to.end(), e) == to.end()) to.push_back(e);
+        }
+      }
+    }
     for (const store::Step& step : scene->steps) {
       if (!evaluated(step)) continue;
       ++done;
       if (params.progress)
         params.progress("eval: " + scene->name + " step " + std::to_string(step.k) + " (" + std::to_string(done) + "/" +
                         std::to_string(total) + ")");
-      const LoadedStep s =
-          loadStep(*scene, step, predictions, changed ? &*changed : nullptr, params.position_tolerance);
+      LoadedStep s = loadStep(*scene, step, predictions, changed ? &*changed : nullptr, params.position_tolerance);
+      if (united) s.equivalences = *united;
       StepLabels labels{s.gt.class_id,
                         s.gt.instance_id,
                         s.pred.class_id,
@@ -183,7 +196,9 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
     throw IoError(dataset_root.string() + ": no step k >= 1 to evaluate (every scene has only step 0)");
   MetricParams mp = params.metrics;
   mp.classes = dataset.classes;
-  return computeReport(counts, mp);
+  EvalReport report = computeReport(counts, mp);
+  report.sequence_equivalences = params.sequence_equivalences;
+  return report;
 }
 
 }  // namespace rescan::eval

@@ -33,6 +33,9 @@ struct DatasetEvalParams {
   // Warn (never fail) when prediction points lie more than this far from the GT point of the same
   // index, a sign of a prediction written in another point order. Metres; <= 0 disables the check.
   float position_tolerance = 0.01f;
+  // Not the paper's metric (docs/eval_format.md, "Equivalences"): each step's equivalence lines united
+  // over the scene's steps, so an interchangeable copy keeps its credit after the other left the room.
+  bool sequence_equivalences = false;
   ProgressFn progress;
 };
 

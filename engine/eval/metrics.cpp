@@ -678,6 +678,7 @@ std::string toJson(const EvalReport& report, int indent) {
   j["format"] = "rescan-eval";
   j["version"] = 1;
   j["min_region_size"] = report.min_region_size;
+  j["equivalences"] = report.sequence_equivalences ? "sequence" : "step";
   j["notes"] = {
       {"semantic_label", "one confusion matrix over all points of all scans; mean over classes with defined IoU"},
       {"semantic_instance", "ScanNet AP pooled over all scans; ap = mean over IoU 0.50..0.90 (ScanNet's nine)"},

@@ -233,6 +233,7 @@ struct StepResult {
 
 struct EvalReport {
   std::uint64_t min_region_size = 100;
+  bool sequence_equivalences = false;  // equivalences united over each scene's steps (DatasetEvalParams)
   ScopeResult overall;
   std::vector<ScopeResult> scenes;  // in first-appearance order of the steps
   std::vector<StepResult> steps;    // in the given order

@@ -84,6 +84,34 @@ TEST(Evaluate, DatasetMatchesInMemoryMetrics) {
   EXPECT_NEAR(r.scenes[1].instance_transfer.mean, 5.0 / 14.0, 1e-12);
 }
 
+// Two interchangeable chairs swap ids at step 1 (credited by the step's equivalence lines); at step 2
+// chair 7 has left, and the remaining chair still carries id 7. Per step, nothing credits that; with the
+// lines united over the sequence, the copy keeps its credit.
+TEST(Evaluate, SequenceEquivalencesKeepACopysCreditAfterTheOtherLeft) {
+  const auto dir = fixtures::freshDir();
+  const PointCloud both = testing::lineCloud({{150, 5, 6}, {150, 5, 7}, {200, 2, 1}});
+  const PointCloud one = testing::lineCloud({{150, 5, 6}, {200, 2, 1}});
+  testing::writeDataset(dir / "data", {{"C", {both, both, one}, {{1, "6 | 7\n7 | 6\n"}}, std::nullopt}});
+  stdfs::create_directories(dir / "pred");
+  io::writePly((dir / "pred" / "C_1.ply").string(), testing::relabelled(both, both.class_id, concat({{150, 7}, {150, 6}, {200, 1}})));
+  io::writePly((dir / "pred" / "C_2.ply").string(), testing::relabelled(one, one.class_id, concat({{150, 7}, {200, 1}})));
+
+  const EvalReport per_step = evaluateDataset(dir / "data", dir / "pred");
+  EXPECT_NEAR(per_step.overall.instance_transfer.mean, (1.0 + 0.5) / 2.0, 1e-12);  // step 2: chair 0, table 1
+  EXPECT_FALSE(per_step.sequence_equivalences);
+  EXPECT_NE(toJson(per_step).find("\"equivalences\": \"step\""), std::string::npos);
+
+  DatasetEvalParams p;
+  p.sequence_equivalences = true;
+  const EvalReport united = evaluateDataset(dir / "data", dir / "pred", p);
+  EXPECT_NEAR(united.overall.instance_transfer.mean, 1.0, 1e-12);
+  EXPECT_TRUE(united.sequence_equivalences);
+  EXPECT_NE(toJson(united).find("\"equivalences\": \"sequence\""), std::string::npos);
+  // Semantic Label does not depend on instance ids.
+  ASSERT_FALSE(united.overall.variants.empty());
+  EXPECT_EQ(united.overall.variants[0].semantic_label.mean_iou, per_step.overall.variants[0].semantic_label.mean_iou);
+}
+
 TEST(Evaluate, SceneFilterAndUnknownScene) {
   const Fixture f = makeFixture();
   DatasetEvalParams p;
