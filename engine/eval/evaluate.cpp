@@ -3,6 +3,8 @@
 #include "engine/eval/evaluate.h"
 
 #include <nlohmann/json.hpp>
+
+#include <algorithm>
 #include <set>
 #include <system_error>
 
@@ -127,6 +129,25 @@ LoadedStep loadStep(const store::Scene& scene, const store::Step& step, const st
   return s;
 }
 
+namespace {
+
+// DatasetEvalParams::sequence_equivalences: every step's lines of the scene united, base -> the ids listed
+// for it at any step (first-listed order).
+store::Equivalences unitedEquivalences(const store::Scene& scene) {
+  store::Equivalences united;
+  for (const store::Step& step : scene.steps) {
+    if (!step.equivalences) continue;
+    for (const auto& [base, eq] : store::loadEquivalences(*step.equivalences).groups) {
+      std::vector<std::int32_t>& to = united.groups[base];
+      for (const std::int32_t e : eq)
+        if (e != base && std::find(to.begin(), to.end(), e) == to.end()) to.push_back(e);
+    }
+  }
+  return united;
+}
+
+}  // namespace
+
 EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& predictions,
                            const DatasetEvalParams& params) {
   const store::Dataset dataset = store::openDataset(dataset_root, store::SceneProblems::kRecord);
@@ -147,19 +168,8 @@ EvalReport evaluateDataset(const stdfs::path& dataset_root, const stdfs::path& p
     std::optional<std::map<int, TruthChanges>> truth_changes;  // read once the first step record turns up
     std::optional<std::map<std::int32_t, std::int32_t>> prev_map;  // uid -> GT instance in the previous scan
     int prev_k = 0;
-    // With sequence_equivalences: every step's lines united (base -> the ids listed for it at any step).
     std::optional<store::Equivalences> united;
-    if (params.sequence_equivalences) {
-      united.emplace();
-      for (const store::Step& step : scene->steps) {
-        if (!step.equivalences) continue;
-        for (const auto& [base, eq] : store::loadEquivalences(*step.equivalences).groups) {
-          std::vector<std::int32_t>& to = united->groups[base];
-          for (const std::int32_t e : eq)
-            if (e != base && std::find(to.begin(), to.end(), e) == to.end()) to.push_back(e);
-        }
-      }
-    }
+    if (params.sequence_equivalences) united = unitedEquivalences(*scene);
     for (const store::Step& step : scene->steps) {
       if (!evaluated(step)) continue;
       ++done;
